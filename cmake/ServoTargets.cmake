@@ -1,0 +1,90 @@
+# SPDX-License-Identifier: MIT
+# Helpers that build a host library or program twice: plain, and (when SERVO_SANITIZERS is on)
+# as <name>_san under AddressSanitizer + UndefinedBehaviorSanitizer. A workflow preset has one
+# configure preset, so the sanitized variants live beside the plain ones in the same tree.
+
+set(SERVO_STRICT_C_FLAGS -Wall -Wextra -Wconversion -Wdouble-promotion -Wshadow -Werror)
+set(SERVO_SAN_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+
+# Variants this build makes: "plain" always (no suffix), "san" with sanitizers (host only;
+# suffix _san). foreach() skips empty list items, hence names rather than bare suffixes.
+set(SERVO_VARIANTS plain)
+if(SERVO_SANITIZERS AND NOT CMAKE_CROSSCOMPILING)
+  list(APPEND SERVO_VARIANTS san)
+endif()
+macro(servo_variant_suffix var)
+  if(var_name STREQUAL "san")
+    set(v "_san")
+  else()
+    set(v "")
+  endif()
+endmacro()
+
+# servo_add_library(<name> SOURCES ... [INCLUDES ...] [DEPENDS <our libs>...] [LIBS <system libs>...]
+#                   [OPTIONS <private compile options>...])
+function(servo_add_library name)
+  cmake_parse_arguments(A "" "" "SOURCES;INCLUDES;DEPENDS;LIBS;OPTIONS" ${ARGN})
+  foreach(var_name IN LISTS SERVO_VARIANTS)
+    servo_variant_suffix(v)
+    add_library(${name}${v} STATIC ${A_SOURCES})
+    target_include_directories(${name}${v} PUBLIC ${A_INCLUDES})
+    target_compile_options(${name}${v} PRIVATE ${A_OPTIONS})
+    foreach(d IN LISTS A_DEPENDS)
+      target_link_libraries(${name}${v} PUBLIC ${d}${v})
+    endforeach()
+    target_link_libraries(${name}${v} PUBLIC ${A_LIBS})
+    if(v STREQUAL "_san")
+      target_compile_options(${name}${v} PUBLIC ${SERVO_SAN_FLAGS})
+      target_link_options(${name}${v} PUBLIC ${SERVO_SAN_FLAGS})
+    endif()
+  endforeach()
+endfunction()
+
+# servo_add_program(<name> SOURCES ... [DEPENDS ...] [LIBS ...] [OPTIONS ...])
+function(servo_add_program name)
+  cmake_parse_arguments(A "" "" "SOURCES;DEPENDS;LIBS;OPTIONS" ${ARGN})
+  foreach(var_name IN LISTS SERVO_VARIANTS)
+    servo_variant_suffix(v)
+    add_executable(${name}${v} ${A_SOURCES})
+    target_compile_options(${name}${v} PRIVATE ${A_OPTIONS})
+    foreach(d IN LISTS A_DEPENDS)
+      target_link_libraries(${name}${v} PRIVATE ${d}${v})
+    endforeach()
+    target_link_libraries(${name}${v} PRIVATE ${A_LIBS})
+    if(v STREQUAL "_san")
+      target_compile_options(${name}${v} PRIVATE ${SERVO_SAN_FLAGS})
+      target_link_options(${name}${v} PRIVATE ${SERVO_SAN_FLAGS})
+    endif()
+  endforeach()
+endfunction()
+
+# servo_add_gtest(<name> SOURCES ... [DEPENDS ...] [LIBS ...] LABELS ...)
+# One line per test program (as PX4's px4_add_gtest): builds <name> (and <name>_san), links
+# GoogleTest, and registers every TEST with gtest_discover_tests; the sanitized copies get the
+# prefix "san." and the extra label "sanitize".
+function(servo_add_gtest name)
+  cmake_parse_arguments(A "" "TIMEOUT" "SOURCES;DEPENDS;LIBS;LABELS;ENV" ${ARGN})
+  if(NOT A_TIMEOUT)
+    set(A_TIMEOUT 300)
+  endif()
+  foreach(var_name IN LISTS SERVO_VARIANTS)
+    servo_variant_suffix(v)
+    add_executable(${name}${v} ${A_SOURCES})
+    foreach(d IN LISTS A_DEPENDS)
+      target_link_libraries(${name}${v} PRIVATE ${d}${v})
+    endforeach()
+    target_link_libraries(${name}${v} PRIVATE ${A_LIBS} GTest::gtest GTest::gtest_main)
+    set(labels ${A_LABELS})
+    set(prefix "")
+    if(v STREQUAL "_san")
+      target_compile_options(${name}${v} PRIVATE ${SERVO_SAN_FLAGS})
+      target_link_options(${name}${v} PRIVATE ${SERVO_SAN_FLAGS})
+      list(APPEND labels sanitize)
+      set(prefix "san.")
+    endif()
+    gtest_discover_tests(${name}${v}
+      TEST_PREFIX "${prefix}"
+      DISCOVERY_TIMEOUT 60
+      PROPERTIES LABELS "${labels}" TIMEOUT ${A_TIMEOUT} ENVIRONMENT "${A_ENV}")
+  endforeach()
+endfunction()

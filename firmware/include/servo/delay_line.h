@@ -1,0 +1,49 @@
+/* SPDX-License-Identifier: MIT */
+/**
+ * @file delay_line.h
+ * @brief Ring buffer of fixed-width float samples: the period-N memory of the repetitive law.
+ *
+ * The storage is a caller-owned static array whose size is a compile-time constant; the
+ * sample width (floats per sample) and the length (samples kept) are set at run time and
+ * checked against it. Pushing never allocates and every access is O(width).
+ */
+#ifndef DELAY_LINE_H
+#define DELAY_LINE_H
+
+#include <stdint.h>
+
+#include "servo/servo_err.h"
+
+/** A ring of `length` samples of `width` floats each, over caller storage. */
+typedef struct {
+    float *buf;             /**< caller's static storage */
+    int32_t capacity;       /**< floats available in buf */
+    int32_t width;          /**< floats per sample */
+    int32_t length;         /**< samples kept (the longest delay that can be read) */
+    int32_t head;           /**< index (in samples) where the next push goes */
+    int32_t count;          /**< samples held, saturating at length */
+} delay_line_t;
+
+/**
+ * Bind a ring to storage and set its shape; clears it. Refused (dl untouched) when
+ * width < 1, length < 1 or width * length > capacity_floats. Background context.
+ */
+servo_err_t delay_line_init(delay_line_t *dl, float *storage, int32_t capacity_floats,
+                            int32_t width, int32_t length);
+
+/** Forget every sample (count = 0) and zero the storage in use. Bounded by width * length. */
+void delay_line_reset(delay_line_t *dl);
+
+/** Append one sample of width floats, overwriting the oldest when full. Interrupt context. */
+void delay_line_push(delay_line_t *dl, const float *sample);
+
+/** Samples held (0..length). Interrupt context. */
+int32_t delay_line_count(const delay_line_t *dl);
+
+/**
+ * The sample pushed `delay` pushes ago (1 = the latest), or NULL when 1 <= delay <= count
+ * does not hold. Interrupt context.
+ */
+const float *delay_line_at(const delay_line_t *dl, int32_t delay);
+
+#endif /* DELAY_LINE_H */

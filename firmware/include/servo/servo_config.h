@@ -1,0 +1,28 @@
+/* SPDX-License-Identifier: MIT */
+/**
+ * @file servo_config.h
+ * @brief Compile-time capacities of the portable core. A board may override them with -D.
+ *
+ * Every buffer of the core is sized from these at compile time; run-time values (the period N,
+ * the state count n) are checked against them when a configuration is accepted.
+ */
+#ifndef SERVO_CONFIG_H
+#define SERVO_CONFIG_H
+
+/** Largest repetitive period N in samples (10 kHz loop, 1 Hz period). */
+#ifndef SERVO_N_MAX
+#define SERVO_N_MAX 10000
+#endif
+
+/** Largest state dimension n of the general SMRC law (4). */
+#ifndef SMRC_NX_MAX
+#define SMRC_NX_MAX 6
+#endif
+
+/* C99-compatible compile-time assertion (C28x compilers in C99 mode lack _Static_assert). */
+#define SERVO_STATIC_ASSERT(cond, name) typedef char servo_static_assert_##name[(cond) ? 1 : -1]
+
+SERVO_STATIC_ASSERT(SERVO_N_MAX >= 1 && SERVO_N_MAX <= 1000000L, servo_n_max_in_range);
+SERVO_STATIC_ASSERT(SMRC_NX_MAX >= 1 && SMRC_NX_MAX <= 16, smrc_nx_max_in_range);
+
+#endif /* SERVO_CONFIG_H */

@@ -1,0 +1,120 @@
+/* SPDX-License-Identifier: MIT */
+/**
+ * @file smrc.h
+ * @brief Discrete sliding-mode repetitive control (SMRC), law (4) of Sun, Fan and Wang (2011),
+ *        for an n-state plant x[k+1] = A x[k] + b (u[k] + w[k]), s = c^T x:
+ *
+ *   u[k] = u[k-N] + (c^T b)^-1 [ (1-rho) s[k] - eps s[k]/(|s[k]|+delta) - s[k+1-N]
+ *                                - c^T A (x[k] - x[k-N]) - d* ]
+ *
+ * N = 1 is the sliding-mode controller (16): the same code, not a copy.
+ *
+ * History: the ring records x[k] and the *applied* u[k] of every tick (smrc_record), so the law
+ * is valid whatever produced the history, and saturation cannot wind the memory up.
+ * s[k+1-N] is derived from the recorded x with the active c (n + 1 floats per sample instead
+ * of n + 2, and still exact after c is changed on line, where a stored s would be stale).
+ *
+ * First period: until N samples of history exist the law runs with lag 1 (SMC (16), d1* = 0);
+ * before the first recorded sample the axis is taken to have been at rest (x[k-1] = x[k],
+ * u[k-1] = 0). The active lag is reported by smrc_lag().
+ */
+#ifndef SMRC_H
+#define SMRC_H
+
+#include <stdint.h>
+
+#include "servo/delay_line.h"
+#include "servo/reaching_law.h"
+#include "servo/servo_config.h"
+#include "servo/servo_err.h"
+
+/** Floats of history storage the general law needs for period n_period and n states. */
+#define SMRC_HIST_FLOATS(n_period, nx) ((int32_t)(n_period) * ((int32_t)(nx) + 1))
+
+/** Gains shared by every form of the law: the reaching law, d*, and the period N. */
+typedef struct {
+    reaching_law_t law; /**< rho, eps, delta of (2) */
+    float dstar;        /**< d*, midpoint of d[k] for lag N (0 for a symmetric disturbance) */
+    int32_t period_n;   /**< N in samples; 1 = SMC (16) */
+} smrc_gains_t;
+
+/**
+ * SERVO_OK or why the gains are not admissible: law invalid, d* not finite, or N outside
+ * 1..min(max_period, SERVO_N_MAX). Any context.
+ */
+servo_err_t smrc_gains_validate(const smrc_gains_t *g, int32_t max_period);
+
+/**
+ * The desired s[k+1] of the ideal switching dynamics (3) without its disturbance:
+ * reaching law of s minus d* (d* is used only when lag == N; lag 1 of a law with N > 1 is the
+ * start-up SMC, whose step-to-step disturbance is taken as centred, d1* = 0).
+ * Interrupt context.
+ */
+float smrc_gains_target(const smrc_gains_t *g, float s, int32_t lag);
+
+/** Configuration of the general law. */
+typedef struct {
+    int32_t n;                              /**< states, 1..SMRC_NX_MAX */
+    float a[SMRC_NX_MAX][SMRC_NX_MAX];      /**< A, row-major, n x n used */
+    float b[SMRC_NX_MAX];                   /**< b */
+    float c[SMRC_NX_MAX];                   /**< sliding vector c */
+    smrc_gains_t gains;                     /**< rho, eps, delta, d*, N */
+} smrc_config_t;
+
+/** Running state of the general law (static allocation by the owner). */
+typedef struct {
+    int32_t n;
+    smrc_gains_t gains;
+    float c[SMRC_NX_MAX];
+    float ca[SMRC_NX_MAX];   /**< c^T A, computed once per accepted configuration */
+    float inv_cb;            /**< 1 / (c^T b), computed once per accepted configuration */
+    delay_line_t hist;       /**< per sample: x[0..n-1], u applied */
+    float s;                 /**< s[k] of the last smrc_compute */
+    int32_t lag;             /**< lag used by the last smrc_compute (1 or N) */
+    float target;            /**< desired s[k+1] of the last compute (for the residual) */
+    float u_req;             /**< command the last compute asked for */
+    int32_t computed;        /**< 1 between a compute and its record */
+    int32_t target_valid;    /**< 1 when the last recorded tick applied exactly u_req */
+    float d_meas;            /**< measured d of the previous step: s[k] - target[k-1] */
+    int32_t d_meas_lag;      /**< lag that d_meas belongs to; 0 = no measurement */
+} smrc_t;
+
+/**
+ * Validate cfg, compute c^T A and 1/(c^T b), bind the history storage (floats available:
+ * storage_floats, at least SMRC_HIST_FLOATS(N, n)) and clear it. Refused (st untouched) with
+ * the reason on any invalid value. Background context.
+ */
+servo_err_t smrc_init(smrc_t *st, const smrc_config_t *cfg, float *storage,
+                      int32_t storage_floats);
+
+/**
+ * Swap in new gains and plant data at a safe point (between ticks). The history is kept when
+ * n and N are unchanged (it is the plant's own past), cleared otherwise. Refused (st
+ * untouched) on invalid cfg. Call with the control interrupt blocked or from it.
+ */
+servo_err_t smrc_configure(smrc_t *st, const smrc_config_t *cfg);
+
+/** Forget the history; the next compute starts as at power-up. Bounded by N (n + 1). */
+void smrc_reset(smrc_t *st);
+
+/**
+ * Compute u[k] for the state x[k] (n floats). Refuses a non-finite x or result
+ * (SERVO_E_NOT_FINITE, *u_req untouched, nothing recorded). Interrupt context, O(n^0) in N.
+ */
+servo_err_t smrc_compute(smrc_t *st, const float *x, float *u_req);
+
+/**
+ * Record x[k] and the command actually applied (after clamping, 0 while disabled) in the
+ * history. Call once per tick after smrc_compute, or alone while the law is not in control.
+ * Interrupt context.
+ */
+void smrc_record(smrc_t *st, const float *x, float u_applied);
+
+/** Lag used by the last compute: N once a period of history exists, 1 before. */
+int32_t smrc_lag(const smrc_t *st);
+
+/** Convenience for simulations: compute, clamp to [u_min, u_max], record; returns applied u
+ *  in *u_applied. Interrupt context. */
+servo_err_t smrc_step(smrc_t *st, const float *x, float u_min, float u_max, float *u_applied);
+
+#endif /* SMRC_H */

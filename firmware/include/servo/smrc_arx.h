@@ -1,0 +1,95 @@
+/* SPDX-License-Identifier: MIT */
+/**
+ * @file smrc_arx.h
+ * @brief SMRC law (18) for the PMSLM's identified ARX(2,2) model
+ *        y[k+1] + a1 y[k] + a2 y[k-1] = b1 u[k] + b2 u[k-1] + xi[k],
+ *        with the error state e[k] = [y[k-1] - r[k-1], y[k] - r[k]], s = c1 e1 + c2 e2,
+ *        A = [[0, 1], [-a2, -a1]], b = [0, b1], so c^T b = c2 b1.
+ *
+ * Law (18) is law (4) on the error model plus the feed-forward of the reference. Expanding
+ * s[k+1-N] + c^T A e[k-N] and the feed-forward's r[k-N-1], r[k-N], r[k+1-N] terms, the
+ * reference history cancels exactly against the error history and only the output remains:
+ *
+ *   u[k] = u[k-N] + (c2 b1)^-1 [ T(s[k]) - c1 e2[k] ]
+ *        + b1^-1 [ r[k+1] - y[k+1-N] + a1 (y[k] - y[k-N]) + a2 (y[k-1] - y[k-1-N])
+ *                  - b2 (u[k-1] - u[k-1-N]) ],      T(s) = (1-rho) s - eps s/(|s|+delta) - d*
+ *
+ * So one period of history is a ring of (y, u applied): 2 floats = 8 bytes per sample, against
+ * 4 floats (e1, e2, u, r) for (18) kept literally with the general law. The test suite checks
+ * this form against (18) written out term by term.
+ *
+ * The same code with N = 1 is the SMC (16) on the error model (the paper's positioning law).
+ * First period and the rest-before-start rule: as for smrc.h (lag 1 until N + 1 samples exist;
+ * before the first sample y[k-1] = y[k-2] = y[k], u = 0, r[k-1] = r[k]).
+ */
+#ifndef SMRC_ARX_H
+#define SMRC_ARX_H
+
+#include <stdint.h>
+
+#include "servo/delay_line.h"
+#include "servo/smrc.h"
+
+/** Floats of history storage the ARX law needs for period n_period. */
+#define SMRC_ARX_HIST_FLOATS(n_period) (2 * ((int32_t)(n_period) + 1))
+
+/** Configuration of the ARX(2,2) error-model law. */
+typedef struct {
+    float a1, a2, b1, b2; /**< identified model (paper: -0.8699, -0.1301, 0.5099, 0.1952) */
+    float c1, c2;         /**< sliding vector on [e[k-1], e[k]] (paper: -0.5, 1) */
+    smrc_gains_t gains;   /**< rho, eps, delta, d*, N */
+} smrc_arx_config_t;
+
+/** Running state (static allocation by the owner). */
+typedef struct {
+    smrc_arx_config_t cfg;  /**< accepted configuration */
+    float inv_c2b1;         /**< 1/(c2 b1), once per accepted configuration */
+    float inv_b1;           /**< 1/b1, once per accepted configuration */
+    delay_line_t hist;      /**< per sample: y, u applied */
+    float r_prev;           /**< r[k-1] of the sample last recorded */
+    float s;                /**< s[k] of the last compute */
+    float e;                /**< e2[k] = y[k] - r[k] of the last compute */
+    int32_t lag;            /**< lag of the last compute (1 or N) */
+    float target;           /**< desired s[k+1] of the last compute */
+    float u_req;            /**< command the last compute asked for */
+    int32_t computed;       /**< 1 between a compute and its record */
+    int32_t target_valid;   /**< 1 when the last recorded tick applied exactly u_req */
+    float d_meas;           /**< measured d of the previous step: s[k] - target[k-1] */
+    int32_t d_meas_lag;     /**< lag that d_meas belongs to; 0 = no measurement */
+} smrc_arx_t;
+
+/** SERVO_OK or why cfg is not admissible with room for max_period samples. Any context. */
+servo_err_t smrc_arx_validate(const smrc_arx_config_t *cfg, int32_t max_period);
+
+/** Largest N that storage_floats of history can hold. Any context. */
+int32_t smrc_arx_max_period(int32_t storage_floats);
+
+/** Validate, derive the inverses, bind storage, clear history. Refused: st untouched. */
+servo_err_t smrc_arx_init(smrc_arx_t *st, const smrc_arx_config_t *cfg, float *storage,
+                          int32_t storage_floats);
+
+/**
+ * Swap in a new configuration at a safe point; the history is kept when N is unchanged and
+ * cleared otherwise. Refused: st untouched. Call with the control interrupt blocked or from it.
+ */
+servo_err_t smrc_arx_configure(smrc_arx_t *st, const smrc_arx_config_t *cfg);
+
+/** Forget the history. Bounded by 2 (N + 1). */
+void smrc_arx_reset(smrc_arx_t *st);
+
+/**
+ * u[k] from the measured y[k], the reference r[k] and the next reference r[k+1].
+ * Refuses non-finite inputs or result (nothing changes). Interrupt context, O(1) in N.
+ */
+servo_err_t smrc_arx_compute(smrc_arx_t *st, float y, float r, float r_next, float *u_req);
+
+/**
+ * Record y[k], r[k] and the command actually applied this tick. Call every tick, in every
+ * mode, after smrc_arx_compute or alone. Interrupt context.
+ */
+void smrc_arx_record(smrc_arx_t *st, float y, float r, float u_applied);
+
+/** Samples of history held (0..N+1). Interrupt context. */
+int32_t smrc_arx_history(const smrc_arx_t *st);
+
+#endif /* SMRC_ARX_H */

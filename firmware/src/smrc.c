@@ -1,0 +1,242 @@
+/* SPDX-License-Identifier: MIT */
+#include "servo/smrc.h"
+
+#include <math.h>
+#include <stddef.h>
+
+#include "servo/fmath.h"
+
+/* |c^T b| must exceed this fraction of sum|c_i| * max|b_i|: below it, c^T b is float
+ * cancellation noise and 1/(c^T b) would amplify it into the command. */
+#define SMRC_CB_REL_MIN 1.0e-6f
+
+servo_err_t smrc_gains_validate(const smrc_gains_t *g, int32_t max_period)
+{
+    if (g == NULL) {
+        return SERVO_E_NULL;
+    }
+    const servo_err_t err = reaching_law_validate(&g->law);
+    if (err != SERVO_OK) {
+        return err;
+    }
+    if (!fmath_is_finite(g->dstar)) {
+        return SERVO_E_NOT_FINITE;
+    }
+    if (g->period_n < 1 || g->period_n > max_period || g->period_n > SERVO_N_MAX) {
+        return SERVO_E_N_RANGE;
+    }
+    return SERVO_OK;
+}
+
+float smrc_gains_target(const smrc_gains_t *g, float s, int32_t lag)
+{
+    const float dstar = (lag == g->period_n) ? g->dstar : 0.0f;
+    return reaching_law_next(&g->law, s) - dstar;
+}
+
+/* Validate cfg and, when admissible, derive c^T A and 1/(c^T b) into the out arrays. */
+static servo_err_t smrc_derive(const smrc_config_t *cfg, int32_t max_period, float *ca,
+                               float *inv_cb)
+{
+    if (cfg->n < 1 || cfg->n > SMRC_NX_MAX) {
+        return SERVO_E_NX_RANGE;
+    }
+    const servo_err_t err = smrc_gains_validate(&cfg->gains, max_period);
+    if (err != SERVO_OK) {
+        return err;
+    }
+    const int32_t n = cfg->n;
+    float cb = 0.0f;
+    float c_sum = 0.0f;
+    float b_max = 0.0f;
+    for (int32_t i = 0; i < n; ++i) {
+        if (!fmath_is_finite(cfg->b[i]) || !fmath_is_finite(cfg->c[i])) {
+            return SERVO_E_NOT_FINITE;
+        }
+        for (int32_t j = 0; j < n; ++j) {
+            if (!fmath_is_finite(cfg->a[i][j])) {
+                return SERVO_E_NOT_FINITE;
+            }
+        }
+        cb += cfg->c[i] * cfg->b[i];
+        c_sum += fabsf(cfg->c[i]);
+        b_max = (fabsf(cfg->b[i]) > b_max) ? fabsf(cfg->b[i]) : b_max;
+    }
+    if (!(fabsf(cb) > SMRC_CB_REL_MIN * c_sum * b_max) || !fmath_is_finite(1.0f / cb)) {
+        return SERVO_E_CB_ZERO;
+    }
+    for (int32_t j = 0; j < n; ++j) {
+        float acc = 0.0f;
+        for (int32_t i = 0; i < n; ++i) {
+            acc += cfg->c[i] * cfg->a[i][j];
+        }
+        if (!fmath_is_finite(acc)) {
+            return SERVO_E_NOT_FINITE;
+        }
+        ca[j] = acc;
+    }
+    *inv_cb = 1.0f / cb;
+    return SERVO_OK;
+}
+
+static void smrc_apply(smrc_t *st, const smrc_config_t *cfg, const float *ca, float inv_cb)
+{
+    st->n = cfg->n;
+    st->gains = cfg->gains;
+    for (int32_t i = 0; i < SMRC_NX_MAX; ++i) {
+        st->c[i] = (i < cfg->n) ? cfg->c[i] : 0.0f;
+        st->ca[i] = (i < cfg->n) ? ca[i] : 0.0f;
+    }
+    st->inv_cb = inv_cb;
+}
+
+servo_err_t smrc_init(smrc_t *st, const smrc_config_t *cfg, float *storage,
+                      int32_t storage_floats)
+{
+    if (st == NULL || cfg == NULL || storage == NULL) {
+        return SERVO_E_NULL;
+    }
+    if (cfg->n < 1 || cfg->n > SMRC_NX_MAX) {
+        return SERVO_E_NX_RANGE;
+    }
+    float ca[SMRC_NX_MAX];
+    float inv_cb = 0.0f;
+    servo_err_t err = smrc_derive(cfg, storage_floats / (cfg->n + 1), ca, &inv_cb);
+    if (err != SERVO_OK) {
+        return err;
+    }
+    delay_line_t hist;
+    err = delay_line_init(&hist, storage, storage_floats, cfg->n + 1, cfg->gains.period_n);
+    if (err != SERVO_OK) {
+        return err;
+    }
+    st->hist = hist;
+    smrc_apply(st, cfg, ca, inv_cb);
+    smrc_reset(st);
+    return SERVO_OK;
+}
+
+servo_err_t smrc_configure(smrc_t *st, const smrc_config_t *cfg)
+{
+    if (st == NULL || cfg == NULL) {
+        return SERVO_E_NULL;
+    }
+    if (cfg->n < 1 || cfg->n > SMRC_NX_MAX) {
+        return SERVO_E_NX_RANGE;
+    }
+    float ca[SMRC_NX_MAX];
+    float inv_cb = 0.0f;
+    const servo_err_t err = smrc_derive(cfg, st->hist.capacity / (cfg->n + 1), ca, &inv_cb);
+    if (err != SERVO_OK) {
+        return err;
+    }
+    const int shape_changed = (cfg->n != st->n) || (cfg->gains.period_n != st->gains.period_n);
+    if (shape_changed) {
+        /* Cannot fail: capacity was checked by smrc_derive through max_period. */
+        (void)delay_line_init(&st->hist, st->hist.buf, st->hist.capacity, cfg->n + 1,
+                              cfg->gains.period_n);
+    }
+    smrc_apply(st, cfg, ca, inv_cb);
+    if (shape_changed) {
+        smrc_reset(st);
+    }
+    return SERVO_OK;
+}
+
+void smrc_reset(smrc_t *st)
+{
+    delay_line_reset(&st->hist);
+    st->s = 0.0f;
+    st->lag = 1;
+    st->target = 0.0f;
+    st->u_req = 0.0f;
+    st->computed = 0;
+    st->target_valid = 0;
+    st->d_meas = 0.0f;
+    st->d_meas_lag = 0;
+}
+
+static float smrc_dot(const float *a, const float *b, int32_t n)
+{
+    float acc = 0.0f;
+    for (int32_t i = 0; i < n; ++i) {
+        acc += a[i] * b[i];
+    }
+    return acc;
+}
+
+servo_err_t smrc_compute(smrc_t *st, const float *x, float *u_req)
+{
+    const int32_t n = st->n;
+    for (int32_t i = 0; i < n; ++i) {
+        if (!fmath_is_finite(x[i])) {
+            return SERVO_E_NOT_FINITE;
+        }
+    }
+    const float s = smrc_dot(st->c, x, n);
+    const int32_t count = delay_line_count(&st->hist);
+    const int32_t big_n = st->gains.period_n;
+    const int32_t lag = (count >= big_n) ? big_n : 1;
+
+    /* x[k-L], u[k-L] and s[k+1-L]; before any history the axis was at rest. */
+    const float *old = delay_line_at(&st->hist, lag);
+    const float *x_old = (old != NULL) ? old : x;
+    const float u_old = (old != NULL) ? old[n] : 0.0f;
+    const float *next = (lag > 1) ? delay_line_at(&st->hist, lag - 1) : x;
+    const float s_next_old = smrc_dot(st->c, next, n);
+
+    float ca_dx = 0.0f;
+    for (int32_t i = 0; i < n; ++i) {
+        ca_dx += st->ca[i] * (x[i] - x_old[i]);
+    }
+    const float target = smrc_gains_target(&st->gains, s, lag);
+    const float u = u_old + st->inv_cb * (target - s_next_old - ca_dx);
+    if (!fmath_is_finite(u)) {
+        return SERVO_E_NOT_FINITE;
+    }
+    if (st->target_valid != 0) {
+        st->d_meas = s - st->target;
+        st->d_meas_lag = st->lag;
+    } else {
+        st->d_meas_lag = 0;
+    }
+    st->s = s;
+    st->lag = lag;
+    st->target = target;
+    st->u_req = u;
+    st->computed = 1;
+    *u_req = u;
+    return SERVO_OK;
+}
+
+void smrc_record(smrc_t *st, const float *x, float u_applied)
+{
+    float sample[SMRC_NX_MAX + 1];
+    const int32_t n = st->n;
+    for (int32_t i = 0; i < n; ++i) {
+        sample[i] = x[i];
+    }
+    sample[n] = u_applied;
+    delay_line_push(&st->hist, sample);
+    /* The next s is a clean measurement of d only if this tick applied what the law asked. */
+    st->target_valid = (st->computed != 0 && u_applied == st->u_req) ? 1 : 0;
+    st->computed = 0;
+}
+
+int32_t smrc_lag(const smrc_t *st)
+{
+    return st->lag;
+}
+
+servo_err_t smrc_step(smrc_t *st, const float *x, float u_min, float u_max, float *u_applied)
+{
+    float u = 0.0f;
+    const servo_err_t err = smrc_compute(st, x, &u);
+    if (err != SERVO_OK) {
+        return err;
+    }
+    const float ua = fmath_clamp(u, u_min, u_max);
+    smrc_record(st, x, ua);
+    *u_applied = ua;
+    return SERVO_OK;
+}
