@@ -1,0 +1,21 @@
+/* SPDX-License-Identifier: MIT */
+/**
+ * @file plants.h
+ * @brief Plant selection by name (--plant), for servo_sim and the host HAL.
+ */
+#ifndef SIM_PLANTS_H
+#define SIM_PLANTS_H
+
+#include "sim/plant.h"
+
+/**
+ * Open the plant called name ("paper" or "pmslm") with its default constants, at rest at 0 mm.
+ * Each name has one static instance: opening it again resets it. Returns 0, or -1 for an
+ * unknown name (out untouched).
+ */
+int sim_plant_open(const char *name, plant_t *out);
+
+/** Comma-separated list of the names sim_plant_open accepts, for help and error messages. */
+const char *sim_plant_names(void);
+
+#endif /* SIM_PLANTS_H */

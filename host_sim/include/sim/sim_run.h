@@ -1,0 +1,80 @@
+/* SPDX-License-Identifier: MIT */
+/**
+ * @file sim_run.h
+ * @brief One closed-loop simulation: a plant, a reference, a disturbance and a control law from
+ *        the firmware core, with per-window statistics (window = N samples) and a CSV trace.
+ */
+#ifndef SIM_RUN_H
+#define SIM_RUN_H
+
+#include <stdint.h>
+#include <stdio.h>
+
+#include "sim/reference.h"
+
+/** Control laws the run can use. Every law runs the firmware's own code. */
+typedef enum {
+    SIM_LAW_SMRC = 0, /**< law (18): smrc_arx with lag N */
+    SIM_LAW_SMC = 1,  /**< law (16) on the error model: smrc_arx with N = 1 */
+    SIM_LAW_COUNT
+} sim_law_t;
+
+/** The ARX(2,2) model the law is designed on (may differ from the plant). */
+typedef struct {
+    double a1, a2, b1, b2;
+} sim_model_t;
+
+/** Everything that defines a run. */
+typedef struct {
+    const char *name;       /**< scenario name, "custom" for explicit options */
+    const char *plant;      /**< plant name for sim_plant_open */
+    sim_law_t law;
+    double rho, eps, delta; /**< reaching law (2) */
+    double dstar;           /**< d* */
+    double big_delta;       /**< Delta assumed for the bounds (reported, not used by the law) */
+    double c1, c2;          /**< sliding vector on [e[k-1], e[k]] */
+    int32_t n_period;       /**< N: the law's period (SMRC) and the statistics window */
+    int32_t periods;        /**< windows to simulate */
+    ref_spec_t ref;
+    const char *dist_spec;  /**< none | paper | csv:FILE */
+    double u_max;           /**< command clamp |u| <= u_max (model units) */
+    sim_model_t model;      /**< model for the law (default: the paper's identified model) */
+} sim_run_cfg_t;
+
+/** Per-window results (arrays of `windows` entries, heap, host only). */
+typedef struct {
+    int32_t windows;
+    double *max_abs_s;
+    double *max_abs_e_mm;
+    double *rms_e_mm;
+    double max_abs_u;       /**< peak applied command */
+    int32_t first_smrc_k;   /**< first tick the law ran with lag N (-1: never) */
+    int32_t samples;
+} sim_run_result_t;
+
+/** The paper's identified model (section 5). */
+sim_model_t sim_model_paper(void);
+
+/** Fill cfg with defaults: paper plant and model, SMRC, paper case-3 gains, N = 400, 8 periods,
+ *  r = 20 sin(2 pi 0.25 t), the paper's xi, no clamp in practice (u_max = 1e6). */
+void sim_run_defaults(sim_run_cfg_t *cfg);
+
+/** "smrc", "smc". */
+const char *sim_law_name(sim_law_t law);
+/** Parse a law name; -1 when unknown. */
+int sim_law_parse(const char *name, sim_law_t *law);
+
+/**
+ * Run cfg. csv (may be NULL) receives the trace with the header k,t_s,r_mm,y_mm,e_mm,s,u,lag,w.
+ * Returns 0, or -1 with a message in err (res untouched: nothing to free).
+ */
+int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *err,
+            size_t err_len);
+
+/** Release the result arrays. */
+void sim_run_free(sim_run_result_t *res);
+
+/** Largest value of a[from..count-1] (0 when empty). */
+double sim_max_from(const double *a, int32_t count, int32_t from);
+
+#endif /* SIM_RUN_H */

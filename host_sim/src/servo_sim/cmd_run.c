@@ -1,0 +1,172 @@
+/* SPDX-License-Identifier: MIT */
+/* servo_sim run: one closed-loop simulation, JSON summary on stdout, optional CSV trace. */
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+#include "commands.h"
+#include "servo/servo_config.h"
+#include "servo/smc_bounds.h"
+#include "sim/scenario.h"
+#include "sim/sim_run.h"
+
+/* Windows before the steady-state statistics start: the first period runs the start-up SMC
+ * and the second lets the SMRC's transient die out (|s| shrinks by (1-rho) per step). */
+#define RUN_STEADY_FROM_WINDOW 2
+
+static void parse_c(const char *cmd, const char *text, sim_run_cfg_t *cfg)
+{
+    const char *comma = strchr(text, ',');
+    if (comma == NULL) {
+        /* The paper writes the scalar c = -0.5 for c^T = [c, 1]. */
+        cfg->c1 = cli_double(cmd, "--c", text);
+        cfg->c2 = 1.0;
+        return;
+    }
+    char buf[64];
+    const size_t n = (size_t)(comma - text);
+    if (n >= sizeof buf) {
+        cli_fail(cmd, "--c: '%s' is not C1,C2", text);
+    }
+    memcpy(buf, text, n);
+    buf[n] = '\0';
+    cfg->c1 = cli_double(cmd, "--c", buf);
+    cfg->c2 = cli_double(cmd, "--c", comma + 1);
+}
+
+static void run_print_json(FILE *f, const sim_run_cfg_t *cfg, const sim_run_result_t *r)
+{
+    const reaching_law_t law = {(float)cfg->rho, (float)cfg->eps, (float)cfg->delta};
+    smc_bounds_t b;
+    const int have_b = (smc_bounds_compute(&law, (float)cfg->big_delta, &b) == SERVO_OK);
+    int first = 1;
+    fputc('{', f);
+    json_ks(f, &first, "scenario", cfg->name);
+    json_ks(f, &first, "plant", cfg->plant);
+    json_ks(f, &first, "law", sim_law_name(cfg->law));
+    json_kv(f, &first, "rho", cfg->rho);
+    json_kv(f, &first, "eps", cfg->eps);
+    json_kv(f, &first, "delta", cfg->delta);
+    json_kv(f, &first, "dstar", cfg->dstar);
+    json_kv(f, &first, "Delta", cfg->big_delta);
+    const double c[2] = {cfg->c1, cfg->c2};
+    json_karr(f, &first, "c", c, 2);
+    json_kv(f, &first, "N", (double)cfg->n_period);
+    json_kv(f, &first, "periods", (double)cfg->periods);
+    json_kv(f, &first, "AL", have_b ? (double)b.al : NAN);
+    json_kv(f, &first, "QSM", have_b ? (double)b.qsm : NAN);
+    json_kv(f, &first, "MDR", have_b ? (double)b.mdr : NAN);
+    json_kv(f, &first, "first_smrc_k", (double)r->first_smrc_k);
+    json_kv(f, &first, "max_abs_u", r->max_abs_u);
+    json_kv(f, &first, "steady_from_window", (double)RUN_STEADY_FROM_WINDOW);
+    json_kv(f, &first, "steady_max_abs_s",
+            sim_max_from(r->max_abs_s, r->windows, RUN_STEADY_FROM_WINDOW));
+    json_kv(f, &first, "steady_max_abs_e_mm",
+            sim_max_from(r->max_abs_e_mm, r->windows, RUN_STEADY_FROM_WINDOW));
+    json_kv(f, &first, "steady_rms_e_mm",
+            sim_max_from(r->rms_e_mm, r->windows, RUN_STEADY_FROM_WINDOW));
+    json_karr(f, &first, "max_abs_s", r->max_abs_s, r->windows);
+    json_karr(f, &first, "max_abs_e_mm", r->max_abs_e_mm, r->windows);
+    json_karr(f, &first, "rms_e_mm", r->rms_e_mm, r->windows);
+    fputs("}\n", f);
+}
+
+int cmd_run(int argc, char **argv)
+{
+    const char *cmd = "run";
+    sim_run_cfg_t cfg;
+    sim_run_defaults(&cfg);
+    const char *csv_path = NULL;
+    int n_given = 0;
+    /* A scenario sets the base; explicit options after it (or before) override it. */
+    for (int i = 1; i < argc; ++i) {
+        if (strcmp(argv[i], "--scenario") == 0) {
+            const char *name = cli_value(cmd, argc, argv, &i);
+            const sim_scenario_t *s = sim_scenario_find(name);
+            if (s == NULL) {
+                fprintf(stderr, "servo_sim run: unknown scenario '%s'; known:", name);
+                for (int j = 0; sim_scenario_at(j) != NULL; ++j) {
+                    fprintf(stderr, " %s", sim_scenario_at(j)->name);
+                }
+                fputc('\n', stderr);
+                return CLI_EXIT_USAGE;
+            }
+            cfg = s->cfg;
+        }
+    }
+    for (int i = 1; i < argc; ++i) {
+        const char *o = argv[i];
+        if (strcmp(o, "--scenario") == 0) {
+            (void)cli_value(cmd, argc, argv, &i);
+        } else if (strcmp(o, "--plant") == 0) {
+            cfg.plant = cli_value(cmd, argc, argv, &i);
+        } else if (strcmp(o, "--law") == 0) {
+            const char *v = cli_value(cmd, argc, argv, &i);
+            if (sim_law_parse(v, &cfg.law) != 0) {
+                cli_fail(cmd, "--law: '%s' is not smrc or smc", v);
+            }
+        } else if (strcmp(o, "--rho") == 0) {
+            cfg.rho = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
+        } else if (strcmp(o, "--eps") == 0) {
+            cfg.eps = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
+        } else if (strcmp(o, "--delta") == 0) {
+            cfg.delta = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
+        } else if (strcmp(o, "--Delta") == 0) {
+            cfg.big_delta = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
+        } else if (strcmp(o, "--dstar") == 0) {
+            cfg.dstar = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
+        } else if (strcmp(o, "--c") == 0) {
+            parse_c(cmd, cli_value(cmd, argc, argv, &i), &cfg);
+        } else if (strcmp(o, "--N") == 0) {
+            cfg.n_period = cli_int(cmd, o, cli_value(cmd, argc, argv, &i), 1, SERVO_N_MAX);
+            n_given = 1;
+        } else if (strcmp(o, "--periods") == 0) {
+            cfg.periods = cli_int(cmd, o, cli_value(cmd, argc, argv, &i), 1, 100000);
+        } else if (strcmp(o, "--umax") == 0) {
+            cfg.u_max = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
+            if (!(cfg.u_max > 0.0)) {
+                cli_fail(cmd, "--umax must be > 0");
+            }
+        } else if (strcmp(o, "--reference") == 0) {
+            char err[256];
+            if (ref_parse(cli_value(cmd, argc, argv, &i), &cfg.ref, err, sizeof err) != 0) {
+                cli_fail(cmd, "%s", err);
+            }
+            if (!n_given && cfg.ref.kind == REF_SINE) {
+                const int32_t n = ref_period_samples(&cfg.ref, 0.01);
+                if (n == 0) {
+                    cli_fail(cmd, "--reference: 1/(f Ts) is not a whole number of samples "
+                                  "(Ts = 0.01 s); give --N explicitly to run anyway");
+                }
+                cfg.n_period = n;
+            }
+        } else if (strcmp(o, "--disturbance") == 0) {
+            cfg.dist_spec = cli_value(cmd, argc, argv, &i);
+        } else if (strcmp(o, "--csv") == 0) {
+            csv_path = cli_value(cmd, argc, argv, &i);
+        } else {
+            cli_fail(cmd, "unknown option '%s'", o);
+        }
+    }
+    FILE *csv = NULL;
+    if (csv_path != NULL) {
+        csv = fopen(csv_path, "w");
+        if (csv == NULL) {
+            cli_fail(cmd, "--csv: cannot write '%s': %s", csv_path, strerror(errno));
+        }
+    }
+    sim_run_result_t res;
+    char err[512];
+    const int rc = sim_run(&cfg, csv, &res, err, sizeof err);
+    if (csv != NULL) {
+        fclose(csv);
+    }
+    if (rc != 0) {
+        cli_fail(cmd, "%s", err);
+    }
+    run_print_json(stdout, &cfg, &res);
+    sim_run_free(&res);
+    return 0;
+}
