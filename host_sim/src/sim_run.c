@@ -123,7 +123,7 @@ int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *er
         return -1;
     }
     const double ts = plant.ts_s;
-    plant.ops->reset(plant.self, ref_at(&cfg->ref, 0, ts));
+    plant.ops->reset(plant.self, ref_at(&cfg->ref, 0, ts) + cfg->y0_offset_mm);
     if (csv != NULL) {
         fprintf(csv, "k,t_s,r_mm,y_mm,e_mm,s,u,lag,w\n");
     }

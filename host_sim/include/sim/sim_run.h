@@ -39,6 +39,7 @@ typedef struct {
     const char *dist_spec;  /**< none | paper | csv:FILE */
     double u_max;           /**< command clamp |u| <= u_max (model units) */
     sim_model_t model;      /**< model for the law (default: the paper's identified model) */
+    double y0_offset_mm;    /**< initial position minus r[0] (0: start on the reference) */
 } sim_run_cfg_t;
 
 /** Per-window results (arrays of `windows` entries, heap, host only). */

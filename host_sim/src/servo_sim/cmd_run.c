@@ -142,6 +142,8 @@ int cmd_run(int argc, char **argv)
                 }
                 cfg.n_period = n;
             }
+        } else if (strcmp(o, "--y0") == 0) {
+            cfg.y0_offset_mm = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
         } else if (strcmp(o, "--disturbance") == 0) {
             cfg.dist_spec = cli_value(cmd, argc, argv, &i);
         } else if (strcmp(o, "--csv") == 0) {
