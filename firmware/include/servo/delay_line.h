@@ -14,6 +14,10 @@
 
 #include "servo/servo_err.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /** A ring of `length` samples of `width` floats each, over caller storage. */
 typedef struct {
     float *buf;             /**< caller's static storage */
@@ -45,5 +49,9 @@ int32_t delay_line_count(const delay_line_t *dl);
  * does not hold. Interrupt context.
  */
 const float *delay_line_at(const delay_line_t *dl, int32_t delay);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* DELAY_LINE_H */

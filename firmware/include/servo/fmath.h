@@ -9,6 +9,10 @@
 
 #include <stdbool.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /** True when x is neither NaN nor +-Inf. Any context. */
 bool fmath_is_finite(float x);
 
@@ -23,5 +27,9 @@ float fmath_sin_turns(float turns);
 
 /** cos(2 pi turns), same accuracy and determinism as fmath_sin_turns. Any context. */
 float fmath_cos_turns(float turns);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* FMATH_H */

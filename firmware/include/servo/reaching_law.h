@@ -10,6 +10,10 @@
 
 #include "servo/servo_err.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /** Gains of the reaching law. */
 typedef struct {
     float rho;   /**< exponential rate, 0 < rho < 1 */
@@ -25,5 +29,9 @@ servo_err_t reaching_law_validate(const reaching_law_t *law);
  * switching term is taken as 0 (sgn 0 = 0). Interrupt context: bounded, no side effects.
  */
 float reaching_law_next(const reaching_law_t *law, float s);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* REACHING_LAW_H */

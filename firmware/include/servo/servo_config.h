@@ -9,6 +9,10 @@
 #ifndef SERVO_CONFIG_H
 #define SERVO_CONFIG_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /** Largest repetitive period N in samples (10 kHz loop, 1 Hz period). */
 #ifndef SERVO_N_MAX
 #define SERVO_N_MAX 10000
@@ -24,5 +28,9 @@
 
 SERVO_STATIC_ASSERT(SERVO_N_MAX >= 1 && SERVO_N_MAX <= 1000000L, servo_n_max_in_range);
 SERVO_STATIC_ASSERT(SMRC_NX_MAX >= 1 && SMRC_NX_MAX <= 16, smrc_nx_max_in_range);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SERVO_CONFIG_H */

@@ -9,6 +9,10 @@
 #ifndef SERVO_ERR_H
 #define SERVO_ERR_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef enum {
     SERVO_OK = 0,
     SERVO_E_NULL = 1,          /**< a required pointer was NULL */
@@ -33,5 +37,9 @@ typedef enum {
 
 /** Short, stable, human-readable name of a reason code ("rho_range", ...). Any context. */
 const char *servo_err_name(servo_err_t err);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SERVO_ERR_H */

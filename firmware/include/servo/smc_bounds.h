@@ -17,6 +17,10 @@
 #include "servo/reaching_law.h"
 #include "servo/servo_err.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /** Which expression a bound came from (the branch of (5), (8) or (11) that applied). */
 typedef enum {
     SMC_BOUND_U = 0,     /**< Delta_U */
@@ -76,5 +80,9 @@ servo_err_t smc_bounds_tune_eps(float rho, float delta, float big_delta, smc_tun
 
 /** "U", "L", "0", "dip", "exp". Any context. */
 const char *smc_bound_src_name(smc_bound_src_t src);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SMC_BOUNDS_H */

@@ -28,6 +28,10 @@
 #include "servo/servo_config.h"
 #include "servo/servo_err.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /** Floats of history storage the general law needs for period n_period and n states. */
 #define SMRC_HIST_FLOATS(n_period, nx) ((int32_t)(n_period) * ((int32_t)(nx) + 1))
 
@@ -116,5 +120,9 @@ int32_t smrc_lag(const smrc_t *st);
 /** Convenience for simulations: compute, clamp to [u_min, u_max], record; returns applied u
  *  in *u_applied. Interrupt context. */
 servo_err_t smrc_step(smrc_t *st, const float *x, float u_min, float u_max, float *u_applied);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SMRC_H */

@@ -30,6 +30,10 @@
 #include "servo/delay_line.h"
 #include "servo/smrc.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /** Floats of history storage the ARX law needs for period n_period. */
 #define SMRC_ARX_HIST_FLOATS(n_period) (2 * ((int32_t)(n_period) + 1))
 
@@ -91,5 +95,9 @@ void smrc_arx_record(smrc_arx_t *st, float y, float r, float u_applied);
 
 /** Samples of history held (0..N+1). Interrupt context. */
 int32_t smrc_arx_history(const smrc_arx_t *st);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SMRC_ARX_H */

@@ -10,6 +10,10 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef enum { DIST_NONE = 0, DIST_PAPER = 1, DIST_CSV = 2 } dist_kind_t;
 
 typedef struct {
@@ -35,5 +39,9 @@ double dist_at(const disturbance_t *d, int32_t k);
 
 /** Release the CSV values. */
 void dist_free(disturbance_t *d);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SIM_DISTURBANCE_H */

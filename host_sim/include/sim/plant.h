@@ -16,6 +16,10 @@
 
 #include <stdbool.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct plant_ops {
     const char *name;
     /** Put the plant at rest at y0_mm with zero command. */
@@ -57,5 +61,9 @@ typedef struct {
 void plant_paper_init(plant_t *p, plant_paper_t *m);
 
 extern const plant_ops_t plant_paper_ops;
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SIM_PLANT_H */

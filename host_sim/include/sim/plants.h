@@ -8,6 +8,10 @@
 
 #include "sim/plant.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /**
  * Open the plant called name ("paper" or "pmslm") with its default constants, at rest at 0 mm.
  * Each name has one static instance: opening it again resets it. Returns 0, or -1 for an
@@ -17,5 +21,9 @@ int sim_plant_open(const char *name, plant_t *out);
 
 /** Comma-separated list of the names sim_plant_open accepts, for help and error messages. */
 const char *sim_plant_names(void);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SIM_PLANTS_H */

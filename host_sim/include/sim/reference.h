@@ -10,6 +10,10 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef enum { REF_SINE = 0, REF_SCURVE = 1, REF_CONST = 2 } ref_kind_t;
 
 typedef struct {
@@ -33,5 +37,9 @@ double ref_at(const ref_spec_t *spec, int32_t k, double ts_s);
 
 /** Samples per period of a sine at ts_s, or 0 when 1/(f ts) is not an integer (to 1e-9). */
 int32_t ref_period_samples(const ref_spec_t *spec, double ts_s);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SIM_REFERENCE_H */

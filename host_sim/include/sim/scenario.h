@@ -9,6 +9,10 @@
 
 #include "sim/sim_run.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /** A named scenario and the values the paper prints for it (NaN where it prints none). */
 typedef struct {
     const char *name;
@@ -22,5 +26,9 @@ const sim_scenario_t *sim_scenario_find(const char *name);
 
 /** The i-th scenario (0-based) or NULL past the end, for listings. */
 const sim_scenario_t *sim_scenario_at(int i);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SIM_SCENARIO_H */

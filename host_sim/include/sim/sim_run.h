@@ -12,6 +12,10 @@
 
 #include "sim/reference.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /** Control laws the run can use. Every law runs the firmware's own code. */
 typedef enum {
     SIM_LAW_SMRC = 0, /**< law (18): smrc_arx with lag N */
@@ -77,5 +81,9 @@ void sim_run_free(sim_run_result_t *res);
 
 /** Largest value of a[from..count-1] (0 when empty). */
 double sim_max_from(const double *a, int32_t count, int32_t from);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* SIM_RUN_H */

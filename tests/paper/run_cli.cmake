@@ -1,0 +1,20 @@
+# SPDX-License-Identifier: MIT
+# Run EXE ARGS; require exit status RC and, when given, regexes on stdout / stderr and on the
+# first line of a CSV file the command wrote.
+execute_process(COMMAND ${EXE} ${ARGS} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT "${rc}" STREQUAL "${RC}")
+  message(FATAL_ERROR "exit status ${rc}, expected ${RC}\nstdout: ${out}\nstderr: ${err}")
+endif()
+if(STDOUT_RE AND NOT out MATCHES "${STDOUT_RE}")
+  message(FATAL_ERROR "stdout does not match '${STDOUT_RE}':\n${out}")
+endif()
+if(STDERR_RE AND NOT err MATCHES "${STDERR_RE}")
+  message(FATAL_ERROR "stderr does not match '${STDERR_RE}':\n${err}")
+endif()
+if(CSV)
+  file(STRINGS ${CSV} lines LIMIT_COUNT 2)
+  list(GET lines 0 header)
+  if(NOT header MATCHES "${CSV_HEADER_RE}")
+    message(FATAL_ERROR "CSV header '${header}' does not match '${CSV_HEADER_RE}'")
+  endif()
+endif()
