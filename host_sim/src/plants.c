@@ -3,7 +3,10 @@
 
 #include <string.h>
 
+#include "sim/plant_pmslm.h"
+
 static plant_paper_t g_paper;
+static plant_pmslm_t g_pmslm;
 
 int sim_plant_open(const char *name, plant_t *out)
 {
@@ -14,10 +17,15 @@ int sim_plant_open(const char *name, plant_t *out)
         plant_paper_init(out, &g_paper);
         return 0;
     }
+    if (strcmp(name, "pmslm") == 0) {
+        pmslm_params_t p;
+        pmslm_params_default(&p);
+        return plant_pmslm_init(out, &g_pmslm, &p);
+    }
     return -1;
 }
 
 const char *sim_plant_names(void)
 {
-    return "paper";
+    return "paper, pmslm";
 }

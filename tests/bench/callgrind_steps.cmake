@@ -1,0 +1,45 @@
+# SPDX-License-Identifier: MIT
+# Instructions per tick of each law for N = 1, 400, 10000 under callgrind, as a markdown table.
+# Asserted: for each law the count at N = 10000 equals the count at N = 400 within 2 %
+# (the law is O(1) in N: only the ring index changes), and every count is under a budget of
+# 600 instructions (x86-64 -O2; the DCL table's PID is about 85 C28x cycles for comparison).
+set(ticks 2000)
+set(budget 600)
+set(table "| law | N | lag | instructions per tick |\n|---|---|---|---|\n")
+set(failed "")
+foreach(law smrc2 smc2 arx arx-smc)
+  set(prev "")
+  foreach(n 1 400 10000)
+    set(out ${OUT}/callgrind.${law}.${n}.out)
+    execute_process(
+      COMMAND ${VALGRIND} --tool=callgrind --callgrind-out-file=${out}
+              --toggle-collect=bench_measured ${BENCH} ${law} ${n} ${ticks}
+      RESULT_VARIABLE rc OUTPUT_VARIABLE json ERROR_QUIET)
+    if(NOT rc EQUAL 0)
+      message(FATAL_ERROR "bench_step ${law} ${n} failed (${rc})")
+    endif()
+    file(STRINGS ${out} summary REGEX "^summary: ")
+    string(REGEX REPLACE "^summary: ([0-9]+).*" "\\1" ir "${summary}")
+    math(EXPR per "${ir} / ${ticks}")
+    string(REGEX REPLACE ".*\"lag\": ([0-9]+).*" "\\1" lag "${json}")
+    string(APPEND table "| ${law} | ${n} | ${lag} | ${per} |\n")
+    if(per GREATER budget)
+      list(APPEND failed "${law} N=${n}: ${per} > ${budget}")
+    endif()
+    if(n EQUAL 10000 AND prev)
+      math(EXPR lo "${prev} * 98 / 100")
+      math(EXPR hi "${prev} * 102 / 100")
+      if(per LESS lo OR per GREATER hi)
+        list(APPEND failed "${law}: N=10000 costs ${per}, N=400 costs ${prev}")
+      endif()
+    endif()
+    if(n EQUAL 400)
+      set(prev ${per})
+    endif()
+  endforeach()
+endforeach()
+message("${table}")
+file(WRITE ${OUT}/instructions_per_step.md "${table}")
+if(failed)
+  message(FATAL_ERROR "bench: ${failed}")
+endif()
