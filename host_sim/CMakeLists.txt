@@ -3,6 +3,8 @@
 servo_add_library(servo_host
   SOURCES
     src/plant_paper.c
+    src/plant_pmslm.c
+    src/identify.c
     src/plants.c
     src/disturbance.c
     src/reference.c

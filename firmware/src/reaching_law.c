@@ -30,7 +30,9 @@ servo_err_t reaching_law_validate(const reaching_law_t *law)
 float reaching_law_next(const reaching_law_t *law, float s)
 {
     const float den = fabsf(s) + law->delta;
-    /* den == 0 only for s == 0 with delta == 0, where sgn(0) = 0. */
-    const float sw = (den > 0.0f) ? (law->eps * s / den) : 0.0f;
+    /* den == 0 only for s == 0 with delta == 0, where sgn(0) = 0. s / den first: it lies in
+     * [-1, 1] (exactly +-1 for delta = 0), so eps * s can neither underflow for tiny s nor
+     * overflow for huge s. */
+    const float sw = (den > 0.0f) ? (law->eps * (s / den)) : 0.0f;
     return (1.0f - law->rho) * s - sw;
 }

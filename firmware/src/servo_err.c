@@ -23,6 +23,9 @@ const char *servo_err_name(servo_err_t err)
     case SERVO_E_CRC: return "crc";
     case SERVO_E_VERSION: return "version";
     case SERVO_E_NO_RESULT: return "no_result";
+    case SERVO_E_BUSY: return "busy";
+    case SERVO_E_TYPE: return "type";
+    case SERVO_E_NVM: return "nvm";
     default: return "?";
     }
 }

@@ -22,6 +22,16 @@ double dist_paper_xi(int32_t k, int32_t period_n)
     return periodic + 0.1 * sign * (0.7 * sgn + 0.3);
 }
 
+double dist_paper_xi_repeat(int32_t k, int32_t period_n)
+{
+    const int32_t n = (period_n > 0) ? period_n : 400;
+    const float turns = (float)(k % n) / (float)n;
+    const double periodic = 2.0 * (double)fmath_sin_turns(turns);
+    const double sign = ((k / 20) % 2 == 0) ? 1.0 : -1.0;
+    const double sgn = ((double)(k % 20) - 9.5 > 0.0) ? 1.0 : -1.0;
+    return periodic + 0.1 * sign * (0.7 * sgn + 0.3);
+}
+
 static int dist_load_csv(const char *path, disturbance_t *d, char *err, size_t err_len)
 {
     FILE *f = fopen(path, "r");
@@ -97,6 +107,11 @@ int dist_parse(const char *spec, int32_t period_n, disturbance_t *d, char *err, 
         *d = out;
         return 0;
     }
+    if (strcmp(spec, "paper-repeat") == 0) {
+        out.kind = DIST_PAPER_REPEAT;
+        *d = out;
+        return 0;
+    }
     if (strncmp(spec, "csv:", 4) == 0) {
         if (dist_load_csv(spec + 4, &out, err, err_len) != 0) {
             return -1;
@@ -105,7 +120,8 @@ int dist_parse(const char *spec, int32_t period_n, disturbance_t *d, char *err, 
         *d = out;
         return 0;
     }
-    snprintf(err, err_len, "--disturbance: '%s' is not none, paper or csv:FILE", spec);
+    snprintf(err, err_len, "--disturbance: '%s' is not none, paper, paper-repeat or csv:FILE",
+             spec);
     return -1;
 }
 
@@ -114,6 +130,8 @@ double dist_at(const disturbance_t *d, int32_t k)
     switch (d->kind) {
     case DIST_PAPER:
         return dist_paper_xi(k, d->period_n);
+    case DIST_PAPER_REPEAT:
+        return dist_paper_xi_repeat(k, d->period_n);
     case DIST_CSV:
         return d->values[(size_t)k % d->count];
     case DIST_NONE:

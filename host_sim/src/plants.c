@@ -7,6 +7,16 @@
 
 static plant_paper_t g_paper;
 static plant_pmslm_t g_pmslm;
+static pmslm_params_t g_pmslm_params;
+static int g_pmslm_custom;
+
+void sim_plant_pmslm_params(const pmslm_params_t *p)
+{
+    g_pmslm_custom = (p != NULL);
+    if (p != NULL) {
+        g_pmslm_params = *p;
+    }
+}
 
 int sim_plant_open(const char *name, plant_t *out)
 {
@@ -20,7 +30,7 @@ int sim_plant_open(const char *name, plant_t *out)
     if (strcmp(name, "pmslm") == 0) {
         pmslm_params_t p;
         pmslm_params_default(&p);
-        return plant_pmslm_init(out, &g_pmslm, &p);
+        return plant_pmslm_init(out, &g_pmslm, g_pmslm_custom ? &g_pmslm_params : &p);
     }
     return -1;
 }

@@ -167,3 +167,39 @@ TEST(PaperRun, RefusesAnUnknownPlantWithoutRunning)
 }
 
 } // namespace
+
+namespace {
+
+double steady_max_e(const char *scenario, const char *dist)
+{
+    const sim_scenario_t *scn = sim_scenario_find(scenario);
+    EXPECT_NE(scn, nullptr);
+    sim_run_cfg_t cfg = scn->cfg;
+    cfg.dist_spec = dist;
+    sim_run_result_t res{};
+    char err[256];
+    EXPECT_EQ(sim_run(&cfg, nullptr, &res, err, sizeof err), 0) << err;
+    const double m = sim_max_from(res.max_abs_e_mm, res.windows, 2);
+    sim_run_free(&res);
+    return m;
+}
+
+// Section 5.2's gains on the identified plant. A disturbance that repeats every period (the
+// paper's xi with its square wave made periodic) is removed by SMRC down to float32 rounding of
+// |y| <= 50 mm (ulp 3.8e-6 mm; 1e-4 mm allows ~25 ulps), while the SMC keeps an error of the
+// size of the square wave's 0.14 step (above 0.1 mm).
+TEST(PaperTracking, SmrcRemovesARepeatingDisturbanceThatSmcKeeps)
+{
+    EXPECT_LT(steady_max_e("paper-tracking-smrc", "paper-repeat"), 1e-4);
+    EXPECT_GT(steady_max_e("paper-tracking-smc", "paper-repeat"), 0.1);
+}
+
+// The finding of NOTES.md: the paper's own xi flips its square wave every period, which the
+// repetitive law doubles (d = 2 x the alternating part), so on it SMRC does worse than SMC.
+TEST(PaperTracking, SmrcDoublesTheAlternatingPartOfThePapersXi)
+{
+    EXPECT_GT(steady_max_e("paper-tracking-smrc", "paper"),
+              1.5 * steady_max_e("paper-tracking-smc", "paper"));
+}
+
+} // namespace

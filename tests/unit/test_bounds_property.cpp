@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
 #include <random>
 #include <vector>
 
@@ -66,8 +67,7 @@ smc_bounds_t bounds_of(const Gains &g)
 testing::Message describe(const Gains &g)
 {
     testing::Message m;
-    m.precision(9);
-    m << "rho=" << g.rho << " eps=" << g.eps << " delta=" << g.delta << " Delta=" << g.dd;
+    m << std::setprecision(9) << "rho=" << g.rho << " eps=" << g.eps << " delta=" << g.delta << " Delta=" << g.dd;
     return m;
 }
 
@@ -203,7 +203,7 @@ TEST(SmcBoundsProperty, TrajectoriesUnderWorstCaseDisturbancesRespectAllThreeBou
         for (Dist mode : {Dist::Plus, Dist::Minus, Dist::Alternating, Dist::Adversarial,
                           Dist::Random}) {
             // Starts inside the band and far outside the monotone region.
-            for (double s0 : {0.5 * b.qsm, -b.qsm, 5.0 * b.mdr, -3.0 * b.mdr}) {
+            for (double s0 : {0.5 * b.qsm, -1.0 * b.qsm, 5.0 * b.mdr, -3.0 * b.mdr}) {
                 double s = s0;
                 for (int k = 0; k < 120; ++k) {
                     const double n = next_s(g, s, disturbance(g, mode, k, s, gen));

@@ -32,7 +32,10 @@ typedef enum {
     SERVO_E_UNKNOWN = 15,      /**< unknown command or index */
     SERVO_E_CRC = 16,          /**< checksum mismatch */
     SERVO_E_VERSION = 17,      /**< unsupported layout version */
-    SERVO_E_NO_RESULT = 18     /**< a search found no admissible value */
+    SERVO_E_NO_RESULT = 18,    /**< a search found no admissible value */
+    SERVO_E_BUSY = 19,         /**< a resource is in use (mailbox full, history being rebuilt); retry */
+    SERVO_E_TYPE = 20,         /**< value type differs from the parameter's type */
+    SERVO_E_NVM = 21           /**< non-volatile storage read or write failed */
 } servo_err_t;
 
 /** Short, stable, human-readable name of a reason code ("rho_range", ...). Any context. */

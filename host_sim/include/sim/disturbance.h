@@ -14,7 +14,7 @@
 extern "C" {
 #endif
 
-typedef enum { DIST_NONE = 0, DIST_PAPER = 1, DIST_CSV = 2 } dist_kind_t;
+typedef enum { DIST_NONE = 0, DIST_PAPER = 1, DIST_CSV = 2, DIST_PAPER_REPEAT = 3 } dist_kind_t;
 
 typedef struct {
     dist_kind_t kind;
@@ -28,8 +28,12 @@ typedef struct {
  *  The 400 and 20 are the paper's literals (its N = 400); period_n scales only the sine. */
 double dist_paper_xi(int32_t k, int32_t period_n);
 
+/** The paper's xi with its square wave made N-periodic (the (-1)^fix(k/400) flip removed):
+ *  what a repeating disturbance (cogging, friction along a periodic path) looks like. */
+double dist_paper_xi_repeat(int32_t k, int32_t period_n);
+
 /**
- * Parse a --disturbance spec: "none", "paper", or "csv:FILE". On error returns -1 and writes
+ * Parse a --disturbance spec: "none", "paper", "paper-repeat", or "csv:FILE". On error returns -1 and writes
  * a message naming the file, line and reason into err (size err_len); d is then untouched.
  */
 int dist_parse(const char *spec, int32_t period_n, disturbance_t *d, char *err, size_t err_len);

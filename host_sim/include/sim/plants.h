@@ -7,6 +7,7 @@
 #define SIM_PLANTS_H
 
 #include "sim/plant.h"
+#include "sim/plant_pmslm.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -18,6 +19,12 @@ extern "C" {
  * unknown name (out untouched).
  */
 int sim_plant_open(const char *name, plant_t *out);
+
+/**
+ * Constants for later opens of "pmslm" (copied; NULL restores pmslm_params_default). For tests
+ * and studies that vary the axis (encoder noise, friction) while running it by name.
+ */
+void sim_plant_pmslm_params(const pmslm_params_t *p);
 
 /** Comma-separated list of the names sim_plant_open accepts, for help and error messages. */
 const char *sim_plant_names(void);
