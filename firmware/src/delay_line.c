@@ -45,20 +45,3 @@ void delay_line_push(delay_line_t *dl, const float *sample)
         dl->count++;
     }
 }
-
-int32_t delay_line_count(const delay_line_t *dl)
-{
-    return dl->count;
-}
-
-const float *delay_line_at(const delay_line_t *dl, int32_t delay)
-{
-    if (delay < 1 || delay > dl->count) {
-        return NULL;
-    }
-    int32_t idx = dl->head - delay;
-    if (idx < 0) {
-        idx += dl->length;
-    }
-    return &dl->buf[idx * dl->width];
-}

@@ -3,16 +3,9 @@
 
 #include <stdint.h>
 
-#define FMATH_FLT_MAX 3.40282347e+38f
 #define FMATH_TWO_PI 6.28318530717958647692f
 /* Above 2^23 a float has no fractional part: the angle is a whole number of turns. */
 #define FMATH_NO_FRACTION 8388608.0f
-
-bool fmath_is_finite(float x)
-{
-    /* NaN fails the first comparison, +-Inf the second; no libm, no type punning. */
-    return (x == x) && (x <= FMATH_FLT_MAX) && (x >= -FMATH_FLT_MAX);
-}
 
 float fmath_clamp(float x, float lo, float hi)
 {

@@ -13,12 +13,12 @@ void pmslm_params_default(pmslm_params_t *p)
     p->mass_kg = 2.0;                /* kg: forcer 0.9 + carriage and guides 1.1 */
     p->kf_n_per_a = 25.0;            /* N/A: small iron-core forcer */
     p->visc_n_s_per_m = 10.0;        /* N s/m: guide lubricant, magnet eddy currents */
-    p->coulomb_n = 1.5;              /* N: two preloaded ball-rail carriages and cable chain */
-    p->static_n = 2.0;               /* N: breakaway */
+    p->coulomb_n = 2.0;              /* N: two preloaded ball-rail carriages and cable chain */
+    p->static_n = 2.6;               /* N: breakaway */
     p->stribeck_m_s = 2.0e-3;        /* m/s: 2 mm/s */
     p->v_reg_m_s = 2.0e-4;           /* m/s: 0.2 mm/s, sign regularisation */
-    p->pole_pitch_m = 16.0e-3;       /* m: 16 mm pole pitch */
-    p->cogging_n = 1.6;              /* N: detent of the forcer's ends, period tau_p */
+    p->pole_pitch_m = 12.0e-3;       /* m: 12 mm pole pitch */
+    p->cogging_n = 6.5;              /* N: slot cogging, period 2 tau_p / 3 = 8 mm (unskewed) */
     p->cogging_phase_turns = 0.1;    /* turns: magnet track not aligned with the scale zero */
     p->ripple_frac = 0.02;           /* 1: 2 % force ripple, period tau_p / 3 */
     /* Amplifier: ELMO-style, velocity mode, +-10 V. */
@@ -26,8 +26,8 @@ void pmslm_params_default(pmslm_params_t *p)
     p->cmd_max_v = 10.0;             /* V */
     p->vel_scale_m_s_per_v = 0.0624; /* (m/s)/V: 62.4 mm/s per volt */
     p->cur_scale_a_per_v = 1.0;      /* A/V: current mode */
-    p->vel_kp_a_s_per_m = 400.0;     /* A/(m/s) */
-    p->vel_ki_a_per_m_s = 6.0e4;     /* A/m */
+    p->vel_kp_a_s_per_m = 60.0;      /* A/(m/s): Kf Kp / m = 750 1/s, 120 Hz velocity loop */
+    p->vel_ki_a_per_m_s = 5500.0;    /* A/m: PI zero at 92 1/s, the loop's slight overshoot */
     p->cur_tau_s = 2.0e-4;           /* s: 0.8 kHz current loop bandwidth */
     p->i_max_a = 8.0;                /* A peak: 200 N */
     p->latency_s = 1.0e-3;           /* s: ISR compute + DAC update */
@@ -86,7 +86,8 @@ double pmslm_friction_n(const pmslm_params_t *p, double v_m_s)
 
 double pmslm_cogging_n(const pmslm_params_t *p, double x_m)
 {
-    const double turns = x_m / p->pole_pitch_m + p->cogging_phase_turns;
+    /* Slot pitch 2 tau_p / 3 (three slots per pole pair): the cogging fundamental. */
+    const double turns = 1.5 * x_m / p->pole_pitch_m + p->cogging_phase_turns;
     const double wrapped = turns - (double)(int64_t)turns; /* keeps the float argument small */
     return p->cogging_n * (double)fmath_sin_turns((float)wrapped);
 }

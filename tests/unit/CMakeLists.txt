@@ -4,3 +4,4 @@ servo_add_gtest(test_bounds SOURCES test_bounds.cpp DEPENDS servo_core LABELS un
 servo_add_gtest(test_bounds_property SOURCES test_bounds_property.cpp DEPENDS servo_core LABELS unit)
 servo_add_gtest(test_delay_line SOURCES test_delay_line.cpp DEPENDS servo_core LABELS unit)
 servo_add_gtest(test_reaching_law SOURCES test_reaching_law.cpp DEPENDS servo_core LABELS unit)
+servo_add_gtest(test_smrc SOURCES test_smrc.cpp DEPENDS servo_core LABELS unit)

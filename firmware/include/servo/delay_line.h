@@ -10,6 +10,7 @@
 #ifndef DELAY_LINE_H
 #define DELAY_LINE_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "servo/servo_err.h"
@@ -41,14 +42,27 @@ void delay_line_reset(delay_line_t *dl);
 /** Append one sample of width floats, overwriting the oldest when full. Interrupt context. */
 void delay_line_push(delay_line_t *dl, const float *sample);
 
-/** Samples held (0..length). Interrupt context. */
-int32_t delay_line_count(const delay_line_t *dl);
+/** Samples held (0..length). Interrupt context; inline: it sits on the control path. */
+static inline int32_t delay_line_count(const delay_line_t *dl)
+{
+    return dl->count;
+}
 
 /**
  * The sample pushed `delay` pushes ago (1 = the latest), or NULL when 1 <= delay <= count
- * does not hold. Interrupt context.
+ * does not hold. Interrupt context; inline: the laws read four slots per tick.
  */
-const float *delay_line_at(const delay_line_t *dl, int32_t delay);
+static inline const float *delay_line_at(const delay_line_t *dl, int32_t delay)
+{
+    if (delay < 1 || delay > dl->count) {
+        return NULL;
+    }
+    int32_t idx = dl->head - delay;
+    if (idx < 0) {
+        idx += dl->length;
+    }
+    return &dl->buf[idx * dl->width];
+}
 
 #ifdef __cplusplus
 }

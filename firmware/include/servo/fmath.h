@@ -13,8 +13,15 @@
 extern "C" {
 #endif
 
-/** True when x is neither NaN nor +-Inf. Any context. */
-bool fmath_is_finite(float x);
+/** Largest finite float (FLT_MAX without <float.h>, which the core may not include). */
+#define FMATH_FLT_MAX 3.40282347e+38f
+
+/** True when x is neither NaN nor +-Inf. Any context; inline: every input passes it. */
+static inline bool fmath_is_finite(float x)
+{
+    /* NaN fails the first comparison, +-Inf the second; no libm, no type punning. */
+    return (x == x) && (x <= FMATH_FLT_MAX) && (x >= -FMATH_FLT_MAX);
+}
 
 /** x limited to [lo, hi]; NaN maps to lo so that NaN never passes a clamp. Any context. */
 float fmath_clamp(float x, float lo, float hi);

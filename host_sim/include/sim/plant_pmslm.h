@@ -44,7 +44,7 @@ typedef struct {
     double stribeck_m_s;         /**< Stribeck velocity */
     double v_reg_m_s;            /**< friction sign regularisation velocity */
     double pole_pitch_m;         /**< magnet pole pitch tau_p (N to S) */
-    double cogging_n;            /**< cogging amplitude, period tau_p */
+    double cogging_n;            /**< cogging amplitude, period the slot pitch 2 tau_p / 3 */
     double cogging_phase_turns;  /**< cogging phase at x = 0 */
     double ripple_frac;          /**< force ripple, fraction of Kf i, period tau_p / 3 (6th el.) */
     /* Amplifier */

@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "servo/servo_config.h"
 #include "servo/smc_bounds.h"
+#include "sim/plants.h"
 #include "sim/scenario.h"
 #include "sim/sim_run.h"
 
@@ -134,14 +135,6 @@ int cmd_run(int argc, char **argv)
             if (ref_parse(cli_value(cmd, argc, argv, &i), &cfg.ref, err, sizeof err) != 0) {
                 cli_fail(cmd, "%s", err);
             }
-            if (!n_given && cfg.ref.kind == REF_SINE) {
-                const int32_t n = ref_period_samples(&cfg.ref, 0.01);
-                if (n == 0) {
-                    cli_fail(cmd, "--reference: 1/(f Ts) is not a whole number of samples "
-                                  "(Ts = 0.01 s); give --N explicitly to run anyway");
-                }
-                cfg.n_period = n;
-            }
         } else if (strcmp(o, "--y0") == 0) {
             cfg.y0_offset_mm = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
         } else if (strcmp(o, "--disturbance") == 0) {
@@ -151,6 +144,20 @@ int cmd_run(int argc, char **argv)
         } else {
             cli_fail(cmd, "unknown option '%s'", o);
         }
+    }
+    if (!n_given && cfg.ref.kind == REF_SINE) {
+        /* N follows the reference's period at the plant's control period. */
+        plant_t plant;
+        if (sim_plant_open(cfg.plant, &plant) != 0) {
+            cli_fail(cmd, "--plant: '%s' is not one of %s", cfg.plant, sim_plant_names());
+        }
+        const int32_t n = ref_period_samples(&cfg.ref, plant.ts_s);
+        if (n == 0 || n > SERVO_N_MAX) {
+            cli_fail(cmd, "--reference: 1/(f Ts) = %g is not a whole number of samples in 1..%d "
+                          "(Ts = %g s); give --N explicitly to run anyway",
+                     1.0 / (cfg.ref.freq_hz * plant.ts_s), SERVO_N_MAX, plant.ts_s);
+        }
+        cfg.n_period = n;
     }
     FILE *csv = NULL;
     if (csv_path != NULL) {
