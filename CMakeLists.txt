@@ -32,3 +32,9 @@ if(NOT CMAKE_CROSSCOMPILING)
     add_subdirectory(tests)
   endif()
 endif()
+
+# The HAL headers, and the host board that binds them to the simulated plant.
+add_subdirectory(hal)
+if(NOT CMAKE_CROSSCOMPILING)
+  add_subdirectory(boards/host)
+endif()

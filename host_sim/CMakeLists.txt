@@ -22,6 +22,7 @@ servo_add_program(servo_sim
     src/servo_sim/cmd_bounds.c
     src/servo_sim/cmd_run.c
     src/servo_sim/cmd_report.c
+    src/servo_sim/cmd_identify.c
   DEPENDS servo_host
   OPTIONS -Wall -Wextra -Wshadow -Werror)
 

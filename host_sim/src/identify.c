@@ -111,6 +111,25 @@ int ident_arx22(const double *u, const double *y, int32_t n, ident_result_t *out
     res.residual_rms_mm = sqrt(se / (double)rows);
     res.r2_increment = (var_d > 0.0) ? 1.0 - (se / (double)rows) / var_d : NAN;
     res.nrmse_increment = (var_d > 0.0) ? res.residual_rms_mm / sqrt(var_d) : NAN;
+    /* cov(theta) = sigma^2 (R^T R)^-1 = sigma^2 R^-1 R^-T: row norms of R^-1. */
+    const double sigma = sqrt(se / (double)(rows > IDENT_NP ? rows - IDENT_NP : 1));
+    for (int j = 0; j < IDENT_NP; ++j) {
+        double col[IDENT_NP];
+        for (int l = IDENT_NP - 1; l >= 0; --l) {
+            double acc = (l == j) ? 1.0 : 0.0;
+            for (int m = l + 1; m < IDENT_NP; ++m) {
+                acc -= r[l][m] * col[m];
+            }
+            col[l] = acc / r[l][l];
+        }
+        /* col = R^-1 e_j; accumulate the squared row norms of R^-1 from its columns. */
+        for (int l = 0; l < IDENT_NP; ++l) {
+            res.std_err[l] = ((j == 0) ? 0.0 : res.std_err[l]) + col[l] * col[l];
+        }
+    }
+    for (int l = 0; l < IDENT_NP; ++l) {
+        res.std_err[l] = sigma * sqrt(res.std_err[l]);
+    }
     *out = res;
     return 0;
 }

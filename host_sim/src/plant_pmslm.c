@@ -16,7 +16,7 @@ void pmslm_params_default(pmslm_params_t *p)
     p->coulomb_n = 2.0;              /* N: two preloaded ball-rail carriages and cable chain */
     p->static_n = 2.6;               /* N: breakaway */
     p->stribeck_m_s = 2.0e-3;        /* m/s: 2 mm/s */
-    p->v_reg_m_s = 2.0e-4;           /* m/s: 0.2 mm/s, sign regularisation */
+    p->v_reg_m_s = 5.0e-4;           /* m/s: 0.5 mm/s, sign regularisation (pre-sliding) */
     p->pole_pitch_m = 12.0e-3;       /* m: 12 mm pole pitch */
     p->cogging_n = 6.5;              /* N: slot cogging, period 2 tau_p / 3 = 8 mm (unskewed) */
     p->cogging_phase_turns = 0.1;    /* turns: magnet track not aligned with the scale zero */
@@ -39,7 +39,7 @@ void pmslm_params_default(pmslm_params_t *p)
     p->seed = 0x5eed5eedULL;
     /* Integration */
     p->ts_s = 0.01;                  /* s: the paper's control period */
-    p->substeps = 200;               /* 50 us sub-step (the amplifier's 20 kHz loop rate) */
+    p->substeps = 100;               /* 100 us sub-step (10 kHz, the amplifier's loop rate) */
 }
 
 const char *pmslm_params_check(const pmslm_params_t *p)

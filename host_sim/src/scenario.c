@@ -79,6 +79,24 @@ static void scn_build(void)
     t = scn_experiment("paper-tracking-smrc",
                        "section 5.2 tracking: r = 50 sin(2 pi 0.25 t), SMRC (18)", SIM_LAW_SMRC);
     t->cfg.ref.amp_mm = 50.0;
+
+    /* The same experiments on the physical axis: friction and cogging are the disturbance,
+     * the command is volts into the amplifier (+-10 V), the law keeps the paper's model. */
+    static const char *const pm_names[3] = {"pmslm-positioning", "pmslm-tracking-smc",
+                                            "pmslm-tracking-smrc"};
+    static const char *const pm_what[3] = {
+        "section 5.2 positioning on the pmslm axis: S-curve 0 -> 40 mm, SMC (16)",
+        "section 5.2 tracking on the pmslm axis: r = 50 sin(2 pi 0.25 t), SMC (16)",
+        "section 5.2 tracking on the pmslm axis: r = 50 sin(2 pi 0.25 t), SMRC (18)"};
+    const int paper_first = g_count - 3; /* paper-positioning, -tracking-smc, -tracking-smrc */
+    for (int i = 0; i < 3; ++i) {
+        sim_scenario_t *m = scn_add(pm_names[i], pm_what[i]);
+        m->cfg = g_scn[paper_first + i].cfg;
+        m->cfg.name = pm_names[i];
+        m->cfg.plant = "pmslm";
+        m->cfg.dist_spec = "none";
+        m->cfg.u_max = 10.0;
+    }
 }
 
 const sim_scenario_t *sim_scenario_find(const char *name)

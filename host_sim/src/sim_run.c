@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "servo/fmath.h"
+#include "servo/pid.h"
 #include "servo/smrc_arx.h"
 #include "sim/disturbance.h"
 #include "sim/plants.h"
@@ -40,9 +41,75 @@ void sim_run_defaults(sim_run_cfg_t *cfg)
     cfg->dist_spec = "paper";
     cfg->u_max = 1e6;
     cfg->model = sim_model_paper();
+    cfg->pid = sim_pid_pmslm();
 }
 
-static const char *const k_law_names[SIM_LAW_COUNT] = {"smrc", "smc"};
+static const char *const k_law_names[SIM_LAW_COUNT] = {"smrc", "smc", "pid"};
+
+sim_pid_t sim_pid_pmslm(void)
+{
+    /* Tuned on the pmslm axis in velocity mode: loop gain Kp (b1 + b2) / (1 - a2) = 0.81 per
+     * sample, as aggressive as the SMC's rho = 0.8 (a sweep of Kp 0.6..1.5, Ki 0.01..0.2 gave
+     * the smallest error at the largest Kp and the smallest Ki); integral zero at
+     * 0.02 / Ts = 2 rad/s; no D: the amplifier's velocity loop supplies the damping. */
+    const sim_pid_t p = {1.3, 0.02, 0.0, 0.002, 1};
+    return p;
+}
+
+int sim_controller_apply(const char *name, sim_run_cfg_t *cfg)
+{
+    const int exp_law = (strcmp(name, "smc-exp") == 0 || strcmp(name, "smrc-exp") == 0);
+    char base[8];
+    if (exp_law) {
+        const size_t n = strlen(name) - 4; /* drop "-exp" */
+        memcpy(base, name, n);
+        base[n] = '\0';
+    } else if (strlen(name) < sizeof base) {
+        strcpy(base, name);
+    } else {
+        return -1;
+    }
+    sim_law_t law;
+    if (sim_law_parse(base, &law) != 0) {
+        return -1;
+    }
+    cfg->law = law;
+    if (exp_law) {
+        cfg->delta = 0.0;
+    }
+    return 0;
+}
+
+double sim_acf(const double *e, int32_t count, int32_t from, int32_t lag)
+{
+    double sxy = 0.0, sxx = 0.0, syy = 0.0;
+    for (int32_t k = (from > 0 ? from : 0) + lag; k < count; ++k) {
+        sxy += e[k] * e[k - lag];
+        sxx += e[k] * e[k];
+        syy += e[k - lag] * e[k - lag];
+    }
+    return (sxx > 0.0 && syy > 0.0) ? sxy / sqrt(sxx * syy) : 0.0;
+}
+
+sim_steady_t sim_steady(const sim_run_result_t *r, int32_t n_period, int32_t from_window)
+{
+    sim_steady_t st;
+    memset(&st, 0, sizeof st);
+    const int32_t from = from_window * n_period;
+    double s2 = 0.0;
+    int32_t cnt = 0;
+    for (int32_t k = (from > 0 ? from : 0); k < r->samples; ++k) {
+        const double a = fabs(r->e_mm[k]);
+        st.max_abs_e_mm = (a > st.max_abs_e_mm) ? a : st.max_abs_e_mm;
+        s2 += r->e_mm[k] * r->e_mm[k];
+        cnt++;
+    }
+    st.rms_e_mm = (cnt > 0) ? sqrt(s2 / (double)cnt) : 0.0;
+    /* The lag-N correlation over the steady part (its first period is the lag's history). */
+    st.acf_lag_n = sim_acf(r->e_mm, r->samples, from, n_period);
+    st.max_abs_u = r->max_abs_u;
+    return st;
+}
 
 const char *sim_law_name(sim_law_t law)
 {
@@ -103,6 +170,31 @@ int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *er
         snprintf(err, err_len, "law parameters refused: %s", servo_err_name(le));
         return -1;
     }
+    const double ts = plant.ts_s;
+    /* The baseline: series PID; feed-forward = the model's inverse for a velocity ramp. */
+    pid_state_t pid;
+    const double kv = (1.0 - cfg->model.a2) / (cfg->model.b1 + cfg->model.b2);
+    const double tau = cfg->pid.d_tau_s;
+    pid_config_t pc;
+    pc.kp = (float)cfg->pid.kp;
+    pc.ki = (float)cfg->pid.ki;
+    pc.kd = (float)cfg->pid.kd;
+    pc.kr = 1.0f;
+    pc.c1 = (float)(2.0 * ts / (ts + 2.0 * tau));
+    pc.c2 = (float)((ts - 2.0 * tau) / (ts + 2.0 * tau));
+    pc.u_min = (float)-cfg->u_max;
+    pc.u_max = (float)cfg->u_max;
+    pc.kff_v = cfg->pid.feed_forward ? (float)kv : 0.0f;
+    pc.kff_a = cfg->pid.feed_forward
+                   ? (float)((cfg->model.a2 + cfg->model.b2 * kv) / (cfg->model.b1 + cfg->model.b2))
+                   : 0.0f;
+    if (cfg->law == SIM_LAW_PID) {
+        const servo_err_t pe = pid_init(&pid, &pc);
+        if (pe != SERVO_OK) {
+            snprintf(err, err_len, "PID gains refused: %s", servo_err_name(pe));
+            return -1;
+        }
+    }
     disturbance_t dist;
     if (dist_parse(cfg->dist_spec, cfg->n_period, &dist, err, err_len) != 0) {
         return -1;
@@ -116,13 +208,17 @@ int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *er
     r.max_abs_s = calloc((size_t)windows, sizeof(double));
     r.max_abs_e_mm = calloc((size_t)windows, sizeof(double));
     r.rms_e_mm = calloc((size_t)windows, sizeof(double));
-    if (r.max_abs_s == NULL || r.max_abs_e_mm == NULL || r.rms_e_mm == NULL) {
+    const size_t total_sz = (size_t)n * (size_t)windows;
+    r.e_mm = calloc(total_sz, sizeof(double));
+    r.y_mm = calloc(total_sz, sizeof(double));
+    r.u = calloc(total_sz, sizeof(double));
+    if (r.max_abs_s == NULL || r.max_abs_e_mm == NULL || r.rms_e_mm == NULL || r.e_mm == NULL ||
+        r.y_mm == NULL || r.u == NULL) {
         sim_run_free(&r);
         dist_free(&dist);
         snprintf(err, err_len, "out of memory for %ld windows", (long)windows);
         return -1;
     }
-    const double ts = plant.ts_s;
     plant.ops->reset(plant.self, ref_at(&cfg->ref, 0, ts) + cfg->y0_offset_mm);
     if (csv != NULL) {
         fprintf(csv, "k,t_s,r_mm,y_mm,e_mm,s,u,lag,w\n");
@@ -135,9 +231,14 @@ int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *er
         const double rn = ref_at(&cfg->ref, k + 1, ts);
         float u_req = 0.0f;
         const servo_err_t ce = smrc_arx_compute(&law, (float)y, (float)rk, (float)rn, &u_req);
-        if (ce != SERVO_OK) {
+        servo_err_t pe = SERVO_OK;
+        if (cfg->law == SIM_LAW_PID) {
+            /* s and the law's history are still kept, for the trace and a later switch. */
+            pe = pid_step(&pid, (float)rk, (float)rn, (float)y, &u_req);
+        }
+        if (ce != SERVO_OK || pe != SERVO_OK) {
             snprintf(err, err_len, "law refused at k=%ld: %s (plant diverged?)", (long)k,
-                     servo_err_name(ce));
+                     servo_err_name(ce != SERVO_OK ? ce : pe));
             sim_run_free(&r);
             dist_free(&dist);
             return -1;
@@ -160,6 +261,9 @@ int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *er
             sum_e2 = 0.0;
         }
         r.max_abs_u = (fabs((double)u) > r.max_abs_u) ? fabs((double)u) : r.max_abs_u;
+        r.e_mm[k] = e;
+        r.y_mm[k] = y;
+        r.u[k] = (double)u;
         if (csv != NULL) {
             fprintf(csv, "%ld,%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%ld,%.9g\n", (long)k, (double)k * ts,
                     rk, y, e, (double)law.s, (double)u, (long)law.lag, w);
@@ -180,4 +284,10 @@ void sim_run_free(sim_run_result_t *res)
     res->max_abs_s = NULL;
     res->max_abs_e_mm = NULL;
     res->rms_e_mm = NULL;
+    free(res->e_mm);
+    free(res->y_mm);
+    free(res->u);
+    res->e_mm = NULL;
+    res->y_mm = NULL;
+    res->u = NULL;
 }

@@ -9,7 +9,7 @@ if(NOT Python3_Interpreter_FOUND)
   message(WARNING "python3 not found: portability checks skipped")
   return()
 endif()
-set(CHECKER ${CMAKE_CURRENT_SOURCE_DIR}/check_portable.py)
+set(CHECKER ${PROJECT_SOURCE_DIR}/cmake/check_portable.py)
 set(PORTABLE_DIRS ${PROJECT_SOURCE_DIR}/firmware ${PROJECT_SOURCE_DIR}/hal)
 
 add_test(NAME cross.portable_rules COMMAND ${Python3_EXECUTABLE} ${CHECKER} ${PORTABLE_DIRS})

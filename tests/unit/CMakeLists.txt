@@ -5,3 +5,7 @@ servo_add_gtest(test_bounds_property SOURCES test_bounds_property.cpp DEPENDS se
 servo_add_gtest(test_delay_line SOURCES test_delay_line.cpp DEPENDS servo_core LABELS unit)
 servo_add_gtest(test_reaching_law SOURCES test_reaching_law.cpp DEPENDS servo_core LABELS unit)
 servo_add_gtest(test_smrc SOURCES test_smrc.cpp DEPENDS servo_core LABELS unit)
+servo_add_gtest(test_smrc_arx SOURCES test_smrc_arx.cpp DEPENDS servo_core LABELS unit)
+if(Eigen3_FOUND)
+  servo_add_gtest(test_smrc_eigen SOURCES test_smrc_eigen.cpp DEPENDS servo_core LIBS Eigen3::Eigen LABELS unit)
+endif()

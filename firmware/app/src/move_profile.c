@@ -52,7 +52,7 @@ static void move_profile_inner(move_profile_t *mp)
         v_goal = (d >= 0.0f) ? vm : -vm;
     }
     const float v = mp->v_raw_mm_s + fmath_clamp(v_goal - mp->v_raw_mm_s, -dv_max, dv_max);
-    if (!mp->stopping && d * v >= 0.0f && fabsf(d) <= fabsf(v) * ts && fabsf(v) <= 2.0f * dv_max) {
+    if (!mp->stopping && d * v >= 0.0f && fabsf(d) <= fabsf(v) * ts && fabsf(v) <= 1.001f * dv_max) {
         mp->p_raw_mm = mp->target_mm; /* the last step lands exactly */
         mp->v_raw_mm_s = 0.0f;
         return;

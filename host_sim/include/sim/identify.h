@@ -29,6 +29,7 @@ typedef struct {
     double residual_rms_mm; /**< RMS of the one-step prediction error */
     double r2_increment;    /**< R^2 of the predicted increment y[k+1] - y[k] (1 = perfect) */
     double nrmse_increment; /**< RMS error / RMS of the increment about its mean */
+    double std_err[4];      /**< standard errors of a1, a2, b1, b2 (white equation error) */
 } ident_result_t;
 
 /**

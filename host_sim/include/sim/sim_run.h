@@ -20,6 +20,7 @@ extern "C" {
 typedef enum {
     SIM_LAW_SMRC = 0, /**< law (18): smrc_arx with lag N */
     SIM_LAW_SMC = 1,  /**< law (16) on the error model: smrc_arx with N = 1 */
+    SIM_LAW_PID = 2,  /**< baseline: servo/pid.h, series PID + velocity/acceleration feed-forward */
     SIM_LAW_COUNT
 } sim_law_t;
 
@@ -27,6 +28,13 @@ typedef enum {
 typedef struct {
     double a1, a2, b1, b2;
 } sim_model_t;
+
+/** PID baseline gains (u per mm, per sample); the feed-forward comes from the run's model. */
+typedef struct {
+    double kp, ki, kd;  /**< series gain, integral per sample, derivative in samples */
+    double d_tau_s;     /**< derivative filter time constant */
+    int feed_forward;   /**< 1: velocity + acceleration feed-forward (inverse of the model) */
+} sim_pid_t;
 
 /** Everything that defines a run. */
 typedef struct {
@@ -44,6 +52,7 @@ typedef struct {
     double u_max;           /**< command clamp |u| <= u_max (model units) */
     sim_model_t model;      /**< model for the law (default: the paper's identified model) */
     double y0_offset_mm;    /**< initial position minus r[0] (0: start on the reference) */
+    sim_pid_t pid;          /**< gains of SIM_LAW_PID */
 } sim_run_cfg_t;
 
 /** Per-window results (arrays of `windows` entries, heap, host only). */
@@ -55,7 +64,33 @@ typedef struct {
     double max_abs_u;       /**< peak applied command */
     int32_t first_smrc_k;   /**< first tick the law ran with lag N (-1: never) */
     int32_t samples;
+    double *e_mm;           /**< per sample: true position - r (mm) */
+    double *y_mm;           /**< per sample: measured position (mm) */
+    double *u;              /**< per sample: applied command */
 } sim_run_result_t;
+
+/** Steady-state figures of a run, from window from_window on. */
+typedef struct {
+    double max_abs_e_mm;  /**< largest |e| */
+    double rms_e_mm;      /**< RMS of e over all steady samples */
+    double acf_lag_n;     /**< normalised autocorrelation of e at lag N (1: e repeats exactly) */
+    double max_abs_u;     /**< peak |u| over the whole run */
+} sim_steady_t;
+
+/** Steady-state figures of r (lag n_period). Windows before from_window are skipped. */
+sim_steady_t sim_steady(const sim_run_result_t *r, int32_t n_period, int32_t from_window);
+
+/** sum e[k] e[k-lag] / sqrt(sum e[k]^2 sum e[k-lag]^2) over k in [from + lag, count). */
+double sim_acf(const double *e, int32_t count, int32_t from, int32_t lag);
+
+/**
+ * Set cfg's law for a controller name: "smc", "smrc" (the novel law with cfg's delta),
+ * "smc-exp", "smrc-exp" (Gao's exponential law: delta = 0), "pid". Returns -1 when unknown.
+ */
+int sim_controller_apply(const char *name, sim_run_cfg_t *cfg);
+
+/** PID gains tuned for the pmslm axis in velocity mode (with feed-forward). */
+sim_pid_t sim_pid_pmslm(void);
 
 /** The paper's identified model (section 5). */
 sim_model_t sim_model_paper(void);
@@ -64,7 +99,7 @@ sim_model_t sim_model_paper(void);
  *  r = 20 sin(2 pi 0.25 t), the paper's xi, no clamp in practice (u_max = 1e6). */
 void sim_run_defaults(sim_run_cfg_t *cfg);
 
-/** "smrc", "smc". */
+/** "smrc", "smc", "pid". */
 const char *sim_law_name(sim_law_t law);
 /** Parse a law name; -1 when unknown. */
 int sim_law_parse(const char *name, sim_law_t *law);

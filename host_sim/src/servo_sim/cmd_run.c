@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "servo/servo_config.h"
 #include "servo/smc_bounds.h"
+#include "sim/identify.h"
 #include "sim/plants.h"
 #include "sim/scenario.h"
 #include "sim/sim_run.h"
@@ -68,10 +69,69 @@ static void run_print_json(FILE *f, const sim_run_cfg_t *cfg, const sim_run_resu
             sim_max_from(r->max_abs_e_mm, r->windows, RUN_STEADY_FROM_WINDOW));
     json_kv(f, &first, "steady_rms_e_mm",
             sim_max_from(r->rms_e_mm, r->windows, RUN_STEADY_FROM_WINDOW));
+    const sim_steady_t st = sim_steady(r, cfg->n_period, RUN_STEADY_FROM_WINDOW);
+    json_kv(f, &first, "steady_acf_lag_N", st.acf_lag_n);
+    const double model[4] = {cfg->model.a1, cfg->model.a2, cfg->model.b1, cfg->model.b2};
+    json_karr(f, &first, "model", model, 4);
     json_karr(f, &first, "max_abs_s", r->max_abs_s, r->windows);
     json_karr(f, &first, "max_abs_e_mm", r->max_abs_e_mm, r->windows);
     json_karr(f, &first, "rms_e_mm", r->rms_e_mm, r->windows);
     fputs("}\n", f);
+}
+
+/* --compare smc,smrc,pid,...: the same run under each controller; one JSON object with the
+ * array "compare" of per-controller summaries. --csv FILE writes FILE.<controller>.csv. */
+static int run_compare(const char *cmd, const sim_run_cfg_t *base, const char *list,
+                       const char *csv_path)
+{
+    char names[256];
+    if (strlen(list) >= sizeof names) {
+        cli_fail(cmd, "--compare: list too long");
+    }
+    strcpy(names, list);
+    sim_run_cfg_t cfgs[8];
+    const char *labels[8];
+    int n = 0;
+    for (char *tok = strtok(names, ","); tok != NULL; tok = strtok(NULL, ",")) {
+        if (n == 8) {
+            cli_fail(cmd, "--compare: at most 8 controllers");
+        }
+        cfgs[n] = *base;
+        if (sim_controller_apply(tok, &cfgs[n]) != 0) {
+            cli_fail(cmd, "--compare: '%s' is not smc, smrc, smc-exp, smrc-exp or pid", tok);
+        }
+        labels[n++] = tok;
+    }
+    if (n == 0) {
+        cli_fail(cmd, "--compare: empty list");
+    }
+    printf("{\"scenario\": \"%s\", \"compare\": [", base->name);
+    for (int j = 0; j < n; ++j) {
+        FILE *csv = NULL;
+        if (csv_path != NULL) {
+            char path[1024];
+            snprintf(path, sizeof path, "%s.%s.csv", csv_path, labels[j]);
+            csv = fopen(path, "w");
+            if (csv == NULL) {
+                cli_fail(cmd, "--csv: cannot write '%s': %s", path, strerror(errno));
+            }
+        }
+        sim_run_result_t res;
+        char err[512];
+        const int rc = sim_run(&cfgs[j], csv, &res, err, sizeof err);
+        if (csv != NULL) {
+            fclose(csv);
+        }
+        if (rc != 0) {
+            cli_fail(cmd, "%s: %s", labels[j], err);
+        }
+        printf("%s{\"controller\": \"%s\", \"run\": ", (j > 0) ? ", " : "", labels[j]);
+        run_print_json(stdout, &cfgs[j], &res);
+        fputc('}', stdout);
+        sim_run_free(&res);
+    }
+    printf("]}\n");
+    return 0;
 }
 
 int cmd_run(int argc, char **argv)
@@ -80,6 +140,7 @@ int cmd_run(int argc, char **argv)
     sim_run_cfg_t cfg;
     sim_run_defaults(&cfg);
     const char *csv_path = NULL;
+    const char *compare = NULL;
     int n_given = 0;
     /* A scenario sets the base; explicit options after it (or before) override it. */
     for (int i = 1; i < argc; ++i) {
@@ -106,7 +167,7 @@ int cmd_run(int argc, char **argv)
         } else if (strcmp(o, "--law") == 0) {
             const char *v = cli_value(cmd, argc, argv, &i);
             if (sim_law_parse(v, &cfg.law) != 0) {
-                cli_fail(cmd, "--law: '%s' is not smrc or smc", v);
+                cli_fail(cmd, "--law: '%s' is not smrc, smc or pid", v);
             }
         } else if (strcmp(o, "--rho") == 0) {
             cfg.rho = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
@@ -137,6 +198,14 @@ int cmd_run(int argc, char **argv)
             }
         } else if (strcmp(o, "--y0") == 0) {
             cfg.y0_offset_mm = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
+        } else if (strcmp(o, "--model") == 0) {
+            char err[512];
+            if (ident_model_load(cli_value(cmd, argc, argv, &i), &cfg.model, err, sizeof err) !=
+                0) {
+                cli_fail(cmd, "--model: %s", err);
+            }
+        } else if (strcmp(o, "--compare") == 0) {
+            compare = cli_value(cmd, argc, argv, &i);
         } else if (strcmp(o, "--disturbance") == 0) {
             cfg.dist_spec = cli_value(cmd, argc, argv, &i);
         } else if (strcmp(o, "--csv") == 0) {
@@ -158,6 +227,9 @@ int cmd_run(int argc, char **argv)
                      1.0 / (cfg.ref.freq_hz * plant.ts_s), SERVO_N_MAX, plant.ts_s);
         }
         cfg.n_period = n;
+    }
+    if (compare != NULL) {
+        return run_compare(cmd, &cfg, compare, csv_path);
     }
     FILE *csv = NULL;
     if (csv_path != NULL) {

@@ -18,6 +18,7 @@ static const command_t k_commands[] = {
     {"run", cmd_run, "simulate a law against a plant (--scenario NAME or explicit options)"},
     {"report", cmd_report, "the paper's tables: bounds and simulated bands (markdown)"},
     /* further subcommands: one line each below */
+    {"identify", cmd_identify, "least-squares ARX(2,2) fit from a PRBS/chirp run or a CSV (--out FILE)"},
 };
 
 static void usage(FILE *f)

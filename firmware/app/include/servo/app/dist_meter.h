@@ -4,8 +4,9 @@
  * @brief Disturbance meter: d[k] - d* is measured one step late by the law (s[k+1] minus the
  *        reaching law of s[k], valid when the previous command was not clamped). Over each
  *        window of `window` ticks (one period N) it keeps the running min and max and then
- *        reports the measured Delta = (max - min)/2 and the midpoint (max + min)/2 (the d* that
- *        would centre it, relative to the d* in use). A change of lag restarts the window.
+ *        reports the measured Delta = (max - min)/2 and the midpoint (max + min)/2. The law
+ *        subtracts the d* it uses from its target, so the measurement is d itself and the
+ *        midpoint is the d* that centres it. A change of lag restarts the window.
  */
 #ifndef SERVO_APP_DIST_METER_H
 #define SERVO_APP_DIST_METER_H

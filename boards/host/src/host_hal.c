@@ -1,0 +1,232 @@
+/* SPDX-License-Identifier: MIT */
+#include "board_host/host_hal.h"
+
+#include <math.h>
+#include <stddef.h>
+
+#include "hal/hal_board.h"
+#include "hal/hal_drive.h"
+#include "hal/hal_encoder.h"
+#include "hal/hal_nvm.h"
+#include "hal/hal_timer.h"
+
+#define HOST_CAN_Q 1024
+#define HOST_NVM_WORDS 512
+
+typedef struct {
+    hal_can_frame_t q[HOST_CAN_Q];
+    int32_t head, count;
+} host_q_t;
+
+static struct {
+    plant_t *plant;
+    double mm_per_count;
+    int32_t nominal_rate_hz, rate_hz;
+    int32_t ticks;
+    float cmd_v;
+    bool enabled;
+    int32_t nonfinite;
+    host_hal_dist_fn dist;
+    void *dist_ctx;
+    bool enc_error, amp_fault, overrun, bus_off;
+    int32_t enc_offset;
+    uint32_t filter_match, filter_mask;
+    host_q_t rx, tx;
+} g_host;
+
+static uint16_t g_nvm[HOST_NVM_WORDS];
+static bool g_nvm_init;
+
+static bool q_push(host_q_t *q, const hal_can_frame_t *f)
+{
+    if (q->count >= HOST_CAN_Q) {
+        return false;
+    }
+    q->q[(q->head + q->count) % HOST_CAN_Q] = *f;
+    q->count += 1;
+    return true;
+}
+
+static bool q_pop(host_q_t *q, hal_can_frame_t *f)
+{
+    if (q->count == 0) {
+        return false;
+    }
+    *f = q->q[q->head];
+    q->head = (q->head + 1) % HOST_CAN_Q;
+    q->count -= 1;
+    return true;
+}
+
+void host_hal_nvm_erase(void)
+{
+    for (int32_t i = 0; i < HOST_NVM_WORDS; ++i) {
+        g_nvm[i] = 0xFFFFu;
+    }
+    g_nvm_init = true;
+}
+
+void host_hal_nvm_corrupt(int32_t word, uint16_t xor_mask)
+{
+    if (word >= 0 && word < HOST_NVM_WORDS) {
+        g_nvm[word] = (uint16_t)(g_nvm[word] ^ xor_mask);
+    }
+}
+
+void host_hal_reset(plant_t *plant, double y0_mm, double mm_per_count, int32_t nominal_rate_hz)
+{
+    if (!g_nvm_init) {
+        host_hal_nvm_erase();
+    }
+    g_host.plant = plant;
+    g_host.mm_per_count = mm_per_count;
+    g_host.nominal_rate_hz = nominal_rate_hz;
+    g_host.rate_hz = 0;
+    g_host.ticks = 0;
+    g_host.cmd_v = 0.0f;
+    g_host.enabled = false;
+    g_host.nonfinite = 0;
+    g_host.dist = NULL;
+    g_host.dist_ctx = NULL;
+    g_host.enc_error = false;
+    g_host.amp_fault = false;
+    g_host.overrun = false;
+    g_host.bus_off = false;
+    g_host.enc_offset = 0;
+    g_host.filter_match = 0u;
+    g_host.filter_mask = 0u;
+    g_host.rx.head = g_host.rx.count = 0;
+    g_host.tx.head = g_host.tx.count = 0;
+    if (plant != NULL) {
+        plant->ops->reset(plant->self, y0_mm);
+        if (plant->ops->set_enable != NULL) {
+            plant->ops->set_enable(plant->self, false);
+        }
+    }
+}
+
+void host_hal_set_disturbance(host_hal_dist_fn fn, void *ctx)
+{
+    g_host.dist = fn;
+    g_host.dist_ctx = ctx;
+}
+
+void host_hal_step_plant(void)
+{
+    if (g_host.plant != NULL) {
+        const double w = (g_host.dist != NULL) ? g_host.dist(g_host.ticks, g_host.dist_ctx) : 0.0;
+        const double u = g_host.enabled ? (double)g_host.cmd_v : 0.0;
+        g_host.plant->ops->step(g_host.plant->self, u, w);
+    }
+    g_host.ticks += 1;
+}
+
+int32_t host_hal_ticks(void) { return g_host.ticks; }
+int32_t host_hal_rate_hz(void) { return g_host.rate_hz; }
+float host_hal_command_v(void) { return g_host.cmd_v; }
+bool host_hal_enabled(void) { return g_host.enabled; }
+int32_t host_hal_nonfinite_commands(void) { return g_host.nonfinite; }
+
+double host_hal_position_mm(void)
+{
+    return (g_host.plant != NULL) ? g_host.plant->ops->position_mm(g_host.plant->self) : 0.0;
+}
+
+bool host_hal_can_inject(const hal_can_frame_t *frame)
+{
+    if ((frame->id & g_host.filter_mask) != (g_host.filter_match & g_host.filter_mask)) {
+        return false;
+    }
+    return q_push(&g_host.rx, frame);
+}
+
+bool host_hal_can_take(hal_can_frame_t *frame) { return q_pop(&g_host.tx, frame); }
+void host_hal_set_encoder_error(bool on) { g_host.enc_error = on; }
+void host_hal_add_encoder_offset(int32_t counts) { g_host.enc_offset += counts; }
+void host_hal_set_amp_fault(bool on) { g_host.amp_fault = on; }
+void host_hal_set_overrun(void) { g_host.overrun = true; }
+void host_hal_set_bus_off(bool on) { g_host.bus_off = on; }
+
+/* ---- the HAL ---- */
+
+hal_encoder_status_t hal_encoder_read(int32_t *counts)
+{
+    const double y = (g_host.plant != NULL) ? g_host.plant->ops->measure_mm(g_host.plant->self) : 0.0;
+    const double c = floor(y / g_host.mm_per_count + 0.5);
+    *counts = (int32_t)c + g_host.enc_offset;
+    return g_host.enc_error ? HAL_ENCODER_ERROR : HAL_ENCODER_OK;
+}
+
+void hal_drive_set_command(float cmd_v)
+{
+    if (!isfinite(cmd_v)) {
+        g_host.nonfinite += 1;
+    }
+    g_host.cmd_v = cmd_v;
+}
+
+void hal_drive_enable(bool on)
+{
+    g_host.enabled = on;
+    if (g_host.plant != NULL && g_host.plant->ops->set_enable != NULL) {
+        g_host.plant->ops->set_enable(g_host.plant->self, on);
+    }
+}
+
+bool hal_drive_fault(void) { return g_host.amp_fault; }
+
+bool hal_can_send(const hal_can_frame_t *frame) { return q_push(&g_host.tx, frame); }
+bool hal_can_receive(hal_can_frame_t *frame) { return q_pop(&g_host.rx, frame); }
+
+void hal_can_set_filter(uint32_t match, uint32_t mask)
+{
+    g_host.filter_match = match;
+    g_host.filter_mask = mask;
+}
+
+bool hal_can_bus_off(void) { return g_host.bus_off; }
+
+int32_t hal_timer_nominal_rate_hz(void) { return g_host.nominal_rate_hz; }
+void hal_timer_set_rate_hz(int32_t rate_hz) { g_host.rate_hz = rate_hz; }
+
+bool hal_timer_take_overrun(void)
+{
+    const bool o = g_host.overrun;
+    g_host.overrun = false;
+    return o;
+}
+
+int32_t hal_nvm_size_words(void) { return HOST_NVM_WORDS; }
+
+bool hal_nvm_read(int32_t offset_words, uint16_t *dst, int32_t n)
+{
+    if (offset_words < 0 || n < 0 || offset_words + n > HOST_NVM_WORDS) {
+        return false;
+    }
+    for (int32_t i = 0; i < n; ++i) {
+        dst[i] = g_nvm[offset_words + i];
+    }
+    return true;
+}
+
+bool hal_nvm_write(int32_t offset_words, const uint16_t *src, int32_t n)
+{
+    if (offset_words < 0 || n < 0 || offset_words + n > HOST_NVM_WORDS) {
+        return false;
+    }
+    for (int32_t i = 0; i < n; ++i) {
+        g_nvm[offset_words + i] = src[i];
+    }
+    return true;
+}
+
+void hal_board_init(void) {}
+uint32_t hal_board_critical_enter(void) { return 0u; }
+void hal_board_critical_exit(uint32_t saved) { (void)saved; }
+void hal_board_barrier(void) { __asm__ __volatile__("" ::: "memory"); }
+
+uint32_t hal_board_time_us(void)
+{
+    const int32_t rate = (g_host.rate_hz > 0) ? g_host.rate_hz : 1;
+    return (uint32_t)((int64_t)g_host.ticks * 1000000 / rate);
+}

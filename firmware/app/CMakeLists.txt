@@ -1,0 +1,30 @@
+# SPDX-License-Identifier: MIT
+# The drive application: modes, faults, parameters, CAN protocol. Portable like the core:
+# it reaches hardware only through the hal/ headers (link one implementation per executable).
+set(SERVO_APP_SOURCES
+  src/wire.c
+  src/params.c
+  src/nvm_block.c
+  src/move_profile.c
+  src/trk_ref.c
+  src/band_monitor.c
+  src/dist_meter.c
+  src/mailbox.c
+  src/can_codec.c
+  src/servo_fault.c
+  src/servo.c
+)
+servo_add_library(servo_app
+  SOURCES ${SERVO_APP_SOURCES}
+  INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}/include
+  DEPENDS servo_core servo_hal
+  OPTIONS ${SERVO_STRICT_C_FLAGS})
+
+# Test build only: adds servo_inject_nan_once for the NOT_FINITE fault path.
+if(NOT CMAKE_CROSSCOMPILING)
+  servo_add_library(servo_app_inject
+    SOURCES ${SERVO_APP_SOURCES}
+    INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}/include
+    DEPENDS servo_core servo_hal
+    OPTIONS ${SERVO_STRICT_C_FLAGS} -DSERVO_APP_FAULT_INJECTION)
+endif()

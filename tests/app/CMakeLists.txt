@@ -1,0 +1,33 @@
+# SPDX-License-Identifier: MIT
+# The drive application (label app) and its CAN protocol (label can).
+add_library(app_hal_fake STATIC fake/hal_fake.c)
+target_include_directories(app_hal_fake PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(app_hal_fake PUBLIC servo_hal)
+if(SERVO_SANITIZERS)
+  add_library(app_hal_fake_san STATIC fake/hal_fake.c)
+  target_include_directories(app_hal_fake_san PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(app_hal_fake_san PUBLIC servo_hal_san)
+  target_compile_options(app_hal_fake_san PUBLIC ${SERVO_SAN_FLAGS})
+  target_link_options(app_hal_fake_san PUBLIC ${SERVO_SAN_FLAGS})
+endif()
+
+servo_add_gtest(test_app_servo_fake
+  SOURCES test_servo_fake.cpp
+  DEPENDS servo_app_inject app_hal_fake
+  LABELS app)
+
+servo_add_gtest(test_app_modules
+  SOURCES test_modules.cpp
+  DEPENDS servo_app app_hal_fake
+  LABELS app)
+
+servo_add_gtest(test_app_servo_host
+  SOURCES test_servo_host.cpp
+  DEPENDS servo_app servo_board_host servo_host
+  LABELS app)
+
+servo_add_gtest(test_can_codec
+  SOURCES test_can_codec.cpp test_dbc.cpp
+  DEPENDS servo_app app_hal_fake
+  LABELS can app
+  ENV "SERVO_DBC=${PROJECT_SOURCE_DIR}/firmware/app/servo.dbc")
