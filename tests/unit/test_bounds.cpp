@@ -12,11 +12,13 @@
 
 #include "servo/smc_bounds.h"
 
-namespace {
+namespace
+{
 
 // The paper's expressions exactly as printed (NOTES.md), in double: the textbook quadratic
 // root, not the firmware's cancellation-free form, so the two are independent evaluations.
-namespace paper {
+namespace paper
+{
 double u(double rho, double eps, double delta, double dd)
 {
     const double b = rho * delta + eps - dd;
@@ -70,10 +72,8 @@ struct PaperCase {
 // Section 5.1, rho = 0.4 and Delta = 0.2 throughout; the paper prints four digits and rounds
 // the last one, so the comparison is to 1e-4.
 const PaperCase kPaperCases[] = {
-    {1, 0.05f, 0.1f, 0.4, 0.4, 0.4},
-    {2, 0.10f, 0.1f, 0.3109, 0.3109, 0.4708},
-    {3, 0.18f, 0.1f, 0.2, 0.2322, 0.5899},
-    {4, 0.20f, 0.1f, 0.2096, 0.2409, 0.6204},
+    {1, 0.05f, 0.1f, 0.4, 0.4, 0.4},          {2, 0.10f, 0.1f, 0.3109, 0.3109, 0.4708},
+    {3, 0.18f, 0.1f, 0.2, 0.2322, 0.5899},    {4, 0.20f, 0.1f, 0.2096, 0.2409, 0.6204},
     {5, 0.85f, 0.5f, 0.3401, 0.3401, 1.3715},
 };
 

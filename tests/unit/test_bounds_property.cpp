@@ -13,7 +13,8 @@
 
 #include "servo/smc_bounds.h"
 
-namespace {
+namespace
+{
 
 struct Gains {
     float rho, eps, delta, dd; // dd = Delta
@@ -67,7 +68,8 @@ smc_bounds_t bounds_of(const Gains &g)
 testing::Message describe(const Gains &g)
 {
     testing::Message m;
-    m << std::setprecision(9) << "rho=" << g.rho << " eps=" << g.eps << " delta=" << g.delta << " Delta=" << g.dd;
+    m << std::setprecision(9) << "rho=" << g.rho << " eps=" << g.eps << " delta=" << g.delta
+      << " Delta=" << g.dd;
     return m;
 }
 
@@ -200,8 +202,8 @@ TEST(SmcBoundsProperty, TrajectoriesUnderWorstCaseDisturbancesRespectAllThreeBou
         const double qsm = b.qsm * (1.0 + kSlack);
         const double al = b.al * (1.0 + kSlack);
         const double mdr = b.mdr * (1.0 + kSlack);
-        for (Dist mode : {Dist::Plus, Dist::Minus, Dist::Alternating, Dist::Adversarial,
-                          Dist::Random}) {
+        for (Dist mode :
+             {Dist::Plus, Dist::Minus, Dist::Alternating, Dist::Adversarial, Dist::Random}) {
             // Starts inside the band and far outside the monotone region.
             for (double s0 : {0.5 * b.qsm, -1.0 * b.qsm, 5.0 * b.mdr, -3.0 * b.mdr}) {
                 double s = s0;

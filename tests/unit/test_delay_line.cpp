@@ -7,7 +7,8 @@
 #include "servo/delay_line.h"
 #include "unit_util.hpp"
 
-namespace {
+namespace
+{
 
 // A sample whose floats encode (push index, lane): what comes back says where it came from.
 std::array<float, 4> sample(int push, int width)

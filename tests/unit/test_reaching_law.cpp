@@ -10,7 +10,8 @@
 #include "servo/fmath.h"
 #include "servo/reaching_law.h"
 
-namespace {
+namespace
+{
 
 constexpr float kNan = std::numeric_limits<float>::quiet_NaN();
 constexpr float kInf = std::numeric_limits<float>::infinity();
@@ -134,7 +135,7 @@ TEST(Fmath, IsFiniteRejectsOnlyNanAndInf)
     EXPECT_TRUE(fmath_is_finite(FLT_MAX));
     EXPECT_TRUE(fmath_is_finite(-FLT_MAX));
     EXPECT_TRUE(fmath_is_finite(FLT_MIN));
-    EXPECT_TRUE(fmath_is_finite(FLT_TRUE_MIN)); // denormal
+    EXPECT_TRUE(fmath_is_finite(FLT_TRUE_MIN));    // denormal
     EXPECT_TRUE(fmath_is_finite(-FLT_MIN / 4.0f)); // denormal
     EXPECT_TRUE(fmath_is_finite(0.0f));
     EXPECT_TRUE(fmath_is_finite(-0.0f));

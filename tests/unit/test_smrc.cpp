@@ -12,7 +12,8 @@
 #include "servo/smrc.h"
 #include "unit_util.hpp"
 
-namespace {
+namespace
+{
 
 constexpr float kNan = std::numeric_limits<float>::quiet_NaN();
 constexpr float kInf = std::numeric_limits<float>::infinity();

@@ -12,7 +12,8 @@
 #include "servo/smrc_arx.h"
 #include "unit_util.hpp"
 
-namespace {
+namespace
+{
 
 constexpr int kN = 400; // 0.25 Hz at Ts = 0.01 s
 constexpr double kPi = 3.14159265358979323846;
@@ -63,9 +64,9 @@ struct History {
     std::vector<double> u_fw;    // firmware's u[k]
     std::vector<double> mag;     // size of the firmware form's terms at k (rounding budget)
     std::vector<int32_t> lag;
-    std::vector<double> d_meas;  // firmware d_meas after the compute at k (NaN: none)
+    std::vector<double> d_meas; // firmware d_meas after the compute at k (NaN: none)
     std::vector<int32_t> d_meas_lag;
-    std::vector<double> s, e;    // firmware s[k], e2[k]
+    std::vector<double> s, e; // firmware s[k], e2[k]
 };
 
 // Sum of the magnitudes of the terms the firmware form adds at tick k (see smrc_arx.h):
@@ -74,8 +75,8 @@ struct History {
 double term_size(const smrc_arx_config_t &c, const History &h, size_t k, size_t lag)
 {
     const auto ab = [](double v) { return std::fabs(v); };
-    const double s_in = ab(c.c1) * (ab(h.y[k - 1]) + ab(h.r[k - 1])) +
-                        ab(c.c2) * (ab(h.y[k]) + ab(h.r[k]));
+    const double s_in =
+        ab(c.c1) * (ab(h.y[k - 1]) + ab(h.r[k - 1])) + ab(c.c2) * (ab(h.y[k]) + ab(h.r[k]));
     const double ff = ab(h.r[k + 1]) + ab(h.y[k + 1 - lag]) +
                       ab(c.a1) * (ab(h.y[k]) + ab(h.y[k - lag])) +
                       ab(c.a2) * (ab(h.y[k - 1]) + ab(h.y[k - 1 - lag])) +
@@ -104,9 +105,10 @@ double law18(const smrc_arx_config_t &cfg, const History &h, size_t k, size_t la
     const double reaching = (1.0 - rho) * sk - eps * sk / (std::fabs(sk) + delta);
     const double ca_de = ca1 * (e1(k) - e1(k - lag)) + ca2 * (e2(k) - e2(k - lag));
     const double smrc = (reaching - s(k + 1 - lag) - ca_de - dstar) / cb;
-    const double ff = (-b2 * (h.u[k - 1] - h.u[k - lag - 1]) + a2 * (h.r[k - 1] - h.r[k - lag - 1]) +
-                       a1 * (h.r[k] - h.r[k - lag]) + (h.r[k + 1] - h.r[k - lag + 1])) /
-                      b1;
+    const double ff =
+        (-b2 * (h.u[k - 1] - h.u[k - lag - 1]) + a2 * (h.r[k - 1] - h.r[k - lag - 1]) +
+         a1 * (h.r[k] - h.r[k - lag]) + (h.r[k + 1] - h.r[k - lag + 1])) /
+        b1;
     return h.u[k - lag] + smrc + ff;
 }
 
@@ -141,8 +143,8 @@ History run(const smrc_arx_config_t &cfg, int steps, const std::function<double(
         h.d_meas_lag.push_back(st.d_meas_lag);
         h.s.push_back(st.s);
         h.e.push_back(st.e);
-        const double y_next = -cfg.a1 * y - cfg.a2 * y_prev + cfg.b1 * static_cast<double>(applied) +
-                              cfg.b2 * u_prev + xi(k);
+        const double y_next = -cfg.a1 * y - cfg.a2 * y_prev +
+                              cfg.b1 * static_cast<double>(applied) + cfg.b2 * u_prev + xi(k);
         y_prev = y;
         y = y_next;
         u_prev = applied;
@@ -246,8 +248,8 @@ TEST(SmrcArx, MeasuredDisturbanceIsC2TimesXiChangeOverOnePeriod)
     double d_max = 0.0;
     for (size_t k = kN + 2; k < h.y.size(); ++k) {
         ASSERT_EQ(h.d_meas_lag[k], kN) << "k " << k;
-        const double want = cfg.c2 * (paper_xi(static_cast<int>(k) - 1) -
-                                      paper_xi(static_cast<int>(k) - 1 - kN));
+        const double want =
+            cfg.c2 * (paper_xi(static_cast<int>(k) - 1) - paper_xi(static_cast<int>(k) - 1 - kN));
         const double s_size = std::fabs(cfg.c1) * (std::fabs(h.y[k - 1]) + std::fabs(h.r[k - 1])) +
                               std::fabs(cfg.c2) * (std::fabs(h.y[k]) + std::fabs(h.r[k]));
         const double tol = 8.0 * unit::kU * s_size + std::fabs(cfg.c2 * cfg.b1) * u_tol(h, k - 1);

@@ -16,12 +16,13 @@
 #include "servo/smrc.h"
 #include "unit_util.hpp"
 
-namespace {
+namespace
+{
 
 using Mat = Eigen::MatrixXd;
 using Vec = Eigen::VectorXd;
 
-constexpr int kPeriod = 50;           // N, samples
+constexpr int kPeriod = 50; // N, samples
 const reaching_law_t kLaw = {0.3f, 0.01f, 0.05f};
 // |T(s)| <= kappa |s| with kappa = max(1 - rho, eps/delta - (1 - rho)) = 0.7.
 constexpr double kKappa = 0.7;

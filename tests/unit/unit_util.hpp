@@ -6,7 +6,8 @@
 #include <cstring>
 #include <type_traits>
 
-namespace unit {
+namespace unit
+{
 
 // Unit roundoff of IEEE-754 binary32 (round to nearest): |fl(x op y) - x op y| <= kU |x op y|.
 constexpr double kU = 0x1p-24;
