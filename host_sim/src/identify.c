@@ -10,6 +10,7 @@
 
 #include "servo/fmath.h"
 #include "sim/plant.h"
+#include "sim/plants.h"
 
 #define IDENT_NP 4
 #define IDENT_LINE_MAX 1024
@@ -166,6 +167,35 @@ double ident_excitation_next(ident_excitation_t *x, int32_t k)
     }
     x->left -= 1;
     return ((x->lfsr & 1U) != 0U) ? x->amp_v : -x->amp_v;
+}
+
+int ident_log_plant(const char *plant_name, const ident_excitation_t *excitation, int32_t n,
+                    double noise_sd, uint32_t seed, double *u, double *y)
+{
+    plant_t plant;
+    if (sim_plant_open(plant_name, &plant) != 0) {
+        return -1;
+    }
+    ident_excitation_t x = *excitation;
+    uint64_t rng = (uint64_t)seed * 2654435761ULL + 0x9E3779B97F4A7C15ULL;
+    /* Open loop: the velocity-mode axis integrates the command, so a zero-mean PRBS keeps
+     * the travel a random walk of a few mm. */
+    for (int32_t k = 0; k < n; ++k) {
+        y[k] = plant.ops->measure_mm(plant.self);
+        u[k] = ident_excitation_next(&x, k);
+        double w = 0.0;
+        if (noise_sd > 0.0) {
+            /* Irwin-Hall: 12 uniforms from a 64-bit LCG, unit variance. */
+            double acc = 0.0;
+            for (int i = 0; i < 12; ++i) {
+                rng = rng * 6364136223846793005ULL + 1442695040888963407ULL;
+                acc += (double)(rng >> 11) * (1.0 / 9007199254740992.0);
+            }
+            w = noise_sd * (acc - 6.0);
+        }
+        plant.ops->step(plant.self, u[k], w);
+    }
+    return 0;
 }
 
 /* Strict number: the whole (trimmed) text must be one finite number. */

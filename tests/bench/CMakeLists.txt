@@ -15,8 +15,16 @@ if(NOT VALGRIND_EXE)
   return()
 endif()
 
+# The instruction budget is asserted for optimised builds only (the test preset's
+# RelWithDebInfo is -O2); an -O0 build still checks that the cost does not grow with N.
+if(CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo|MinSizeRel)$")
+  set(BENCH_BUDGET 600)
+else()
+  set(BENCH_BUDGET 0)
+endif()
 add_test(NAME bench.instructions_per_step
   COMMAND ${CMAKE_COMMAND} -DVALGRIND=${VALGRIND_EXE} -DBENCH=$<TARGET_FILE:bench_step>
+          -DBUDGET=${BENCH_BUDGET}
           -DOUT=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/callgrind_steps.cmake)
 set_tests_properties(bench.instructions_per_step PROPERTIES LABELS bench TIMEOUT 600)
 

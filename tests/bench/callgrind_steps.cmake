@@ -2,9 +2,9 @@
 # Instructions per tick of each law for N = 1, 400, 10000 under callgrind, as a markdown table.
 # Asserted: for each law the count at N = 10000 equals the count at N = 400 within 2 %
 # (the law is O(1) in N: only the ring index changes), and every count is under a budget of
-# 600 instructions (x86-64 -O2; the DCL table's PID is about 85 C28x cycles for comparison).
+# BUDGET instructions (600 for x86-64 -O2; 0 = not asserted, for unoptimised builds).
 set(ticks 2000)
-set(budget 600)
+set(budget ${BUDGET})
 set(table "| law | N | lag | instructions per tick |\n|---|---|---|---|\n")
 set(failed "")
 foreach(law smrc2 smc2 arx arx-smc)
@@ -23,7 +23,7 @@ foreach(law smrc2 smc2 arx arx-smc)
     math(EXPR per "${ir} / ${ticks}")
     string(REGEX REPLACE ".*\"lag\": ([0-9]+).*" "\\1" lag "${json}")
     string(APPEND table "| ${law} | ${n} | ${lag} | ${per} |\n")
-    if(per GREATER budget)
+    if(budget GREATER 0 AND per GREATER budget)
       list(APPEND failed "${law} N=${n}: ${per} > ${budget}")
     endif()
     if(n EQUAL 10000 AND prev)

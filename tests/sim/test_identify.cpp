@@ -4,7 +4,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -23,21 +22,13 @@ double coef(const ident_result_t &f, int j)
     return c[j];
 }
 
-// An open-loop PRBS run of n samples on a plant opened by name; w[k] from noise_sd (mm or N).
+// An open-loop PRBS run of n samples on a plant opened by name; w[k] white, noise_sd (mm or N).
 ident_result_t excite(const char *plant_name, int n, double noise_sd, unsigned seed)
 {
-    plant_t p;
-    EXPECT_EQ(0, sim_plant_open(plant_name, &p));
     ident_excitation_t x;
-    ident_excitation_init(&x, IDENT_PRBS, 1.0, 2, seed, n, p.ts_s);
-    std::mt19937 gen(seed);
-    std::normal_distribution<double> noise(0.0, noise_sd > 0.0 ? noise_sd : 1.0);
+    ident_excitation_init(&x, IDENT_PRBS, 1.0, 2, seed, n, PLANT_PAPER_TS_S);
     std::vector<double> u(n), y(n);
-    for (int k = 0; k < n; ++k) {
-        y[k] = p.ops->measure_mm(p.self);
-        u[k] = ident_excitation_next(&x, k);
-        p.ops->step(p.self, u[k], noise_sd > 0.0 ? noise(gen) : 0.0);
-    }
+    EXPECT_EQ(0, ident_log_plant(plant_name, &x, n, noise_sd, seed, u.data(), y.data()));
     ident_result_t f{};
     char err[256];
     EXPECT_EQ(0, ident_arx22(u.data(), y.data(), n, &f, err, sizeof err)) << err;

@@ -66,6 +66,15 @@ void ident_excitation_init(ident_excitation_t *x, ident_excite_t kind, double am
 double ident_excitation_next(ident_excitation_t *x, int32_t k);
 
 /**
+ * Log an open-loop excitation run of n samples on the plant called plant_name into u and y
+ * (caller's arrays of n), with white noise of standard deviation noise_sd on the plant's
+ * disturbance input (mm for "paper", N of load force for "pmslm"; seeded by seed). Returns 0,
+ * or -1 for an unknown plant.
+ */
+int ident_log_plant(const char *plant_name, const ident_excitation_t *excitation, int32_t n,
+                    double noise_sd, uint32_t seed, double *u, double *y);
+
+/**
  * Read a parameter file: lines `key = value` with keys a1, a2, b1, b2 (all required, once
  * each) and optionally ts_s; '#' starts a comment; blank lines are allowed. Returns 0, or -1
  * with "FILE:LINE: reason" in err (model untouched).

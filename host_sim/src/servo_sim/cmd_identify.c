@@ -1,7 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /* servo_sim identify: ARX(2,2) least squares from an excitation run or a CSV of u and y. */
 #include <errno.h>
-#include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -10,22 +9,6 @@
 #include "commands.h"
 #include "sim/identify.h"
 #include "sim/plants.h"
-
-/* Seeded white noise for the disturbance input (host only: Box-Muller with libm). */
-static uint64_t g_noise_state;
-
-static double id_uniform(void)
-{
-    g_noise_state = g_noise_state * 6364136223846793005ULL + 1442695040888963407ULL;
-    return ((double)(g_noise_state >> 11) + 0.5) * (1.0 / 9007199254740992.0);
-}
-
-static double id_gauss(void)
-{
-    const double a = id_uniform();
-    const double b = id_uniform();
-    return sqrt(-2.0 * log(a)) * cos(6.283185307179586 * b);
-}
 
 static void id_json(const char *source, int32_t samples, const ident_result_t *f)
 {
@@ -122,14 +105,7 @@ int cmd_identify(int argc, char **argv)
         }
         ident_excitation_t x;
         ident_excitation_init(&x, kind, amp, hold, (uint32_t)seed, n, plant.ts_s);
-        g_noise_state = (uint64_t)seed * 2654435761ULL + 1U;
-        /* Open loop: the velocity-mode axis integrates the command, so a zero-mean PRBS keeps
-         * the travel a random walk of a few mm. w is the plant's disturbance input. */
-        for (int32_t k = 0; k < n; ++k) {
-            y[k] = plant.ops->measure_mm(plant.self);
-            u[k] = ident_excitation_next(&x, k);
-            plant.ops->step(plant.self, u[k], (noise > 0.0) ? noise * id_gauss() : 0.0);
-        }
+        (void)ident_log_plant(plant_name, &x, n, noise, (uint32_t)seed, u, y);
         snprintf(source, sizeof source, "%s:%s", plant_name,
                  (kind == IDENT_PRBS) ? "prbs" : "chirp");
     }
