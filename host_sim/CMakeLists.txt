@@ -32,3 +32,23 @@ add_custom_target(paper_tables
   DEPENDS servo_sim
   COMMENT "Reproducing the paper's tables (servo_sim report)"
   USES_TERMINAL)
+
+# The sim workflow's figures: PNGs from the CSV traces with gnuplot (Debian: gnuplot-nox) into
+# ${CMAKE_BINARY_DIR}/figures, copied to docs/figures for the README.
+find_program(GNUPLOT_EXECUTABLE gnuplot)
+if(GNUPLOT_EXECUTABLE)
+  add_custom_target(figures
+    COMMAND ${CMAKE_COMMAND} -DSERVO_SIM=$<TARGET_FILE:servo_sim> -DGNUPLOT=${GNUPLOT_EXECUTABLE}
+            -DPLOTS=${CMAKE_CURRENT_SOURCE_DIR}/plots -DOUT=${CMAKE_BINARY_DIR}/figures
+            -DDOCS=${PROJECT_SOURCE_DIR}/docs/figures -P ${CMAKE_CURRENT_SOURCE_DIR}/plots/make_figures.cmake
+    DEPENDS servo_sim
+    COMMENT "Plotting the paper's figures (gnuplot) into ${CMAKE_BINARY_DIR}/figures"
+    USES_TERMINAL)
+elseif(SERVO_REQUIRE_ALL)
+  message(FATAL_ERROR "gnuplot not found: the figures need it (Debian: apt-get install gnuplot-nox)")
+else()
+  message(WARNING "gnuplot not found: the 'figures' target only says so (apt-get install gnuplot-nox)")
+  add_custom_target(figures
+    COMMAND ${CMAKE_COMMAND} -E echo "figures skipped: gnuplot not found (apt-get install gnuplot-nox)"
+    VERBATIM)
+endif()

@@ -29,5 +29,9 @@ servo_add_gtest(test_app_servo_host
 servo_add_gtest(test_can_codec
   SOURCES test_can_codec.cpp test_dbc.cpp
   DEPENDS servo_app app_hal_fake
-  LABELS can app
-  ENV "SERVO_DBC=${PROJECT_SOURCE_DIR}/firmware/app/servo.dbc")
+  LABELS can)
+foreach(t test_can_codec test_can_codec_san)
+  if(TARGET ${t})
+    target_compile_definitions(${t} PRIVATE SERVO_DBC_PATH="${PROJECT_SOURCE_DIR}/firmware/app/servo.dbc")
+  endif()
+endforeach()

@@ -5,6 +5,7 @@
 // frames through the DBC's signal definitions). The DBC is read by a small parser below.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -153,7 +154,7 @@ void dbc_encode(hal_can_frame_t &f, const Signal &s, double phys)
 
 const std::map<uint32_t, Message> &dbc()
 {
-    static const std::map<uint32_t, Message> m = parse_dbc(std::getenv("SERVO_DBC") ? std::getenv("SERVO_DBC") : "servo.dbc");
+    static const std::map<uint32_t, Message> m = parse_dbc(std::getenv("SERVO_DBC") ? std::getenv("SERVO_DBC") : SERVO_DBC_PATH);
     return m;
 }
 

@@ -11,6 +11,7 @@ int cmd_bounds(int argc, char **argv);
 int cmd_tune(int argc, char **argv);
 int cmd_run(int argc, char **argv);
 int cmd_report(int argc, char **argv);
+int cmd_drive(int argc, char **argv);
 int cmd_identify(int argc, char **argv);
 
 #endif /* SERVO_SIM_COMMANDS_H */

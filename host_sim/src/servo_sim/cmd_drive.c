@@ -1,0 +1,326 @@
+/* SPDX-License-Identifier: MIT */
+/* servo_sim drive: the complete firmware (servo_init, servo_isr, servo_poll) on the host
+ * board and a simulated plant, in simulated time, fed by a candump log. */
+#include <ctype.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "board_host/host_hal.h"
+#include "cli.h"
+#include "commands.h"
+#include "servo/app/servo.h"
+#include "sim/disturbance.h"
+#include "sim/plants.h"
+
+#define DRIVE_LINE_MAX 512
+#define DRIVE_KEEP_ABS 86400.0 /* first stamp above this: a wall-clock log, made relative */
+
+typedef struct {
+    double t_s;
+    hal_can_frame_t f;
+} drive_rx_t;
+
+typedef struct {
+    drive_rx_t *v;
+    size_t n, cap;
+} drive_log_t;
+
+static int hexval(int c)
+{
+    if (c >= '0' && c <= '9') {
+        return c - '0';
+    }
+    c = tolower(c);
+    return (c >= 'a' && c <= 'f') ? c - 'a' + 10 : -1;
+}
+
+/* One candump -l line: "(SECONDS) IFACE ID#DATA". Returns NULL or why it is refused. */
+static const char *drive_parse_line(const char *line, drive_rx_t *out, char *iface, size_t iface_len)
+{
+    const char *p = line;
+    while (*p == ' ' || *p == '\t') {
+        ++p;
+    }
+    if (*p != '(') {
+        return "expected '(' and a timestamp";
+    }
+    char *end = NULL;
+    const double t = strtod(p + 1, &end);
+    if (end == p + 1 || *end != ')' || !isfinite(t) || t < 0.0) {
+        return "bad timestamp";
+    }
+    p = end + 1;
+    if (*p != ' ') {
+        return "expected a space after the timestamp";
+    }
+    while (*p == ' ') {
+        ++p;
+    }
+    size_t k = 0;
+    while (*p != '\0' && *p != ' ' && k + 1 < iface_len) {
+        iface[k++] = *p++;
+    }
+    iface[k] = '\0';
+    if (k == 0 || *p != ' ') {
+        return "expected an interface name";
+    }
+    while (*p == ' ') {
+        ++p;
+    }
+    const char *hash = strchr(p, '#');
+    if (hash == NULL) {
+        return "expected ID#DATA";
+    }
+    const size_t id_len = (size_t)(hash - p);
+    if (id_len == 8) {
+        return "extended (29-bit) frame: the drive speaks CAN 2.0A";
+    }
+    if (id_len != 3) {
+        return "identifier must be 3 hex digits";
+    }
+    uint32_t id = 0;
+    for (size_t i = 0; i < 3; ++i) {
+        const int h = hexval(p[i]);
+        if (h < 0) {
+            return "identifier is not hex";
+        }
+        id = id * 16u + (uint32_t)h;
+    }
+    if (id > 0x7FFu) {
+        return "identifier above 0x7FF";
+    }
+    const char *d = hash + 1;
+    if (*d == 'R' || *d == 'r') {
+        return "remote frame: not used by the protocol";
+    }
+    if (*d == '#') {
+        return "CAN FD frame: the drive speaks classic CAN";
+    }
+    hal_can_frame_t f;
+    memset(&f, 0, sizeof f);
+    f.id = id;
+    size_t nbytes = 0;
+    while (isxdigit((unsigned char)d[0])) {
+        if (!isxdigit((unsigned char)d[1])) {
+            return "odd number of data hex digits";
+        }
+        if (nbytes >= 8) {
+            return "more than 8 data bytes";
+        }
+        f.data[nbytes++] = (uint16_t)(hexval(d[0]) * 16 + hexval(d[1]));
+        d += 2;
+    }
+    while (*d == ' ' || *d == '\r' || *d == '\n' || *d == '\t') {
+        ++d;
+    }
+    if (*d != '\0') {
+        return "unexpected characters after the data";
+    }
+    f.dlc = (uint16_t)nbytes;
+    out->t_s = t;
+    out->f = f;
+    return NULL;
+}
+
+static void drive_log_push(drive_log_t *log, const drive_rx_t *r)
+{
+    if (log->n == log->cap) {
+        log->cap = log->cap ? 2 * log->cap : 256;
+        drive_rx_t *v = realloc(log->v, log->cap * sizeof *v);
+        if (v == NULL) {
+            cli_fail("drive", "out of memory reading the log");
+        }
+        log->v = v;
+    }
+    log->v[log->n++] = *r;
+}
+
+/* Read every line; malformed ones are reported with their number and skipped. */
+static int drive_read_log(FILE *in, drive_log_t *log, char *iface, size_t iface_len)
+{
+    char line[DRIVE_LINE_MAX];
+    long lineno = 0;
+    int bad = 0;
+    double t_last = -1.0;
+    while (fgets(line, sizeof line, in) != NULL) {
+        ++lineno;
+        const size_t len = strlen(line);
+        if (len + 1 == sizeof line && line[len - 1] != '\n') {
+            fprintf(stderr, "servo_sim drive: line %ld: longer than %d characters, skipped\n", lineno, DRIVE_LINE_MAX - 2);
+            int c;
+            while ((c = fgetc(in)) != EOF && c != '\n') {
+            }
+            ++bad;
+            continue;
+        }
+        const char *p = line;
+        while (*p == ' ' || *p == '\t' || *p == '\r' || *p == '\n') {
+            ++p;
+        }
+        if (*p == '\0') {
+            continue; /* blank */
+        }
+        drive_rx_t r;
+        char name[64];
+        const char *why = drive_parse_line(line, &r, name, sizeof name);
+        if (why == NULL && r.t_s < t_last) {
+            why = "timestamp goes backwards";
+        }
+        if (why != NULL) {
+            fprintf(stderr, "servo_sim drive: line %ld: %s, skipped\n", lineno, why);
+            ++bad;
+            continue;
+        }
+        if (log->n == 0) {
+            snprintf(iface, iface_len, "%s", name);
+        }
+        t_last = r.t_s;
+        drive_log_push(log, &r);
+    }
+    return bad;
+}
+
+static void drive_print_frame(FILE *out, double t_s, const char *iface, const hal_can_frame_t *f)
+{
+    fprintf(out, "(%.6f) %s %03X#", t_s, iface, (unsigned)f->id);
+    for (uint16_t i = 0; i < f->dlc && i < 8; ++i) {
+        fprintf(out, "%02X", (unsigned)(f->data[i] & 0xFFu));
+    }
+    fputc('\n', out);
+}
+
+static const disturbance_t *g_drive_dist;
+
+static double drive_dist(int32_t k, void *ctx)
+{
+    (void)ctx;
+    return dist_at(g_drive_dist, k);
+}
+
+static void drive_usage(FILE *f)
+{
+    fprintf(f,
+            "usage: servo_sim drive [--plant paper|pmslm] [--log FILE|-] [--csv FILE] [--tail SECONDS]\n"
+            "                       [--disturbance none|paper|csv:FILE] [--mm-per-count MM]\n"
+            "Runs the drive firmware on the simulated plant. Reads candump -l lines\n"
+            "'(SECONDS) IFACE ID#DATA' (stdin by default), delivers each frame at its time,\n"
+            "prints every frame the drive sends in the same format on stdout, and stops\n"
+            "--tail seconds (default 1) after the last frame. Malformed lines are reported on\n"
+            "stderr with their line number and skipped.\n");
+}
+
+int cmd_drive(int argc, char **argv)
+{
+    const char *plant_name = "paper";
+    const char *log_path = "-";
+    const char *csv_path = NULL;
+    const char *dist_spec = "none";
+    double tail_s = 1.0;
+    double mm_per_count = 0.005;
+    for (int i = 1; i < argc; ++i) {
+        const char *a = argv[i];
+        if (strcmp(a, "--plant") == 0) {
+            plant_name = cli_value("drive", argc, argv, &i);
+        } else if (strcmp(a, "--log") == 0) {
+            log_path = cli_value("drive", argc, argv, &i);
+        } else if (strcmp(a, "--csv") == 0) {
+            csv_path = cli_value("drive", argc, argv, &i);
+        } else if (strcmp(a, "--disturbance") == 0) {
+            dist_spec = cli_value("drive", argc, argv, &i);
+        } else if (strcmp(a, "--tail") == 0) {
+            tail_s = cli_double("drive", a, cli_value("drive", argc, argv, &i));
+            if (tail_s < 0.0 || tail_s > 3600.0) {
+                cli_fail("drive", "--tail must be within 0..3600 s");
+            }
+        } else if (strcmp(a, "--mm-per-count") == 0) {
+            mm_per_count = cli_double("drive", a, cli_value("drive", argc, argv, &i));
+            if (!(mm_per_count > 0.0)) {
+                cli_fail("drive", "--mm-per-count must be > 0");
+            }
+        } else if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            drive_usage(stdout);
+            return 0;
+        } else {
+            drive_usage(stderr);
+            cli_fail("drive", "unknown option '%s'", a);
+        }
+    }
+    static plant_t plant;
+    if (sim_plant_open(plant_name, &plant) != 0) {
+        cli_fail("drive", "--plant: unknown plant '%s' (known: %s)", plant_name, sim_plant_names());
+    }
+    disturbance_t dist;
+    char err[256];
+    if (dist_parse(dist_spec, 400, &dist, err, sizeof err) != 0) {
+        cli_fail("drive", "--disturbance: %s", err);
+    }
+    FILE *in = stdin;
+    if (strcmp(log_path, "-") != 0) {
+        in = fopen(log_path, "r");
+        if (in == NULL) {
+            cli_fail("drive", "--log: cannot open '%s'", log_path);
+        }
+    }
+    drive_log_t log = {NULL, 0, 0};
+    char iface[64] = "can0";
+    (void)drive_read_log(in, &log, iface, sizeof iface);
+    if (in != stdin) {
+        fclose(in);
+    }
+    FILE *csv = NULL;
+    if (csv_path != NULL) {
+        csv = fopen(csv_path, "w");
+        if (csv == NULL) {
+            cli_fail("drive", "--csv: cannot write '%s'", csv_path);
+        }
+        fprintf(csv, "k,t_s,r_mm,y_mm,e_mm,s,u,state,lag,faults,flags\n");
+    }
+    const double t0 = (log.n > 0 && log.v[0].t_s > DRIVE_KEEP_ABS) ? log.v[0].t_s : 0.0;
+    const double t_end = ((log.n > 0) ? log.v[log.n - 1].t_s - t0 : 0.0) + tail_s;
+    const int32_t nominal = (int32_t)lround(1.0 / plant.ts_s);
+
+    host_hal_reset(&plant, 0.0, mm_per_count, nominal);
+    g_drive_dist = &dist;
+    host_hal_set_disturbance(drive_dist, NULL);
+    servo_init();
+    size_t next = 0;
+    int warned = 0;
+    for (int64_t k = 0;; ++k) {
+        const int32_t rate = host_hal_rate_hz() > 0 ? host_hal_rate_hz() : nominal;
+        if (rate != nominal && !warned) {
+            fprintf(stderr, "servo_sim drive: the firmware runs at %d Hz but the %s plant steps at %d Hz\n", (int)rate,
+                    plant_name, (int)nominal);
+            warned = 1;
+        }
+        const double t = (double)k / (double)nominal;
+        if (t > t_end + 1e-9 || k > INT32_MAX - 1) {
+            break;
+        }
+        while (next < log.n && log.v[next].t_s - t0 <= t + 1e-9) {
+            (void)host_hal_can_inject(&log.v[next].f); /* the acceptance filter applies */
+            ++next;
+        }
+        servo_isr();
+        servo_status_t st;
+        servo_get_status(&st);
+        if (csv != NULL) {
+            fprintf(csv, "%lld,%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%d,%u,%u\n", (long long)k, t, st.ref_mm, st.pos_mm,
+                    st.err_mm, st.s_mm, (double)host_hal_command_v(), st.state, (int)st.lag, st.faults, st.flags);
+        }
+        host_hal_step_plant();
+        servo_poll();
+        hal_can_frame_t f;
+        while (host_hal_can_take(&f)) {
+            drive_print_frame(stdout, t + t0, iface, &f);
+        }
+    }
+    if (csv != NULL) {
+        fclose(csv);
+    }
+    free(log.v);
+    dist_free(&dist);
+    return 0;
+}
