@@ -10,6 +10,7 @@ set key bottom right
 plot csv using 2:3 every ::1 with lines lw 2 title "r", csv using 2:4 every ::1 with lines lw 1 title "y (encoder)"
 set xlabel "t (s)"
 set ylabel "e = x - r (um)"
+set yrange [-15:15]
 set key top right
 plot csv using 2:($5*1000) every ::1 with lines lw 1 lc rgb "#d62728" title "error", \
      10 with lines dt 2 lc rgb "black" title "+-2 counts", -10 with lines dt 2 lc rgb "black" notitle

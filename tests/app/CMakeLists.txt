@@ -35,3 +35,16 @@ foreach(t test_can_codec test_can_codec_san)
     target_compile_definitions(${t} PRIVATE SERVO_DBC_PATH="${PROJECT_SOURCE_DIR}/firmware/app/servo.dbc")
   endif()
 endforeach()
+
+# End to end through the servo_sim program (plain and sanitized copies each run their own).
+servo_add_gtest(test_app_drive_replay
+  SOURCES test_drive_replay.cpp
+  DEPENDS servo_app app_hal_fake
+  LABELS app)
+foreach(var_name IN LISTS SERVO_VARIANTS)
+  servo_variant_suffix(v)
+  target_compile_definitions(test_app_drive_replay${v} PRIVATE
+    SERVO_SIM_EXE="$<TARGET_FILE:servo_sim${v}>"
+    SERVO_SESSION_LOG="${CMAKE_CURRENT_SOURCE_DIR}/data/session.log")
+  add_dependencies(test_app_drive_replay${v} servo_sim${v})
+endforeach()

@@ -193,6 +193,7 @@ static void servo_derive(const servo_params_t *p, const servo_trk_req_t *trk, se
 
 /* ------------------------------------------------------------------ interrupt side */
 
+/* Any context: the amplifier is on in these states. */
 static bool servo_is_enabled(servo_state_t st)
 {
     return st == SERVO_STATE_HOLD || st == SERVO_STATE_POSITIONING || st == SERVO_STATE_TRACKING ||
@@ -308,11 +309,13 @@ static void servo_quick_stop(servo_isr_t *z, uint16_t bits)
     z->state = SERVO_STATE_STOPPING;
 }
 
+/* Any context: inside the soft limits. */
 static bool servo_in_limits(const servo_rt_t *rt, float pos_mm)
 {
     return pos_mm >= rt->pos_min_mm && pos_mm <= rt->pos_max_mm;
 }
 
+/* Interrupt context: DISABLED -> HOLD at the measured position. */
 static servo_err_t servo_cmd_enable(servo_isr_t *z)
 {
     if (z->state != SERVO_STATE_DISABLED) {
@@ -337,6 +340,7 @@ static servo_err_t servo_cmd_enable(servo_isr_t *z)
     return SERVO_OK;
 }
 
+/* Interrupt context: mode switch among the enabled states, new reference from the axis. */
 static servo_err_t servo_cmd_mode(servo_isr_t *z, uint16_t mode)
 {
     const servo_state_t st = z->state;
@@ -371,6 +375,7 @@ static servo_err_t servo_cmd_mode(servo_isr_t *z, uint16_t mode)
     return SERVO_OK;
 }
 
+/* Interrupt context: retarget the profile (no restart unless leaving TRACKING). */
 static servo_err_t servo_cmd_move(servo_isr_t *z, float target_mm)
 {
     const servo_state_t st = z->state;
@@ -418,6 +423,7 @@ static servo_err_t servo_apply_cmd(servo_isr_t *z, const mailbox_msg_t *m)
     }
 }
 
+/* Interrupt context: at most MAILBOX_DEPTH commands per tick, each answered. */
 static void servo_commands(servo_isr_t *z)
 {
     mailbox_msg_t m;
@@ -427,6 +433,7 @@ static void servo_commands(servo_isr_t *z)
     }
 }
 
+/* Interrupt context: host silence while enabled starts a quick stop. */
 static void servo_watchdog(servo_isr_t *z)
 {
     const uint32_t feed = g_sh.feed_seq;
@@ -500,6 +507,7 @@ static void servo_control(servo_isr_t *z)
     }
 }
 
+/* Interrupt context: heartbeat flags the interrupt knows. */
 static uint16_t servo_flags(const servo_isr_t *z)
 {
     uint32_t f = 0u;

@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /**
  * @file hal_board.h
- * @brief Board services: init, critical sections, a memory barrier, a free-running clock.
+ * @brief Board services: init, critical sections, a memory barrier, a running clock.
  */
 #ifndef HAL_BOARD_H
 #define HAL_BOARD_H
@@ -28,7 +28,7 @@ void hal_board_critical_exit(uint32_t saved);
  */
 void hal_board_barrier(void);
 
-/** Free-running microsecond clock (wraps). Any context. */
+/** Microsecond clock that counts up from boot and wraps. Any context. */
 uint32_t hal_board_time_us(void);
 
 #ifdef __cplusplus

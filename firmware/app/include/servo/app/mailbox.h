@@ -2,7 +2,7 @@
 /**
  * @file mailbox.h
  * @brief Single-producer single-consumer ring of small messages between the background loop
- *        and the control interrupt (one ring per direction). Lock-free: the producer writes the
+ *        and the control interrupt (one ring per direction). Needs no lock: the producer writes the
  *        slot, then a barrier, then the head index; the consumer reads the head, the slot, then
  *        a barrier and the tail. Correct on one core where one side preempts the other.
  */
