@@ -24,17 +24,15 @@ add_compile_options(-ffp-contract=off)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(ServoTargets)
 
+# Dependencies point one way: boards -> firmware -> hal (headers); host_sim -> firmware;
+# tests -> everything. (Targets resolve at generate time, so the order below is for reading.)
+add_subdirectory(hal)
 add_subdirectory(firmware)
 if(NOT CMAKE_CROSSCOMPILING)
   add_subdirectory(host_sim)
+  add_subdirectory(boards/host)
   if(SERVO_BUILD_TESTS)
     enable_testing()
     add_subdirectory(tests)
   endif()
-endif()
-
-# The HAL headers, and the host board that binds them to the simulated plant.
-add_subdirectory(hal)
-if(NOT CMAKE_CROSSCOMPILING)
-  add_subdirectory(boards/host)
 endif()

@@ -58,12 +58,17 @@ function(servo_add_program name)
   endforeach()
 endfunction()
 
-# servo_add_gtest(<name> SOURCES ... [DEPENDS ...] [LIBS ...] LABELS ...)
+# servo_add_gtest(<name> SOURCES ... [DEPENDS ...] [LIBS ...] LABELS <one label> [TIMEOUT s])
 # One line per test program (as PX4's px4_add_gtest): builds <name> (and <name>_san), links
 # GoogleTest, and registers every TEST with gtest_discover_tests; the sanitized copies get the
-# prefix "san." and the extra label "sanitize".
+# name prefix "san." (select them with ctest -R '^san[.]'). CMake 3.25's gtest_discover_tests
+# splits a list-valued property into separate arguments, so a test gets exactly one label here;
+# a directory that wants more sets the LABELS directory property (it applies to all its tests).
 function(servo_add_gtest name)
-  cmake_parse_arguments(A "" "TIMEOUT" "SOURCES;DEPENDS;LIBS;LABELS;ENV" ${ARGN})
+  cmake_parse_arguments(A "" "TIMEOUT;LABELS" "SOURCES;DEPENDS;LIBS" ${ARGN})
+  if(NOT A_LABELS)
+    message(FATAL_ERROR "servo_add_gtest(${name}): give exactly one label")
+  endif()
   if(NOT A_TIMEOUT)
     set(A_TIMEOUT 300)
   endif()
@@ -74,17 +79,15 @@ function(servo_add_gtest name)
       target_link_libraries(${name}${v} PRIVATE ${d}${v})
     endforeach()
     target_link_libraries(${name}${v} PRIVATE ${A_LIBS} GTest::gtest GTest::gtest_main)
-    set(labels ${A_LABELS})
     set(prefix "")
     if(v STREQUAL "_san")
       target_compile_options(${name}${v} PRIVATE ${SERVO_SAN_FLAGS})
       target_link_options(${name}${v} PRIVATE ${SERVO_SAN_FLAGS})
-      list(APPEND labels sanitize)
       set(prefix "san.")
     endif()
     gtest_discover_tests(${name}${v}
       TEST_PREFIX "${prefix}"
       DISCOVERY_TIMEOUT 60
-      PROPERTIES LABELS "${labels}" TIMEOUT ${A_TIMEOUT} ENVIRONMENT "${A_ENV}")
+      PROPERTIES LABELS ${A_LABELS} TIMEOUT ${A_TIMEOUT})
   endforeach()
 endfunction()

@@ -23,7 +23,9 @@ servo_add_program(servo_sim
     src/servo_sim/cmd_run.c
     src/servo_sim/cmd_report.c
     src/servo_sim/cmd_identify.c
-  DEPENDS servo_host
+    src/servo_sim/cmd_drive.c
+  # drive runs the firmware application on the host board (boards/host), bound to a plant.
+  DEPENDS servo_host servo_app servo_board_host
   OPTIONS -Wall -Wextra -Wshadow -Werror)
 
 # The sim workflow's build step: reproduce the paper's tables.

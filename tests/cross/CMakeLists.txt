@@ -60,14 +60,15 @@ else()
   message(WARNING "arm-none-eabi-gcc missing: Cortex-M4F build skipped")
 endif()
 
-# Static analysis of the core: cppcheck's warning, portability and performance checks must be
+# Static analysis of the core and the drive application: cppcheck's warning, portability and performance checks must be
 # clean (a first step towards the MISRA checks; its misra addon needs the rules text).
 find_program(CPPCHECK_EXE cppcheck)
 if(CPPCHECK_EXE)
   add_test(NAME cross.cppcheck_core
     COMMAND ${CPPCHECK_EXE} --quiet --error-exitcode=1 --enable=warning,portability,performance
             --std=c11 --inline-suppr -I ${PROJECT_SOURCE_DIR}/firmware/include
-            -I ${PROJECT_SOURCE_DIR}/hal/include ${PROJECT_SOURCE_DIR}/firmware/src)
+            -I ${PROJECT_SOURCE_DIR}/firmware/app/include -I ${PROJECT_SOURCE_DIR}/hal/include
+            ${PROJECT_SOURCE_DIR}/firmware/src ${PROJECT_SOURCE_DIR}/firmware/app/src)
   set_tests_properties(cross.cppcheck_core PROPERTIES LABELS "cross")
 elseif(SERVO_REQUIRE_ALL)
   message(FATAL_ERROR "cppcheck missing (apt-get install cppcheck)")
