@@ -34,6 +34,40 @@ float smrc_gains_target(const smrc_gains_t *g, float s, int32_t lag)
     return reaching_law_next(&g->law, s) - dstar;
 }
 
+void smrc_tick_reset(smrc_tick_t *t)
+{
+    t->s = 0.0f;
+    t->lag = 1;
+    t->target = 0.0f;
+    t->u_req = 0.0f;
+    t->computed = 0;
+    t->target_valid = 0;
+    t->d_meas = 0.0f;
+    t->d_meas_lag = 0;
+}
+
+void smrc_tick_computed(smrc_tick_t *t, float s, int32_t lag, float target, float u_req)
+{
+    if (t->target_valid != 0) {
+        t->d_meas = s - t->target;
+        t->d_meas_lag = t->lag;
+    } else {
+        t->d_meas_lag = 0;
+    }
+    t->s = s;
+    t->lag = lag;
+    t->target = target;
+    t->u_req = u_req;
+    t->computed = 1;
+}
+
+void smrc_tick_recorded(smrc_tick_t *t, float u_applied)
+{
+    /* The next s is a clean measurement of d only if this tick applied what the law asked. */
+    t->target_valid = (t->computed != 0 && u_applied == t->u_req) ? 1 : 0;
+    t->computed = 0;
+}
+
 /* Validate cfg and, when admissible, derive c^T A and 1/(c^T b) into the out arrays. */
 static servo_err_t smrc_derive(const smrc_config_t *cfg, int32_t max_period, float *ca,
                                float *inv_cb)
@@ -146,14 +180,7 @@ servo_err_t smrc_configure(smrc_t *st, const smrc_config_t *cfg)
 void smrc_reset(smrc_t *st)
 {
     delay_line_reset(&st->hist);
-    st->s = 0.0f;
-    st->lag = 1;
-    st->target = 0.0f;
-    st->u_req = 0.0f;
-    st->computed = 0;
-    st->target_valid = 0;
-    st->d_meas = 0.0f;
-    st->d_meas_lag = 0;
+    smrc_tick_reset(&st->tick);
 }
 
 static float smrc_dot(const float *a, const float *b, int32_t n)
@@ -194,17 +221,7 @@ servo_err_t smrc_compute(smrc_t *st, const float *x, float *u_req)
     if (!fmath_is_finite(u)) {
         return SERVO_E_NOT_FINITE;
     }
-    if (st->target_valid != 0) {
-        st->d_meas = s - st->target;
-        st->d_meas_lag = st->lag;
-    } else {
-        st->d_meas_lag = 0;
-    }
-    st->s = s;
-    st->lag = lag;
-    st->target = target;
-    st->u_req = u;
-    st->computed = 1;
+    smrc_tick_computed(&st->tick, s, lag, target, u);
     *u_req = u;
     return SERVO_OK;
 }
@@ -218,14 +235,12 @@ void smrc_record(smrc_t *st, const float *x, float u_applied)
     }
     sample[n] = u_applied;
     delay_line_push(&st->hist, sample);
-    /* The next s is a clean measurement of d only if this tick applied what the law asked. */
-    st->target_valid = (st->computed != 0 && u_applied == st->u_req) ? 1 : 0;
-    st->computed = 0;
+    smrc_tick_recorded(&st->tick, u_applied);
 }
 
 int32_t smrc_lag(const smrc_t *st)
 {
-    return st->lag;
+    return st->tick.lag;
 }
 
 servo_err_t smrc_step(smrc_t *st, const float *x, float u_min, float u_max, float *u_applied)

@@ -85,15 +85,8 @@ void smrc_arx_reset(smrc_arx_t *st)
 {
     delay_line_reset(&st->hist);
     st->r_prev = 0.0f;
-    st->s = 0.0f;
     st->e = 0.0f;
-    st->lag = 1;
-    st->target = 0.0f;
-    st->u_req = 0.0f;
-    st->computed = 0;
-    st->target_valid = 0;
-    st->d_meas = 0.0f;
-    st->d_meas_lag = 0;
+    smrc_tick_reset(&st->tick);
 }
 
 /* y and u recorded `delay` ticks ago; before the first sample: at rest at y_now, u = 0. */
@@ -135,18 +128,8 @@ servo_err_t smrc_arx_compute(smrc_arx_t *st, float y, float r, float r_next, flo
     if (!fmath_is_finite(u)) {
         return SERVO_E_NOT_FINITE;
     }
-    if (st->target_valid != 0) {
-        st->d_meas = s - st->target;
-        st->d_meas_lag = st->lag;
-    } else {
-        st->d_meas_lag = 0;
-    }
-    st->s = s;
+    smrc_tick_computed(&st->tick, s, lag, target, u);
     st->e = e2;
-    st->lag = lag;
-    st->target = target;
-    st->u_req = u;
-    st->computed = 1;
     *u_req = u;
     return SERVO_OK;
 }
@@ -156,8 +139,7 @@ void smrc_arx_record(smrc_arx_t *st, float y, float r, float u_applied)
     const float sample[2] = {y, u_applied};
     delay_line_push(&st->hist, sample);
     st->r_prev = r;
-    st->target_valid = (st->computed != 0 && u_applied == st->u_req) ? 1 : 0;
-    st->computed = 0;
+    smrc_tick_recorded(&st->tick, u_applied);
 }
 
 int32_t smrc_arx_history(const smrc_arx_t *st)

@@ -245,14 +245,14 @@ int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *er
         }
         const float u = fmath_clamp(u_req, (float)-cfg->u_max, (float)cfg->u_max);
         smrc_arx_record(&law, (float)y, (float)rk, u);
-        if (law.lag == cfg->n_period && cfg->n_period > 1 && r.first_smrc_k < 0 &&
+        if (law.tick.lag == cfg->n_period && cfg->n_period > 1 && r.first_smrc_k < 0 &&
             cfg->law == SIM_LAW_SMRC) {
             r.first_smrc_k = k;
         }
         const double w = dist_at(&dist, k);
         const double e = plant.ops->position_mm(plant.self) - rk;
         const int32_t win = k / n;
-        const double as = fabs((double)law.s);
+        const double as = fabs((double)law.tick.s);
         r.max_abs_s[win] = (as > r.max_abs_s[win]) ? as : r.max_abs_s[win];
         r.max_abs_e_mm[win] = (fabs(e) > r.max_abs_e_mm[win]) ? fabs(e) : r.max_abs_e_mm[win];
         sum_e2 += e * e;
@@ -266,7 +266,7 @@ int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *er
         r.u[k] = (double)u;
         if (csv != NULL) {
             fprintf(csv, "%ld,%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%ld,%.9g\n", (long)k, (double)k * ts,
-                    rk, y, e, (double)law.s, (double)u, (long)law.lag, w);
+                    rk, y, e, (double)law.tick.s, (double)u, (long)law.tick.lag, w);
         }
         plant.ops->step(plant.self, (double)u, w);
     }

@@ -105,7 +105,7 @@ int main(int argc, char **argv)
     }
     bench_ticks(0, n + 2); /* warm-up: a period of history, not collected */
     bench_measured(n + 2, ticks);
-    const int lag = g_use_arx ? (int)g_arx.lag : (int)smrc_lag(&g_smrc);
+    const int lag = g_use_arx ? (int)g_arx.tick.lag : (int)smrc_lag(&g_smrc);
     printf("{\"law\": \"%s\", \"N\": %ld, \"ticks\": %ld, \"lag\": %d}\n", law, n, ticks, lag);
     return 0;
 }

@@ -206,14 +206,14 @@ TEST(Smrc, AppliedClampedCommandIsWhatIsRecorded)
     const float x[2] = {5.0f, 1.0f}; // asks for a large negative u
     float applied = 0.0f;
     ASSERT_EQ(smrc_step(&f.st, x, -0.25f, 0.25f, &applied), SERVO_OK);
-    ASSERT_LT(f.st.u_req, -0.25f); // the law did ask for more than the limit
+    ASSERT_LT(f.st.tick.u_req, -0.25f); // the law did ask for more than the limit
     EXPECT_EQ(applied, -0.25f);
     const float *rec = delay_line_at(&f.st.hist, 1);
     ASSERT_NE(rec, nullptr);
     EXPECT_EQ(rec[0], 5.0f);
     EXPECT_EQ(rec[1], 1.0f);
     EXPECT_EQ(rec[2], -0.25f);
-    EXPECT_EQ(f.st.target_valid, 0); // s[k+1] will not measure d: u differed from the law's
+    EXPECT_EQ(f.st.tick.target_valid, 0); // s[k+1] will not measure d: u differed from the law's
 }
 
 TEST(Smrc, UnclampedStepRecordsTheRequestedCommand)
@@ -224,9 +224,9 @@ TEST(Smrc, UnclampedStepRecordsTheRequestedCommand)
     const float x[2] = {0.01f, 0.0f};
     float applied = 0.0f;
     ASSERT_EQ(smrc_step(&f.st, x, -10.0f, 10.0f, &applied), SERVO_OK);
-    EXPECT_EQ(applied, f.st.u_req);
+    EXPECT_EQ(applied, f.st.tick.u_req);
     EXPECT_EQ(delay_line_at(&f.st.hist, 1)[2], applied);
-    EXPECT_EQ(f.st.target_valid, 1);
+    EXPECT_EQ(f.st.tick.target_valid, 1);
 }
 
 TEST(Smrc, ComputeRefusesNonFiniteStateWithoutChangingAnything)
@@ -299,7 +299,7 @@ TEST(Smrc, ResetForgetsHistory)
     smrc_reset(&f.st);
     EXPECT_EQ(delay_line_count(&f.st.hist), 0);
     EXPECT_EQ(smrc_lag(&f.st), 1);
-    EXPECT_EQ(f.st.d_meas_lag, 0);
+    EXPECT_EQ(f.st.tick.d_meas_lag, 0);
 }
 
 } // namespace

@@ -138,10 +138,10 @@ History run(const smrc_arx_config_t &cfg, int steps, const std::function<double(
         h.r.push_back(rn);
         h.u.push_back(applied);
         h.u_fw.push_back(u);
-        h.lag.push_back(st.lag);
-        h.d_meas.push_back(st.d_meas_lag != 0 ? st.d_meas : std::nan(""));
-        h.d_meas_lag.push_back(st.d_meas_lag);
-        h.s.push_back(st.s);
+        h.lag.push_back(st.tick.lag);
+        h.d_meas.push_back(st.tick.d_meas_lag != 0 ? st.tick.d_meas : std::nan(""));
+        h.d_meas_lag.push_back(st.tick.d_meas_lag);
+        h.s.push_back(st.tick.s);
         h.e.push_back(st.e);
         const double y_next = -cfg.a1 * y - cfg.a2 * y_prev +
                               cfg.b1 * static_cast<double>(applied) + cfg.b2 * u_prev + xi(k);

@@ -478,17 +478,17 @@ static void servo_control(servo_isr_t *z)
         smrc_arx_record(&z->trk, z->y_mm, z->ref_k, u);
     }
     z->e_mm = z->y_mm - z->ref_k;
-    z->s_mm = law->s;
+    z->s_mm = law->tick.s;
     const uint16_t law_id = (uint16_t)tracking;
-    if (law_id != z->law_id || law->lag != z->lag) {
+    if (law_id != z->law_id || law->tick.lag != z->lag) {
         band_monitor_reset(&z->band);
         dist_meter_restart(&z->meter);
     }
     z->law_id = law_id;
-    z->lag = law->lag;
-    z->band_mm = (tracking != 0 && law->lag > 1) ? z->act.band_trk_mm : z->act.band_smc_mm;
+    z->lag = law->tick.lag;
+    z->band_mm = (tracking != 0 && law->tick.lag > 1) ? z->act.band_trk_mm : z->act.band_smc_mm;
     (void)band_monitor_update(&z->band, fabsf(z->s_mm), z->band_mm);
-    (void)dist_meter_update(&z->meter, law->d_meas, law->d_meas_lag);
+    (void)dist_meter_update(&z->meter, law->tick.d_meas, law->tick.d_meas_lag);
     if (fabsf(z->e_mm) > z->act.follow_max_mm) {
         z->follow_count += 1;
         if (z->follow_count > z->act.follow_ticks) {
@@ -515,7 +515,7 @@ static uint16_t servo_flags(const servo_isr_t *z)
     if (on && z->band.flag) {
         f |= SERVO_FLAG_BAND;
     }
-    if (z->state == SERVO_STATE_TRACKING && z->trk.lag > 1) {
+    if (z->state == SERVO_STATE_TRACKING && z->trk.tick.lag > 1) {
         f |= SERVO_FLAG_SMRC;
     }
     if ((z->state == SERVO_STATE_HOLD || z->state == SERVO_STATE_POSITIONING) && move_profile_done(&z->prof)) {

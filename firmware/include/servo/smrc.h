@@ -56,6 +56,34 @@ servo_err_t smrc_gains_validate(const smrc_gains_t *g, int32_t max_period);
  */
 float smrc_gains_target(const smrc_gains_t *g, float s, int32_t lag);
 
+/**
+ * Per-tick bookkeeping shared by every form of the law: what the last compute produced, and the
+ * disturbance it lets the next tick measure. The ideal switching dynamics (3) say
+ * s[k+1] = target[k] + d[k] (target = reaching law - d*), so s[k+1] - target[k] is d[k] itself,
+ * exact when tick k applied the command the law asked for (not clamped, not overridden).
+ */
+typedef struct {
+    float s;                 /**< s[k] of the last compute */
+    int32_t lag;             /**< lag of the last compute (1 or N) */
+    float target;            /**< desired s[k+1] of the last compute */
+    float u_req;             /**< command the last compute asked for */
+    int32_t computed;        /**< 1 between a compute and its record */
+    int32_t target_valid;    /**< 1 when the last recorded tick applied exactly u_req */
+    float d_meas;            /**< measured d of the previous tick: s[k] - target[k-1] */
+    int32_t d_meas_lag;      /**< lag that d_meas belongs to; 0 = no measurement */
+} smrc_tick_t;
+
+/** Clear the bookkeeping (lag 1, nothing measured). Any context. */
+void smrc_tick_reset(smrc_tick_t *t);
+
+/** A compute produced s[k], its lag, its target and u_req: measure d[k-1] if the previous
+ *  tick allows it, then keep this tick's values. Interrupt context. */
+void smrc_tick_computed(smrc_tick_t *t, float s, int32_t lag, float target, float u_req);
+
+/** The tick applied u_applied: the next s measures d only if that is what was asked.
+ *  Interrupt context. */
+void smrc_tick_recorded(smrc_tick_t *t, float u_applied);
+
 /** Configuration of the general law. */
 typedef struct {
     int32_t n;                              /**< states, 1..SMRC_NX_MAX */
@@ -73,14 +101,7 @@ typedef struct {
     float ca[SMRC_NX_MAX];   /**< c^T A, computed once per accepted configuration */
     float inv_cb;            /**< 1 / (c^T b), computed once per accepted configuration */
     delay_line_t hist;       /**< per sample: x[0..n-1], u applied */
-    float s;                 /**< s[k] of the last smrc_compute */
-    int32_t lag;             /**< lag used by the last smrc_compute (1 or N) */
-    float target;            /**< desired s[k+1] of the last compute (for the residual) */
-    float u_req;             /**< command the last compute asked for */
-    int32_t computed;        /**< 1 between a compute and its record */
-    int32_t target_valid;    /**< 1 when the last recorded tick applied exactly u_req */
-    float d_meas;            /**< measured d of the previous step: s[k] - target[k-1] */
-    int32_t d_meas_lag;      /**< lag that d_meas belongs to; 0 = no measurement */
+    smrc_tick_t tick;        /**< what the last compute produced, and the measured d */
 } smrc_t;
 
 /**

@@ -51,15 +51,8 @@ typedef struct {
     float inv_b1;           /**< 1/b1, once per accepted configuration */
     delay_line_t hist;      /**< per sample: y, u applied */
     float r_prev;           /**< r[k-1] of the sample last recorded */
-    float s;                /**< s[k] of the last compute */
     float e;                /**< e2[k] = y[k] - r[k] of the last compute */
-    int32_t lag;            /**< lag of the last compute (1 or N) */
-    float target;           /**< desired s[k+1] of the last compute */
-    float u_req;            /**< command the last compute asked for */
-    int32_t computed;       /**< 1 between a compute and its record */
-    int32_t target_valid;   /**< 1 when the last recorded tick applied exactly u_req */
-    float d_meas;           /**< measured d of the previous step: s[k] - target[k-1] */
-    int32_t d_meas_lag;     /**< lag that d_meas belongs to; 0 = no measurement */
+    smrc_tick_t tick;       /**< s, lag, target, u_req of the last compute; the measured d */
 } smrc_arx_t;
 
 /** SERVO_OK or why cfg is not admissible with room for max_period samples. Any context. */
