@@ -34,40 +34,6 @@ float smrc_gains_target(const smrc_gains_t *g, float s, int32_t lag)
     return reaching_law_next(&g->law, s) - dstar;
 }
 
-void smrc_tick_reset(smrc_tick_t *t)
-{
-    t->s = 0.0f;
-    t->lag = 1;
-    t->target = 0.0f;
-    t->u_req = 0.0f;
-    t->computed = 0;
-    t->target_valid = 0;
-    t->d_meas = 0.0f;
-    t->d_meas_lag = 0;
-}
-
-void smrc_tick_computed(smrc_tick_t *t, float s, int32_t lag, float target, float u_req)
-{
-    if (t->target_valid != 0) {
-        t->d_meas = s - t->target;
-        t->d_meas_lag = t->lag;
-    } else {
-        t->d_meas_lag = 0;
-    }
-    t->s = s;
-    t->lag = lag;
-    t->target = target;
-    t->u_req = u_req;
-    t->computed = 1;
-}
-
-void smrc_tick_recorded(smrc_tick_t *t, float u_applied)
-{
-    /* The next s is a clean measurement of d only if this tick applied what the law asked. */
-    t->target_valid = (t->computed != 0 && u_applied == t->u_req) ? 1 : 0;
-    t->computed = 0;
-}
-
 /* Validate cfg and, when admissible, derive c^T A and 1/(c^T b) into the out arrays. */
 static servo_err_t smrc_derive(const smrc_config_t *cfg, int32_t max_period, float *ca,
                                float *inv_cb)

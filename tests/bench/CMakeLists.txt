@@ -24,7 +24,8 @@ else()
 endif()
 add_test(NAME bench.instructions_per_step
   COMMAND ${CMAKE_COMMAND} -DVALGRIND=${VALGRIND_EXE} -DBENCH=$<TARGET_FILE:bench_step>
-          -DBUDGET=${BENCH_BUDGET}
+          -DBUDGET=${BENCH_BUDGET} -DSERVO_SIM=$<TARGET_FILE:servo_sim>
+          -DSESSION=${PROJECT_SOURCE_DIR}/tests/app/data/session.log
           -DOUT=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/callgrind_steps.cmake)
 set_tests_properties(bench.instructions_per_step PROPERTIES LABELS bench TIMEOUT 600)
 

@@ -74,15 +74,43 @@ typedef struct {
 } smrc_tick_t;
 
 /** Clear the bookkeeping (lag 1, nothing measured). Any context. */
-void smrc_tick_reset(smrc_tick_t *t);
+static inline void smrc_tick_reset(smrc_tick_t *t)
+{
+    t->s = 0.0f;
+    t->lag = 1;
+    t->target = 0.0f;
+    t->u_req = 0.0f;
+    t->computed = 0;
+    t->target_valid = 0;
+    t->d_meas = 0.0f;
+    t->d_meas_lag = 0;
+}
 
 /** A compute produced s[k], its lag, its target and u_req: measure d[k-1] if the previous
- *  tick allows it, then keep this tick's values. Interrupt context. */
-void smrc_tick_computed(smrc_tick_t *t, float s, int32_t lag, float target, float u_req);
+ *  tick allows it, then keep this tick's values. Interrupt context (inline: every tick). */
+static inline void smrc_tick_computed(smrc_tick_t *t, float s, int32_t lag, float target,
+                                      float u_req)
+{
+    if (t->target_valid != 0) {
+        t->d_meas = s - t->target;
+        t->d_meas_lag = t->lag;
+    } else {
+        t->d_meas_lag = 0;
+    }
+    t->s = s;
+    t->lag = lag;
+    t->target = target;
+    t->u_req = u_req;
+    t->computed = 1;
+}
 
 /** The tick applied u_applied: the next s measures d only if that is what was asked.
- *  Interrupt context. */
-void smrc_tick_recorded(smrc_tick_t *t, float u_applied);
+ *  Interrupt context (inline: every tick). */
+static inline void smrc_tick_recorded(smrc_tick_t *t, float u_applied)
+{
+    t->target_valid = (t->computed != 0 && u_applied == t->u_req) ? 1 : 0;
+    t->computed = 0;
+}
 
 /** Configuration of the general law. */
 typedef struct {
