@@ -91,3 +91,19 @@ function(servo_add_gtest name)
       PROPERTIES LABELS ${A_LABELS} TIMEOUT ${A_TIMEOUT})
   endforeach()
 endfunction()
+
+# servo_cli_test(<test name> ARGS ... [PRE ...] RC <status> [STDOUT <re>] [STDERR <re>]
+#                [CSV <file> CSV_HEADER <re>] LABELS ...)
+# A check of servo_sim's command-line contract: exit status and what it prints. {TMP} in ARGS,
+# PRE and CSV names a folder of this test's own under the build tree. Give LABELS before a
+# regex holding '[': CMake does not split a list inside unbalanced brackets.
+function(servo_cli_test name)
+  cmake_parse_arguments(A "" "RC;STDOUT;STDERR;CSV;CSV_HEADER" "ARGS;PRE;LABELS" ${ARGN})
+  add_test(NAME ${name}
+    COMMAND ${CMAKE_COMMAND} "-DEXE=$<TARGET_FILE:servo_sim>" "-DARGS=${A_ARGS}"
+            "-DPRE=${A_PRE}" "-DRC=${A_RC}" "-DSTDOUT_RE=${A_STDOUT}" "-DSTDERR_RE=${A_STDERR}"
+            "-DCSV=${A_CSV}" "-DCSV_HEADER_RE=${A_CSV_HEADER}"
+            "-DTMP=${CMAKE_CURRENT_BINARY_DIR}/tmp/${name}"
+            -P ${PROJECT_SOURCE_DIR}/cmake/servo_cli_check.cmake)
+  set_tests_properties(${name} PROPERTIES LABELS "${A_LABELS}" TIMEOUT 120)
+endfunction()

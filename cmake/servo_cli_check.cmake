@@ -1,6 +1,19 @@
 # SPDX-License-Identifier: MIT
-# Run EXE ARGS; require exit status RC and, when given, regexes on stdout / stderr and on the
-# first line of a CSV file the command wrote.
+# One servo_sim command-line check (see servo_cli_test in ServoTargets.cmake). Run EXE with ARGS
+# ({TMP} is replaced by TMP, a fresh folder); PRE (a ;-list) runs first and must succeed. Require
+# exit status RC and, when given, regexes on stdout / stderr and on the first line of a CSV file.
+foreach(v ARGS PRE CSV)
+  string(REPLACE "{TMP}" "${TMP}" ${v} "${${v}}")
+endforeach()
+if(TMP)
+  file(MAKE_DIRECTORY ${TMP})
+endif()
+if(PRE)
+  execute_process(COMMAND ${EXE} ${PRE} RESULT_VARIABLE prc OUTPUT_QUIET ERROR_VARIABLE perr)
+  if(NOT prc EQUAL 0)
+    message(FATAL_ERROR "setup '${PRE}' failed (${prc}): ${perr}")
+  endif()
+endif()
 execute_process(COMMAND ${EXE} ${ARGS} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT "${rc}" STREQUAL "${RC}")
   message(FATAL_ERROR "exit status ${rc}, expected ${RC}\nstdout: ${out}\nstderr: ${err}")
