@@ -33,3 +33,13 @@ servo_cli_test(sim.compare_runs_every_controller LABELS sim RC 0
 servo_cli_test(sim.compare_refuses_unknown_controller LABELS sim RC 2
   ARGS run --scenario pmslm-tracking-smc --compare smc,lqr
   STDERR "'lqr' is not")
+
+# servo_sim drive --model: the identified model reaches the firmware over its own protocol,
+# SET_PARAM of a1, a2, b1, b2 (indices 10..13) each answered by REPLY cmd 0x0A reason 0.
+servo_cli_test(sim.drive_takes_the_identified_model_over_can LABELS sim RC 0
+  PRE identify --plant pmslm --out {TMP}/pmslm.model
+  ARGS drive --plant pmslm --model {TMP}/pmslm.model --log ${PROJECT_SOURCE_DIR}/tests/app/data/session.log
+  STDOUT "031#0A000A0000000000\n.*031#0A000B0000000000\n.*031#0A000C0000000000\n.*031#0A000D0000000000\n")
+servo_cli_test(sim.drive_refuses_a_bad_model_file LABELS sim RC 2
+  ARGS drive --model ${DATA}/bad_model.txt --log ${PROJECT_SOURCE_DIR}/tests/app/data/session.log
+  STDERR "bad_model\\.txt:3: value of 'a2' is not a finite number")

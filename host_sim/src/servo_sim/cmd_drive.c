@@ -11,8 +11,11 @@
 #include "board_host/host_hal.h"
 #include "cli.h"
 #include "commands.h"
+#include "servo/app/can_codec.h"
+#include "servo/app/params.h"
 #include "servo/app/servo.h"
 #include "sim/disturbance.h"
+#include "sim/identify.h"
 #include "sim/plants.h"
 
 #define DRIVE_LINE_MAX 512
@@ -200,16 +203,64 @@ static double drive_dist(int32_t k, void *ctx)
     return dist_at(g_drive_dist, k);
 }
 
+/* Index of the parameter called name in the firmware's table (-1: none). */
+static int32_t drive_param_index(const char *name)
+{
+    for (int32_t i = 0; i < params_count(); ++i) {
+        if (strcmp(params_desc(i)->name, name) == 0) {
+            return i;
+        }
+    }
+    return -1;
+}
+
+/* --model FILE: the law's model as a host would set it, SET_PARAM frames to node 1 at t = 0
+ * (the drive boots DISABLED, where the model may change). Prepended to the log. */
+static void drive_model_frames(const char *path, drive_log_t *log)
+{
+    sim_model_t m;
+    char err[256];
+    if (ident_model_load(path, &m, err, sizeof err) != 0) {
+        cli_fail("drive", "--model: %s", err);
+    }
+    const char *const names[4] = {"a1", "a2", "b1", "b2"};
+    const double vals[4] = {m.a1, m.a2, m.b1, m.b2};
+    drive_log_t out = {NULL, 0, 0};
+    for (int j = 0; j < 4; ++j) {
+        const int32_t idx = drive_param_index(names[j]);
+        if (idx < 0) {
+            cli_fail("drive", "--model: the firmware has no parameter '%s'", names[j]);
+        }
+        can_cmd_t c;
+        memset(&c, 0, sizeof c);
+        c.cmd = CAN_CMD_SET_PARAM;
+        c.index = (uint16_t)idx;
+        c.value.type = PARAMS_FLOAT;
+        c.value.f = (float)vals[j];
+        drive_rx_t r;
+        r.t_s = 0.0;
+        can_codec_encode_cmd(1u, &c, &r.f);
+        drive_log_push(&out, &r);
+    }
+    for (size_t i = 0; i < log->n; ++i) {
+        drive_log_push(&out, &log->v[i]);
+    }
+    free(log->v);
+    *log = out;
+}
+
 static void drive_usage(FILE *f)
 {
     fprintf(f,
             "usage: servo_sim drive [--plant paper|pmslm] [--log FILE|-] [--csv FILE] [--tail SECONDS]\n"
             "                       [--disturbance none|paper|csv:FILE] [--mm-per-count MM]\n"
+            "                       [--model FILE]\n"
             "Runs the drive firmware on the simulated plant. Reads candump -l lines\n"
             "'(SECONDS) IFACE ID#DATA' (stdin by default), delivers each frame at its time,\n"
             "prints every frame the drive sends in the same format on stdout, and stops\n"
             "--tail seconds (default 1) after the last frame. Malformed lines are reported on\n"
-            "stderr with their line number and skipped.\n");
+            "stderr with their line number and skipped. --model FILE (as identify --out\n"
+            "writes it) is sent to node 1 as SET_PARAM frames of a1, a2, b1, b2 at t = 0.\n");
 }
 
 int cmd_drive(int argc, char **argv)
@@ -218,6 +269,7 @@ int cmd_drive(int argc, char **argv)
     const char *log_path = "-";
     const char *csv_path = NULL;
     const char *dist_spec = "none";
+    const char *model_path = NULL;
     double tail_s = 1.0;
     double mm_per_count = 0.005;
     for (int i = 1; i < argc; ++i) {
@@ -230,6 +282,8 @@ int cmd_drive(int argc, char **argv)
             csv_path = cli_value("drive", argc, argv, &i);
         } else if (strcmp(a, "--disturbance") == 0) {
             dist_spec = cli_value("drive", argc, argv, &i);
+        } else if (strcmp(a, "--model") == 0) {
+            model_path = cli_value("drive", argc, argv, &i);
         } else if (strcmp(a, "--tail") == 0) {
             tail_s = cli_double("drive", a, cli_value("drive", argc, argv, &i));
             if (tail_s < 0.0 || tail_s > 3600.0) {
@@ -269,6 +323,9 @@ int cmd_drive(int argc, char **argv)
     (void)drive_read_log(in, &log, iface, sizeof iface);
     if (in != stdin) {
         fclose(in);
+    }
+    if (model_path != NULL) {
+        drive_model_frames(model_path, &log);
     }
     FILE *csv = NULL;
     if (csv_path != NULL) {
