@@ -203,3 +203,34 @@ TEST(PaperTracking, SmrcDoublesTheAlternatingPartOfThePapersXi)
 }
 
 } // namespace
+
+namespace {
+
+double steady_max_s_without_disturbance(const char *scenario)
+{
+    const sim_scenario_t *scn = sim_scenario_find(scenario);
+    EXPECT_NE(scn, nullptr);
+    sim_run_cfg_t cfg = scn->cfg;
+    cfg.dist_spec = "none";
+    sim_run_result_t res{};
+    char err[256];
+    EXPECT_EQ(sim_run(&cfg, nullptr, &res, err, sizeof err), 0) << err;
+    const double m = sim_max_from(res.max_abs_s, res.windows, 2);
+    sim_run_free(&res);
+    return m;
+}
+
+// With d = 0 the dynamics are s[k+1] = f(s[k]), f(s) = (1-rho) s - eps s/(|s|+delta). Near 0 the
+// slope is 1 - rho - eps/delta; below -1 (eps/delta > 2 - rho) the origin repels and s settles on
+// the 2-cycle f(s) = -s, i.e. |s| = eps/(2-rho) - delta. Case 3: 0.18/1.6 - 0.1 = 0.0125; case 5:
+// 0.85/1.6 - 0.5 = 0.03125. Case 2 (eps/delta = 1 < 1.6) converges to 0, down to the float32
+// rounding of y at 20 mm (ulp 1.9e-6; 1e-5 allows a few ulps). 1e-5 on the cycle amplitude is
+// the same rounding.
+TEST(PaperReachingLaw, LargeEpsOverDeltaSettlesOnThePeriodTwoCycleEvenWithoutDisturbance)
+{
+    EXPECT_NEAR(steady_max_s_without_disturbance("paper-case3"), 0.18 / 1.6 - 0.1, 1e-5);
+    EXPECT_NEAR(steady_max_s_without_disturbance("paper-case5"), 0.85 / 1.6 - 0.5, 1e-5);
+    EXPECT_LT(steady_max_s_without_disturbance("paper-case2"), 1e-5);
+}
+
+} // namespace
