@@ -19,6 +19,8 @@ float move_profile_start(move_profile_t *mp, const move_profile_limits_t *lim, f
         mp->ring_mm[j] = mp->p_raw_mm - v0_mm_s * ts * (float)(m - 1 - j);
     }
     mp->head = 0;
+    /* At rest every entry equals p_raw; moving, only the newest does. */
+    mp->run_len = (v0_mm_s == 0.0f) ? m : 1;
     mp->target_mm = p0_mm;
     mp->stopping = true;
     mp->out_mm = p0_mm;
@@ -65,6 +67,12 @@ float move_profile_step(move_profile_t *mp)
 {
     move_profile_inner(mp);
     const int32_t m = mp->lim.ma_len;
+    const int32_t newest = (mp->head == 0) ? (m - 1) : (mp->head - 1);
+    if (mp->ring_mm[newest] == mp->p_raw_mm) {
+        mp->run_len = (mp->run_len < m) ? (mp->run_len + 1) : m;
+    } else {
+        mp->run_len = 1;
+    }
     mp->ring_mm[mp->head] = mp->p_raw_mm;
     mp->head = (mp->head + 1 >= m) ? 0 : mp->head + 1;
     /* Summed afresh every tick: no running-sum drift, bounded by MOVE_PROFILE_MA_MAX. */
@@ -73,11 +81,7 @@ float move_profile_step(move_profile_t *mp)
         sum += mp->ring_mm[j];
     }
     mp->out_mm = sum / (float)m;
-    bool settled = true;
-    for (int32_t j = 0; j < m; ++j) {
-        settled = settled && (mp->ring_mm[j] == mp->p_raw_mm);
-    }
-    if (settled && mp->v_raw_mm_s == 0.0f) {
+    if (mp->run_len >= m && mp->v_raw_mm_s == 0.0f) {
         mp->out_mm = mp->p_raw_mm; /* exact rest: the mean of equal floats can round */
     }
     return mp->out_mm;
@@ -88,10 +92,5 @@ bool move_profile_done(const move_profile_t *mp)
     if (mp->v_raw_mm_s != 0.0f || (!mp->stopping && mp->p_raw_mm != mp->target_mm)) {
         return false;
     }
-    for (int32_t j = 0; j < mp->lim.ma_len; ++j) {
-        if (mp->ring_mm[j] != mp->p_raw_mm) {
-            return false;
-        }
-    }
-    return true;
+    return mp->run_len >= mp->lim.ma_len; /* the whole average window holds p_raw */
 }

@@ -39,6 +39,7 @@ typedef struct {
     bool stopping;      /**< true: decelerate to rest wherever that is */
     float ring_mm[MOVE_PROFILE_MA_MAX]; /**< last ma_len inner positions */
     int32_t head;       /**< next ring slot */
+    int32_t run_len;    /**< latest ring entries equal to p_raw_mm (saturates at ma_len) */
     float out_mm;       /**< present output r[k] */
 } move_profile_t;
 
@@ -58,7 +59,7 @@ void move_profile_stop(move_profile_t *mp);
 /** Advance one tick; returns the new output r[k+1]. Interrupt context, bounded by ma_len. */
 float move_profile_step(move_profile_t *mp);
 
-/** True once the output is at rest (at the target unless stopping). Interrupt context. */
+/** True once the output is at rest (at the target unless stopping). Interrupt context, O(1). */
 bool move_profile_done(const move_profile_t *mp);
 
 #ifdef __cplusplus
