@@ -48,6 +48,31 @@ TEST(MoveProfile, StartsAtTheGivenStateAndLandsOnTheTargetWithoutOvershoot)
     EXPECT_GT(p_max, 10.0f) << "it braked forward before reversing";
 }
 
+// The output is the mean of the last ma_len inner positions: it is at rest only once all of them
+// hold the landed position, i.e. ma_len - 1 ticks after the inner trapezoid lands.
+TEST(MoveProfile, DoneOnlyOnceTheWholeAverageWindowHoldsTheTarget)
+{
+    move_profile_t mp;
+    const int32_t m = 5;
+    const move_profile_limits_t lim = {100.0f, 200.0f, m, 0.01f};
+    move_profile_start(&mp, &lim, 0.0f, 0.0f);
+    EXPECT_TRUE(move_profile_done(&mp)) << "started at rest";
+    move_profile_set_target(&mp, 2.0f);
+    EXPECT_FALSE(move_profile_done(&mp));
+    int k = 0;
+    for (; k < 500 && !(mp.v_raw_mm_s == 0.0f && mp.p_raw_mm == 2.0f); ++k) {
+        (void)move_profile_step(&mp);
+        EXPECT_FALSE(move_profile_done(&mp)) << k;
+    }
+    ASSERT_LT(k, 500) << "the inner trapezoid landed";
+    for (int j = 1; j < m; ++j) {
+        EXPECT_FALSE(move_profile_done(&mp)) << "window not yet settled, j=" << j;
+        (void)move_profile_step(&mp);
+    }
+    EXPECT_TRUE(move_profile_done(&mp));
+    EXPECT_EQ(mp.out_mm, 2.0f);
+}
+
 TEST(MoveProfile, StopDeceleratesAtTheLimitToRest)
 {
     move_profile_t mp;
