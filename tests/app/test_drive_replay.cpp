@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 extern "C" {
 #include "servo/app/can_codec.h"
 #include "servo/app/servo.h"
@@ -33,7 +35,11 @@ struct DriveRun {
 DriveRun run_drive(const std::string &extra)
 {
     DriveRun r;
-    const std::string err_path = ::testing::TempDir() + "drive_replay_err.txt";
+    // One stderr file per process and test: ctest runs the plain and sanitized copies (and both
+    // tests) at once, and a shared name lets one run truncate another's.
+    const ::testing::TestInfo *ti = ::testing::UnitTest::GetInstance()->current_test_info();
+    const std::string err_path = ::testing::TempDir() + "drive_replay_" + std::to_string(getpid()) +
+                                 "_" + (ti != nullptr ? ti->name() : "x") + "_err.txt";
     const std::string cmd = std::string(SERVO_SIM_EXE) + " drive --log " + SERVO_SESSION_LOG + " " + extra + " 2>" + err_path;
     FILE *p = popen(cmd.c_str(), "r");
     if (p == nullptr) {
@@ -62,6 +68,7 @@ DriveRun run_drive(const std::string &extra)
     std::stringstream ss;
     ss << e.rdbuf();
     r.err = ss.str();
+    std::remove(err_path.c_str());
     return r;
 }
 

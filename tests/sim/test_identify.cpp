@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 extern "C" {
 #include "sim/identify.h"
 #include "sim/plants.h"
@@ -84,9 +86,15 @@ TEST(Identify, ConstantInputIsRefusedAsNotExciting)
     EXPECT_NE(std::string::npos, std::string(err).find("excite"));
 }
 
+// A temporary path of this process's own: ctest runs the plain and sanitized copies at once.
+std::string tmp_path(const std::string &name)
+{
+    return std::string(::testing::TempDir()) + std::to_string(getpid()) + "_" + name;
+}
+
 std::string write_tmp(const char *name, const char *text)
 {
-    const std::string path = std::string(::testing::TempDir()) + name;
+    const std::string path = tmp_path(name);
     FILE *f = std::fopen(path.c_str(), "w");
     std::fputs(text, f);
     std::fclose(f);
@@ -97,7 +105,7 @@ TEST(Identify, ModelFileRoundTrips)
 {
     ident_result_t f{};
     f.model = {-0.87, -0.13, 0.51, 0.2};
-    const std::string path = std::string(::testing::TempDir()) + "model_rt.txt";
+    const std::string path = tmp_path("model_rt.txt");
     char err[256];
     ASSERT_EQ(0, ident_model_save(path.c_str(), &f, "test", err, sizeof err)) << err;
     sim_model_t m{};
