@@ -4,6 +4,9 @@
 
 #include <math.h>
 #include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
 #include "servo/fmath.h"
 
@@ -74,6 +77,87 @@ const char *pmslm_params_check(const pmslm_params_t *p)
         return "unknown amplifier mode";
     }
     return "";
+}
+
+/* The constants a user may set by name (--axis NAME=VALUE), with their kind. */
+typedef struct {
+    const char *name;
+    size_t offset;
+    int kind; /* 0 double, 1 int32_t, 2 uint64_t */
+} pmslm_field_t;
+
+#define PMSLM_D(f) {#f, offsetof(pmslm_params_t, f), 0}
+#define PMSLM_I(f) {#f, offsetof(pmslm_params_t, f), 1}
+static const pmslm_field_t k_pmslm_fields[] = {
+    PMSLM_D(mass_kg), PMSLM_D(kf_n_per_a), PMSLM_D(visc_n_s_per_m), PMSLM_D(coulomb_n),
+    PMSLM_D(static_n), PMSLM_D(stribeck_m_s), PMSLM_D(v_reg_m_s), PMSLM_D(pole_pitch_m),
+    PMSLM_D(cogging_n), PMSLM_D(cogging_phase_turns), PMSLM_D(ripple_frac), PMSLM_I(mode),
+    PMSLM_D(cmd_max_v), PMSLM_D(vel_scale_m_s_per_v), PMSLM_D(cur_scale_a_per_v),
+    PMSLM_D(vel_kp_a_s_per_m), PMSLM_D(vel_ki_a_per_m_s), PMSLM_D(cur_tau_s), PMSLM_D(i_max_a),
+    PMSLM_D(latency_s), PMSLM_D(enc_res_m), PMSLM_D(enc_noise_counts), PMSLM_D(enc_glitch_prob),
+    PMSLM_D(enc_glitch_counts), {"seed", offsetof(pmslm_params_t, seed), 2}, PMSLM_D(ts_s),
+    PMSLM_I(substeps),
+};
+#define PMSLM_N_FIELDS (sizeof k_pmslm_fields / sizeof k_pmslm_fields[0])
+
+int pmslm_params_set(pmslm_params_t *p, const char *assignment, char *err, size_t err_len)
+{
+    const char *eq = strchr(assignment, '=');
+    if (eq == NULL || eq == assignment) {
+        snprintf(err, err_len, "'%s' is not NAME=VALUE", assignment);
+        return -1;
+    }
+    const size_t n = (size_t)(eq - assignment);
+    const pmslm_field_t *f = NULL;
+    for (size_t i = 0; i < PMSLM_N_FIELDS; ++i) {
+        if (strlen(k_pmslm_fields[i].name) == n &&
+            strncmp(k_pmslm_fields[i].name, assignment, n) == 0) {
+            f = &k_pmslm_fields[i];
+        }
+    }
+    if (f == NULL) {
+        snprintf(err, err_len, "'%.*s' is not a constant of the pmslm axis (%s)", (int)n,
+                 assignment, pmslm_params_names());
+        return -1;
+    }
+    char *end = NULL;
+    const double v = strtod(eq + 1, &end);
+    if (end == eq + 1 || *end != '\0' || !isfinite(v)) {
+        snprintf(err, err_len, "%s: '%s' is not a finite number", f->name, eq + 1);
+        return -1;
+    }
+    pmslm_params_t q = *p;
+    char *base = (char *)&q + f->offset;
+    if (f->kind == 0) {
+        *(double *)(void *)base = v;
+    } else if (v != floor(v) || v < 0.0 || v > 2147483647.0) {
+        snprintf(err, err_len, "%s: '%s' is not a whole number >= 0", f->name, eq + 1);
+        return -1;
+    } else if (f->kind == 1) {
+        *(int32_t *)(void *)base = (int32_t)v;
+    } else {
+        *(uint64_t *)(void *)base = (uint64_t)v;
+    }
+    const char *why = pmslm_params_check(&q);
+    if (why[0] != '\0') {
+        snprintf(err, err_len, "%s=%s refused: %s", f->name, eq + 1, why);
+        return -1;
+    }
+    *p = q;
+    return 0;
+}
+
+const char *pmslm_params_names(void)
+{
+    static char names[1024];
+    if (names[0] == '\0') {
+        size_t used = 0;
+        for (size_t i = 0; i < PMSLM_N_FIELDS && used + 40 < sizeof names; ++i) {
+            used += (size_t)snprintf(names + used, sizeof names - used, "%s%s", i ? ", " : "",
+                                     k_pmslm_fields[i].name);
+        }
+    }
+    return names;
 }
 
 double pmslm_friction_n(const pmslm_params_t *p, double v_m_s)

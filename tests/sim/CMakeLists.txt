@@ -43,3 +43,14 @@ servo_cli_test(sim.drive_takes_the_identified_model_over_can LABELS sim RC 0
 servo_cli_test(sim.drive_refuses_a_bad_model_file LABELS sim RC 2
   ARGS drive --model ${DATA}/bad_model.txt --log ${PROJECT_SOURCE_DIR}/tests/app/data/session.log
   STDERR "bad_model\\.txt:3: value of 'a2' is not a finite number")
+
+# --axis NAME=VALUE sets one constant of the pmslm axis; a bad name or value is refused, status 2.
+servo_cli_test(sim.axis_constant_runs_the_changed_axis LABELS sim RC 0
+  ARGS run --scenario pmslm-tracking-smc --periods 3 --axis cogging_n=0 --axis enc_noise_counts=0.3
+  STDOUT "\"plant\": \"pmslm\"")
+servo_cli_test(sim.axis_refuses_an_unknown_constant LABELS sim RC 2
+  ARGS run --scenario pmslm-tracking-smc --axis cogging=1
+  STDERR "--axis: 'cogging' is not a constant of the pmslm axis \\(mass_kg")
+servo_cli_test(sim.axis_refuses_an_inadmissible_set LABELS sim RC 2
+  ARGS identify --plant pmslm --axis latency_s=0.02
+  STDERR "latency_s=0.02 refused: latency must be shorter than the control period")

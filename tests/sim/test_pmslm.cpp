@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <string>
 
 extern "C" {
 #include "sim/plant_pmslm.h"
@@ -149,3 +151,35 @@ TEST(PmslmPlant, CoggingRepeatsWithTheSlotPitch)
 }
 
 } // namespace
+
+// --axis NAME=VALUE: one constant set by name, the whole set checked, nothing changed on refusal.
+TEST(PmslmPlant, ConstantsSetByNameAreCheckedAndARefusalChangesNothing)
+{
+    pmslm_params_t p;
+    pmslm_params_default(&p);
+    char err[1400] = "";
+    ASSERT_EQ(0, pmslm_params_set(&p, "cogging_n=0", err, sizeof err)) << err;
+    EXPECT_EQ(0.0, p.cogging_n);
+    ASSERT_EQ(0, pmslm_params_set(&p, "mode=1", err, sizeof err)) << err;
+    EXPECT_EQ(PMSLM_AMP_CURRENT, p.mode);
+    ASSERT_EQ(0, pmslm_params_set(&p, "seed=42", err, sizeof err)) << err;
+    EXPECT_EQ(42u, p.seed);
+
+    const pmslm_params_t before = p;
+    const char *const bad[][2] = {
+        {"cogging=1", "is not a constant of the pmslm axis"},
+        {"mass_kg", "is not NAME=VALUE"},
+        {"mass_kg=heavy", "is not a finite number"},
+        {"mass_kg=nan", "is not a finite number"},
+        {"mass_kg=-2", "must be positive"},
+        {"static_n=1", "static friction below Coulomb friction"},
+        {"substeps=2.5", "is not a whole number"},
+        {"mode=7", "unknown amplifier mode"},
+    };
+    for (const auto &b : bad) {
+        err[0] = '\0';
+        EXPECT_EQ(-1, pmslm_params_set(&p, b[0], err, sizeof err)) << b[0];
+        EXPECT_NE(std::string::npos, std::string(err).find(b[1])) << b[0] << ": " << err;
+        EXPECT_EQ(0, std::memcmp(&before, &p, sizeof p)) << b[0] << " changed the set";
+    }
+}

@@ -22,6 +22,7 @@
 #ifndef SIM_PLANT_PMSLM_H
 #define SIM_PLANT_PMSLM_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "sim/plant.h"
@@ -84,6 +85,15 @@ void pmslm_params_default(pmslm_params_t *p);
 
 /** "" when p is admissible, else the reason (static string). */
 const char *pmslm_params_check(const pmslm_params_t *p);
+
+/**
+ * Set one constant from "NAME=VALUE" (NAME a field of pmslm_params_t, e.g. cogging_n=0 or
+ * mode=1), then check the whole set. Returns 0, or -1 with the reason in err (p unchanged).
+ */
+int pmslm_params_set(pmslm_params_t *p, const char *assignment, char *err, size_t err_len);
+
+/** Comma-separated names pmslm_params_set accepts, for help and error messages. */
+const char *pmslm_params_names(void);
 
 /** Bind plant to m with params p (copied), at rest at 0. Returns -1 when p is not admissible. */
 int plant_pmslm_init(plant_t *plant, plant_pmslm_t *m, const pmslm_params_t *p);

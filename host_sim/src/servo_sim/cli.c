@@ -1,6 +1,9 @@
 /* SPDX-License-Identifier: MIT */
 #include "cli.h"
 
+#include "sim/plant_pmslm.h"
+#include "sim/plants.h"
+
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
@@ -46,6 +49,21 @@ int32_t cli_int(const char *cmd, const char *opt, const char *text, int32_t lo, 
         cli_fail(cmd, "%s: '%s' is not an integer in %ld..%ld", opt, text, (long)lo, (long)hi);
     }
     return (int32_t)x;
+}
+
+void cli_axis(const char *cmd, const char *assignment)
+{
+    static pmslm_params_t axis;
+    static int have_axis;
+    if (!have_axis) {
+        pmslm_params_default(&axis);
+        have_axis = 1;
+    }
+    char err[1400];
+    if (pmslm_params_set(&axis, assignment, err, sizeof err) != 0) {
+        cli_fail(cmd, "--axis: %s", err);
+    }
+    sim_plant_pmslm_params(&axis);
 }
 
 void json_num(FILE *f, double x)

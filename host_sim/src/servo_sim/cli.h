@@ -25,6 +25,12 @@ double cli_double(const char *cmd, const char *opt, const char *text);
 /** Parse an integer in [lo, hi] or cli_fail naming the option. */
 int32_t cli_int(const char *cmd, const char *opt, const char *text, int32_t lo, int32_t hi);
 
+/**
+ * --axis NAME=VALUE: set one constant of the pmslm plant for every later sim_plant_open
+ * ("pmslm"), starting from the calibrated defaults; cli_fail with the reason when refused.
+ */
+void cli_axis(const char *cmd, const char *assignment);
+
 /** A JSON number, or null when x is not finite. */
 void json_num(FILE *f, double x);
 

@@ -254,7 +254,7 @@ static void drive_usage(FILE *f)
     fprintf(f,
             "usage: servo_sim drive [--plant paper|pmslm] [--log FILE|-] [--csv FILE] [--tail SECONDS]\n"
             "                       [--disturbance none|paper|csv:FILE] [--mm-per-count MM]\n"
-            "                       [--model FILE]\n"
+            "                       [--model FILE] [--axis NAME=VALUE ...]\n"
             "Runs the drive firmware on the simulated plant. Reads candump -l lines\n"
             "'(SECONDS) IFACE ID#DATA' (stdin by default), delivers each frame at its time,\n"
             "prints every frame the drive sends in the same format on stdout, and stops\n"
@@ -282,6 +282,8 @@ int cmd_drive(int argc, char **argv)
             csv_path = cli_value("drive", argc, argv, &i);
         } else if (strcmp(a, "--disturbance") == 0) {
             dist_spec = cli_value("drive", argc, argv, &i);
+        } else if (strcmp(a, "--axis") == 0) {
+            cli_axis("drive", cli_value("drive", argc, argv, &i));
         } else if (strcmp(a, "--model") == 0) {
             model_path = cli_value("drive", argc, argv, &i);
         } else if (strcmp(a, "--tail") == 0) {

@@ -46,6 +46,8 @@ int cmd_identify(int argc, char **argv)
         const char *o = argv[i];
         if (strcmp(o, "--plant") == 0) {
             plant_name = cli_value(cmd, argc, argv, &i);
+        } else if (strcmp(o, "--axis") == 0) {
+            cli_axis(cmd, cli_value(cmd, argc, argv, &i));
         } else if (strcmp(o, "--csv") == 0) {
             csv_in = cli_value(cmd, argc, argv, &i);
         } else if (strcmp(o, "--out") == 0) {
@@ -78,8 +80,8 @@ int cmd_identify(int argc, char **argv)
         } else if (strcmp(o, "--seed") == 0) {
             seed = cli_int(cmd, o, cli_value(cmd, argc, argv, &i), 0, INT32_MAX);
         } else {
-            cli_fail(cmd, "unknown option '%s' (want --plant --excite --amp --hold --samples "
-                          "--seed --noise --trace --csv --out)", o);
+            cli_fail(cmd, "unknown option '%s' (want --plant --axis --excite --amp --hold "
+                          "--samples --seed --noise --trace --csv --out)", o);
         }
     }
     char err[512];

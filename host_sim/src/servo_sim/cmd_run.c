@@ -196,6 +196,8 @@ int cmd_run(int argc, char **argv)
             if (ref_parse(cli_value(cmd, argc, argv, &i), &cfg.ref, err, sizeof err) != 0) {
                 cli_fail(cmd, "%s", err);
             }
+        } else if (strcmp(o, "--axis") == 0) {
+            cli_axis(cmd, cli_value(cmd, argc, argv, &i));
         } else if (strcmp(o, "--y0") == 0) {
             cfg.y0_offset_mm = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
         } else if (strcmp(o, "--model") == 0) {
