@@ -4,8 +4,9 @@
 
 Fails (exit 1, one line per hit: file:line: rule: text) on 8-bit types (C28x has a 16-bit char),
 the double type (C28x double is 32 or 64 bits by ABI; the core is float32), heap and stdio calls,
-and any #include of a system header beyond <stdint.h> <stdbool.h> <stddef.h> <math.h>; and on
-math.h functions other than sqrtf and fabsf. Comments and string literals are ignored.
+any #include of a system header beyond <stdint.h> <stdbool.h> <stddef.h> <math.h>, and any
+project #include outside "servo/..." and "hal/..." (the core never sees a board or host_sim);
+and on math.h functions other than sqrtf and fabsf. Comments and string literals are ignored.
 Usage: check_portable.py PATH... (directories are searched for *.c and *.h).
 """
 import os
@@ -22,6 +23,8 @@ RULES = [
         r"\b(sinf?|cosf?|tanf?|expf?|logf?|powf?|atan2f?|sqrt|fabs|floorf?|ceilf?|fmodf?|roundf?)\s*\(")),
 ]
 INCLUDE = re.compile(r'^\s*#\s*include\s*<([^>]+)>')
+LOCAL_INCLUDE = re.compile(r'^\s*#\s*include\s*"([^"]+)"')
+ALLOWED_LOCAL = ("servo/", "hal/")
 
 
 def strip(text):
@@ -59,9 +62,13 @@ def check_file(path):
         m = INCLUDE.match(line)
         if m and m.group(1) not in ALLOWED_SYSTEM:
             hits.append(f"{path}:{no}: system header <{m.group(1)}> not allowed: {line.strip()}")
+        m = LOCAL_INCLUDE.match(line)
+        if m and not m.group(1).startswith(ALLOWED_LOCAL):
+            hits.append(f"{path}:{no}: project header \"{m.group(1)}\" outside servo/ and hal/: "
+                        f"{line.strip()}")
     code = strip(raw)
     for no, line in enumerate(code.splitlines(), 1):
-        if INCLUDE.match(line):
+        if INCLUDE.match(line) or LOCAL_INCLUDE.match(line):
             continue
         for name, rx in RULES:
             if rx.search(line):
