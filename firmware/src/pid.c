@@ -24,20 +24,6 @@ servo_err_t pid_validate(const pid_config_t *cfg)
     return SERVO_OK;
 }
 
-servo_err_t pid_init(pid_state_t *st, const pid_config_t *cfg)
-{
-    if (st == NULL) {
-        return SERVO_E_NULL;
-    }
-    const servo_err_t err = pid_validate(cfg);
-    if (err != SERVO_OK) {
-        return err;
-    }
-    st->cfg = *cfg;
-    pid_reset(st);
-    return SERVO_OK;
-}
-
 servo_err_t pid_configure(pid_state_t *st, const pid_config_t *cfg)
 {
     if (st == NULL) {
@@ -49,6 +35,15 @@ servo_err_t pid_configure(pid_state_t *st, const pid_config_t *cfg)
     }
     st->cfg = *cfg;
     return SERVO_OK;
+}
+
+servo_err_t pid_init(pid_state_t *st, const pid_config_t *cfg)
+{
+    const servo_err_t err = pid_configure(st, cfg);
+    if (err == SERVO_OK) {
+        pid_reset(st);
+    }
+    return err;
 }
 
 void pid_reset(pid_state_t *st)
