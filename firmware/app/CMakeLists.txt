@@ -12,6 +12,12 @@ set(SERVO_APP_SOURCES
   src/mailbox.c
   src/can_codec.c
   src/servo_fault.c
+  src/servo_derive.c
+  src/servo_link.c
+  src/servo_mode.c
+  src/servo_isr.c
+  src/servo_cfg.c
+  src/servo_bg.c
   src/servo.c
 )
 servo_add_library(servo_app

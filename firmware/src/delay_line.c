@@ -26,10 +26,6 @@ servo_err_t delay_line_init(delay_line_t *dl, float *storage, int32_t capacity_f
 
 void delay_line_reset(delay_line_t *dl)
 {
-    const int32_t used = dl->width * dl->length;
-    for (int32_t i = 0; i < used; ++i) {
-        dl->buf[i] = 0.0f;
-    }
     dl->head = 0;
     dl->count = 0;
 }

@@ -84,9 +84,15 @@ servo_err_t smrc_arx_configure(smrc_arx_t *st, const smrc_arx_config_t *cfg)
 void smrc_arx_reset(smrc_arx_t *st)
 {
     delay_line_reset(&st->hist);
+    st->fresh = 0;
     st->r_prev = 0.0f;
     st->e = 0.0f;
     smrc_tick_reset(&st->tick);
+}
+
+void smrc_arx_mark(smrc_arx_t *st)
+{
+    st->fresh = 0;
 }
 
 /* y and u recorded `delay` ticks ago; before the first sample: at rest at y_now, u = 0. */
@@ -107,7 +113,7 @@ servo_err_t smrc_arx_compute(smrc_arx_t *st, float y, float r, float r_next, flo
     const smrc_arx_config_t *c = &st->cfg;
     const int32_t count = delay_line_count(&st->hist);
     const int32_t big_n = c->gains.period_n;
-    const int32_t lag = (count >= big_n + 1) ? big_n : 1;
+    const int32_t lag = (st->fresh >= big_n + 1) ? big_n : 1; /* fresh <= count */
 
     float y1, u1, yl, ul, yl1, ul1, yl_next, u_unused;
     smrc_arx_past(st, 1, y, &y1, &u1);           /* y[k-1], u[k-1] */
@@ -138,6 +144,7 @@ void smrc_arx_record(smrc_arx_t *st, float y, float r, float u_applied)
 {
     const float sample[2] = {y, u_applied};
     delay_line_push(&st->hist, sample);
+    st->fresh = (st->fresh < st->hist.length) ? (st->fresh + 1) : st->hist.length;
     st->r_prev = r;
     smrc_tick_recorded(&st->tick, u_applied);
 }

@@ -21,6 +21,16 @@ servo_add_gtest(test_app_modules
   DEPENDS servo_app app_hal_fake
   LABELS app)
 
+servo_add_gtest(test_app_trk_ref
+  SOURCES test_trk_ref.cpp
+  DEPENDS servo_app app_hal_fake
+  LABELS app)
+
+servo_add_gtest(test_app_nvm_banks
+  SOURCES test_nvm_banks.cpp
+  DEPENDS servo_app app_hal_fake
+  LABELS app)
+
 servo_add_gtest(test_app_servo_host
   SOURCES test_servo_host.cpp
   DEPENDS servo_app servo_board_host servo_host

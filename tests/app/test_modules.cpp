@@ -88,18 +88,23 @@ TEST(MoveProfile, StopDeceleratesAtTheLimitToRest)
     EXPECT_NEAR(prev, 100.0f * 100.0f / (2.0f * 200.0f), 1.0f);
 }
 
-TEST(TrkRef, StartsAtTheAxisWithItsVelocityAndBecomesTheSine)
+// The approach and the path's limits are tested in test_trk_ref.cpp; here the outline.
+TEST(TrkRef, EntersFromTheReferenceStateAndBecomesThePath)
 {
     trk_ref_t t;
-    EXPECT_EQ(trk_ref_start(&t, 0.0f, 20.0f, 400, 35.0f, 0.5f, 400), 35.0f);
+    const trk_path_t path = {0.0f, 20.0f, 400};
+    const move_profile_limits_t lim = {100.0f, 200.0f, 5, 0.01f};
+    EXPECT_EQ(trk_ref_enter(&t, &path, &lim, 35.0f, 50.0f), 35.0f);
     const float r1 = trk_ref_step(&t);
-    EXPECT_NEAR(r1 - 35.0f, 0.5f, 0.01f);
-    for (int k = 1; k < 400; ++k) {
+    EXPECT_NEAR(r1 - 35.0f, 0.5f, 0.01f) << "keeps the reference velocity (0.5 mm per tick)";
+    for (int k = 0; k < 1000 && !trk_ref_on_path(&t); ++k) {
         trk_ref_step(&t);
     }
-    for (int k = 0; k < 400; ++k) {
+    ASSERT_TRUE(trk_ref_on_path(&t));
+    EXPECT_NEAR(t.out_mm, 20.0f, 1e-5f) << "entered at the crest, the extreme nearer to the axis";
+    for (int j = 1; j <= 400; ++j) {
         const float r = trk_ref_step(&t);
-        EXPECT_NEAR(r, 20.0f * std::sin(2.0 * M_PI * (k + 1) / 400.0), 2e-5f);
+        EXPECT_NEAR(r, 20.0 * std::cos(2.0 * M_PI * j / 400.0), 2e-5) << j;
     }
 }
 

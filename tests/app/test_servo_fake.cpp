@@ -3,7 +3,9 @@
 // refused one, bad frames, each fault path, the atomic parameter swap, the NVM block at boot.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <vector>
@@ -25,6 +27,15 @@ protected:
     void SetUp() override
     {
         hal_fake_reset();
+        servo_init();
+        step(1);
+    }
+
+    /** Power-up with the axis at counts (a jump after boot would be an encoder fault). */
+    void boot_at(int32_t counts)
+    {
+        hal_fake_reset();
+        hal_fake.enc_counts = counts;
         servo_init();
         step(1);
     }
@@ -566,6 +577,441 @@ TEST_F(ServoFake, NodeIdChangeMovesTheFilterAfterTheReply)
     }
     EXPECT_TRUE(reply_from_old);
     EXPECT_EQ(hal_fake.filter_match, 3u << 5);
+}
+
+// ================================================================ drive correctness (issue 7)
+// Each test below reproduces one defect a review found; the number is the review's.
+
+namespace {
+
+/** Ticks with a per-tick status trace (and optional KEEPALIVE so the watchdog stays fed). */
+struct Trace {
+    std::vector<servo_status_t> st;
+    void tick(bool keepalive = false)
+    {
+        if (keepalive) {
+            const hal_can_frame_t k = simple(CAN_CMD_KEEPALIVE);
+            hal_fake_rx(&k);
+        }
+        hal_fake_isr(servo_isr);
+        st.push_back(status());
+        servo_poll();
+    }
+};
+
+/** Largest |v| and |a| of the reference over a trace (finite differences at ts). */
+void ref_peaks(const std::vector<servo_status_t> &t, double ts, double *v_max, double *a_max, double *r_lo,
+               double *r_hi)
+{
+    *v_max = *a_max = 0.0;
+    *r_lo = 1e30;
+    *r_hi = -1e30;
+    for (size_t k = 0; k < t.size(); ++k) {
+        *r_lo = std::min(*r_lo, (double)t[k].ref_mm);
+        *r_hi = std::max(*r_hi, (double)t[k].ref_mm);
+        if (k >= 1) {
+            *v_max = std::max(*v_max, std::fabs((double)t[k].ref_mm - t[k - 1].ref_mm) / ts);
+        }
+        if (k >= 2) {
+            const double a = ((double)t[k].ref_mm - 2.0 * t[k - 1].ref_mm + t[k - 2].ref_mm) / (ts * ts);
+            *a_max = std::max(*a_max, std::fabs(a));
+        }
+    }
+}
+
+} // namespace
+
+// 1. Entering TRACKING respects move_v_max_mm_s, move_a_max_mm_s2 and the soft limits, from
+// rest and while moving, over a grid of starts, amplitudes and frequencies (100 Hz, defaults
+// 100 mm/s, 200 mm/s^2). The S-curve's last inner step may exceed a_max by up to 2.4 %
+// (move_profile.h), hence 1.03; velocities are within float rounding of the limit (1.001).
+TEST_F(ServoFake, EnteringTrackingNeverExceedsTheMoveLimitsNorTheSoftLimits)
+{
+    struct Path {
+        float amp, f;
+    };
+    const Path paths[] = {{5.0f, 1.0f}, {1.0f, 2.0f}, {20.0f, 0.25f}, {0.1f, 5.0f}};
+    const float starts_mm[] = {-190.0f, 0.0f, 3.0f, 150.0f, 190.0f};
+    const float moving_to[] = {0.0f, -150.0f, 150.0f}; // 0: from rest; else entered at cruise
+    double worst_v = 0.0, worst_a = 0.0;
+    for (const Path &p : paths) {
+        for (const float x0 : starts_mm) {
+            for (const float mv : moving_to) {
+                boot_at((int32_t)std::lround(x0 / 0.005f));
+                set_float("follow_err_max_mm", 1000.0f);
+                set_float("host_timeout_s", 0.0f);
+                ASSERT_EQ(reply_reason(set_tracking(p.amp, p.f)), SERVO_OK) << p.amp << " mm at " << p.f;
+                enable();
+                Trace t;
+                if (mv != 0.0f && std::fabs(mv - x0) > 50.0f) {
+                    ASSERT_EQ(reply_reason(move_to(mv), 2), SERVO_OK);
+                    for (int i = 0; i < 60; ++i) { // 0.5 s of acceleration: cruising at 100 mm/s
+                        t.tick();
+                    }
+                }
+                const hal_can_frame_t trk = set_mode(SERVO_STATE_TRACKING);
+                ASSERT_TRUE(hal_fake_rx(&trk));
+                const int n = (int)std::lround(100.0f / p.f);
+                for (int i = 0; i < 600 + 3 * n; ++i) {
+                    t.tick();
+                }
+                ASSERT_EQ(t.st.back().state, SERVO_STATE_TRACKING) << x0 << " " << mv << " " << p.amp;
+                double v, a, lo, hi;
+                ref_peaks(t.st, 0.01, &v, &a, &lo, &hi);
+                worst_v = std::max(worst_v, v);
+                worst_a = std::max(worst_a, a);
+                EXPECT_LE(v, 100.0 * 1.001) << "from " << x0 << " moving to " << mv << ", A " << p.amp << " f " << p.f;
+                EXPECT_LE(a, 200.0 * 1.03) << "from " << x0 << " moving to " << mv << ", A " << p.amp << " f " << p.f;
+                EXPECT_GE(lo, -200.0);
+                EXPECT_LE(hi, 200.0);
+            }
+        }
+    }
+    std::printf("tracking entry over the grid: |v| max %.2f mm/s, |a| max %.1f mm/s^2\n", worst_v, worst_a);
+}
+
+namespace {
+
+std::vector<servo_status_t> g_hook_trace;
+
+void hook_isr_and_record()
+{
+    hal_fake.in_isr += 1;
+    servo_isr();
+    g_hook_trace.push_back(apptest::status());
+    hal_fake.in_isr -= 1;
+}
+
+/**
+ * Queue frames, then run two background passes with the interrupt arriving at preemption point
+ * `at` (0 = never), then `ticks` more ticks. Returns the per-tick statuses (hook tick included)
+ * and the REPLY reasons.
+ */
+std::vector<servo_status_t> run_preempted(const std::vector<hal_can_frame_t> &frames, int at, int ticks,
+                                          std::vector<can_reply_t> *rep, int *points)
+{
+    g_hook_trace.clear();
+    const int32_t mark = hal_fake.tx_count;
+    for (const auto &f : frames) {
+        EXPECT_TRUE(hal_fake_rx(&f));
+    }
+    hal_fake.preempt_hook = hook_isr_and_record;
+    hal_fake.preempt_at = at;
+    hal_fake.preempt_points = 0;
+    servo_poll();
+    servo_poll();
+    *points = hal_fake.preempt_points;
+    hal_fake.preempt_hook = nullptr;
+    for (int i = 0; i < ticks; ++i) {
+        hal_fake_isr(servo_isr);
+        g_hook_trace.push_back(apptest::status());
+        servo_poll();
+    }
+    *rep = replies(std::vector<hal_can_frame_t>(hal_fake.tx + mark, hal_fake.tx + hal_fake.tx_count));
+    return g_hook_trace;
+}
+
+/** While enabled and short of a full ring, the tracking ring gains exactly one sample a tick. */
+void expect_history_never_cleared_under_the_law(const std::vector<servo_status_t> &t, int at)
+{
+    for (size_t k = 1; k < t.size(); ++k) {
+        const bool on = t[k - 1].state >= SERVO_STATE_HOLD && t[k - 1].state <= SERVO_STATE_TRACKING &&
+                        t[k].state == t[k - 1].state;
+        if (on && t[k - 1].trk_history < t[k - 1].trk_n + 1) {
+            EXPECT_EQ(t[k].trk_history, t[k - 1].trk_history + 1) << "tick " << k << ", interrupt at point " << at;
+        }
+    }
+}
+
+} // namespace
+
+// 2. The history clear of ENABLE is the interrupt's own (at DISABLED -> HOLD): whichever
+// preemption point the interrupt arrives at, no ring is cleared under a running law, and a
+// command queued behind CLEAR_FAULTS sees the state CLEAR_FAULTS leaves.
+TEST_F(ServoFake, NoInterleavingClearsARingUnderTheRunningLaw)
+{
+    struct Seq {
+        const char *what;
+        std::vector<hal_can_frame_t> frames;
+        bool from_fault;
+        uint16_t end_state;
+    };
+    const std::vector<Seq> seqs = {
+        {"ENABLE, ENABLE", {simple(CAN_CMD_ENABLE), simple(CAN_CMD_ENABLE)}, false, SERVO_STATE_HOLD},
+        {"ENABLE, SET_MODE 3, ENABLE",
+         {simple(CAN_CMD_ENABLE), set_mode(SERVO_STATE_TRACKING), simple(CAN_CMD_ENABLE)},
+         false,
+         SERVO_STATE_TRACKING},
+        {"CLEAR_FAULTS, ENABLE", {simple(CAN_CMD_CLEAR_FAULTS), simple(CAN_CMD_ENABLE)}, true, SERVO_STATE_HOLD},
+    };
+    for (const Seq &q : seqs) {
+        int covered = 0;
+        for (int at = 0; at < 200; ++at) {
+            hal_fake_reset();
+            servo_init();
+            step(1);
+            set_float("follow_err_max_mm", 1000.0f);
+            configure_tracking(1.0f, 1.0f); // N = 100
+            if (q.from_fault) {
+                ASSERT_EQ(reply_reason(simple(CAN_CMD_ESTOP)), SERVO_OK);
+            }
+            hal_fake.enc_counts = 40; // the axis 0.2 mm off the origin
+            step(1);
+            std::vector<can_reply_t> rep;
+            int points = 0;
+            const auto t = run_preempted(q.frames, at, 30, &rep, &points);
+            ASSERT_EQ(rep.size(), q.frames.size()) << q.what << " at " << at;
+            for (size_t i = 0; i < rep.size(); ++i) {
+                EXPECT_EQ(rep[i].reason, SERVO_OK) << q.what << ": frame " << i << ", interrupt at point " << at;
+            }
+            EXPECT_EQ(t.back().state, q.end_state) << q.what << " at " << at;
+            expect_history_never_cleared_under_the_law(t, at);
+            covered = at;
+            if (at > points) {
+                break;
+            }
+        }
+        EXPECT_GT(covered, 3) << q.what << ": preemption points exercised";
+    }
+}
+
+// 3. A fault reaction (host lost -> STOPPING) ends in FAULT whatever the host sends: DISABLE
+// only ends it sooner; ENABLE needs CLEAR_FAULTS; a later fault reports its own bit only.
+TEST_F(ServoFake, DisableDuringTheFaultReactionEndsInFault)
+{
+    enable();
+    int i = 0;
+    while (state() != SERVO_STATE_STOPPING && i++ < 200) {
+        step(1);
+    }
+    ASSERT_EQ(state(), SERVO_STATE_STOPPING);
+    EXPECT_EQ(reply_reason(simple(CAN_CMD_DISABLE), 2), SERVO_OK);
+    EXPECT_EQ(state(), SERVO_STATE_FAULT);
+    EXPECT_EQ(status().faults, SERVO_FAULT_HOST_LOST);
+    EXPECT_FALSE(hal_fake.enabled);
+    EXPECT_EQ(reply_reason(simple(CAN_CMD_ENABLE)), SERVO_E_STATE);
+    EXPECT_EQ(reply_reason(simple(CAN_CMD_CLEAR_FAULTS)), SERVO_OK);
+    EXPECT_EQ(status().faults, 0u);
+    enable();
+    hal_fake.amp_fault = true;
+    step(1);
+    EXPECT_EQ(status().faults, SERVO_FAULT_AMPLIFIER) << "no stale host-lost bit";
+}
+
+// 4. (with 8) A move finishes at 20 kHz near 200 mm with a 0.05 s jerk time (1000 ticks of
+// averaging). Time-optimal: 0.5 mm at 200 mm/s^2 takes 2 sqrt(0.5/200) = 0.1 s; the averaging adds
+// 0.05 s: 0.15 s = 3000 ticks; 2x margin.
+TEST_F(ServoFake, AMoveFinishesAtTwentyKilohertz)
+{
+    boot_at(40000); // 200 mm
+    set_float("pos_max_mm", 1000.0f);
+    set_float("follow_err_max_mm", 1000.0f);
+    set_float("host_timeout_s", 0.0f);
+    ASSERT_EQ(reply_reason(set_param_i((uint16_t)param_index("ctrl_rate_hz"), 20000)), SERVO_OK);
+    ASSERT_EQ(status().pos_mm, 200.0f);
+    enable();
+    ASSERT_EQ(reply_reason(move_to(200.5f), 2), SERVO_OK);
+    int k = 0;
+    while ((status().flags & SERVO_FLAG_MOVE_DONE) == 0u && k < 6000) {
+        step(1);
+        ++k;
+    }
+    EXPECT_LT(k, 6000) << "MOVE_DONE";
+    EXPECT_EQ(status().ref_mm, 200.5f);
+    EXPECT_GT(k, 2900) << "the jerk time is honoured (0.05 s of averaging, not 64 ticks)";
+}
+
+// 5. Positions exact to one count: a travel whose counts pass 2^24 (float exactness) is refused.
+TEST_F(ServoFake, EncoderResolutionAndTravelThatDoNotFitAreRefused)
+{
+    const uint16_t res = (uint16_t)param_index("enc_mm_per_count");
+    // 1 nm/count with +-200 mm: 2e8 counts.
+    EXPECT_EQ(reply_reason(set_param_f(res, 1.0e-6f)), SERVO_E_RANGE);
+    set_float("pos_min_mm", -16.0f);
+    set_float("pos_max_mm", 16.0f);
+    EXPECT_EQ(reply_reason(set_param_f(res, 1.0e-6f)), SERVO_OK);
+    EXPECT_EQ(reply_reason(set_param_f((uint16_t)param_index("pos_max_mm"), 17.0f)), SERVO_E_RANGE);
+    // The last count inside the travel is read to within one count.
+    set_float("enc_v_max_mm_s", 100000.0f); // a jump of 16 mm in one tick is no encoder fault
+    hal_fake.enc_counts = 15999999;
+    step(2);
+    EXPECT_NEAR((double)status().pos_mm, 15.999999, 1.0e-6);
+    enable();
+    hal_fake.enc_counts = 16000001; // one count over pos_max 16 mm
+    step(1);
+    EXPECT_EQ(status().faults, SERVO_FAULT_SOFT_LIMIT);
+}
+
+// 7. A non-zero host timeout shorter than a tick is one tick, not "off".
+TEST_F(ServoFake, WatchdogTimeoutShorterThanATickIsOneTick)
+{
+    set_float("host_timeout_s", 0.004f); // 0.4 ticks at 100 Hz
+    enable();
+    step(5);
+    EXPECT_EQ(state(), SERVO_STATE_STOPPING) << "silent for more than one tick";
+    step(20); // at rest: the stop ends after its settling ticks
+    EXPECT_EQ(state(), SERVO_STATE_FAULT);
+    EXPECT_EQ(status().faults, SERVO_FAULT_HOST_LOST);
+}
+
+// 8. A jerk time longer than the profile's averaging window can hold at the rate is refused,
+// whether the jerk time or the rate changes.
+TEST_F(ServoFake, JerkTimeThatDoesNotFitTheRateIsRefused)
+{
+    const uint16_t rate = (uint16_t)param_index("ctrl_rate_hz");
+    const uint16_t jerk = (uint16_t)param_index("move_jerk_time_s");
+    set_float("move_jerk_time_s", 0.5f); // 50 ticks at 100 Hz
+    const Snapshot before = snap();
+    EXPECT_EQ(reply_reason(set_param_i(rate, 10000)), SERVO_E_RANGE) << "0.5 s is 5000 ticks at 10 kHz";
+    expect_same(before, snap());
+    set_float("move_jerk_time_s", 0.1f);
+    EXPECT_EQ(reply_reason(set_param_i(rate, 10000)), SERVO_OK) << "1000 ticks";
+    EXPECT_EQ(reply_reason(set_param_f(jerk, 0.5f)), SERVO_E_RANGE);
+    EXPECT_FLOAT_EQ(servo_get_params()->move_jerk_time_s, 0.1f);
+}
+
+// 9. The control timer starts last (an interrupt at once sees a complete configuration), and a
+// rate change stops the timer first instead of reprogramming it live.
+TEST_F(ServoFake, TimerStartsLastAndIsNeverReprogrammedWhileRunning)
+{
+    hal_fake_reset();
+    hal_fake.on_timer_start = [] {
+        hal_fake_isr(servo_isr);
+        hal_fake.enc_counts += 1; // a one-count move between the first two interrupts
+        hal_fake_isr(servo_isr);
+    };
+    servo_init();
+    hal_fake.on_timer_start = nullptr;
+    step(1);
+    EXPECT_EQ(status().faults, 0u) << "no encoder fault at boot";
+    EXPECT_EQ(hal_fake.timer_starts, 1);
+    EXPECT_EQ(reply_reason(set_param_i((uint16_t)param_index("ctrl_rate_hz"), 1000)), SERVO_OK);
+    EXPECT_EQ(hal_fake.rate_hz, 1000);
+    EXPECT_EQ(hal_fake.rate_changes_running, 0) << "stopped before the new rate";
+    EXPECT_TRUE(hal_fake.timer_running);
+}
+
+// 10. The stored tracking request is re-checked when the limits change: one that no longer fits
+// is dropped (not tracking) or the change is refused (tracking).
+TEST_F(ServoFake, TrackingRequestIsRecheckedWhenTheLimitsChange)
+{
+    set_float("follow_err_max_mm", 1000.0f);
+    configure_tracking(1.0f, 0.25f); // 1.57 mm/s, 2.47 mm/s^2
+    step(1);
+    EXPECT_NE(status().flags & SERVO_FLAG_TRK_READY, 0u);
+    set_float("move_a_max_mm_s2", 2.0f);
+    step(1);
+    EXPECT_EQ(status().flags & SERVO_FLAG_TRK_READY, 0u) << "dropped: the path needs 2.47 mm/s^2";
+    enable();
+    EXPECT_EQ(reply_reason(set_mode(SERVO_STATE_TRACKING)), SERVO_E_STATE);
+    set_float("move_a_max_mm_s2", 200.0f);
+    configure_tracking(1.0f, 0.25f);
+    ASSERT_EQ(reply_reason(set_mode(SERVO_STATE_TRACKING)), SERVO_OK);
+    const servo_params_t before = *servo_get_params();
+    EXPECT_EQ(reply_reason(set_param_f((uint16_t)param_index("move_v_max_mm_s"), 1.0f)), SERVO_E_STATE);
+    EXPECT_EQ(0, std::memcmp(&before, servo_get_params(), sizeof before));
+    EXPECT_EQ(state(), SERVO_STATE_TRACKING);
+    EXPECT_NE(status().flags & SERVO_FLAG_TRK_READY, 0u);
+}
+
+// 11. ESTOP and DISABLE do not depend on padding: any length is accepted.
+TEST_F(ServoFake, EstopAndDisableAcceptShortFrames)
+{
+    enable();
+    hal_can_frame_t dis = simple(CAN_CMD_DISABLE);
+    dis.dlc = 0;
+    EXPECT_EQ(reply_reason(dis), SERVO_OK);
+    EXPECT_EQ(state(), SERVO_STATE_DISABLED);
+    hal_can_frame_t stop = simple(CAN_CMD_ESTOP);
+    stop.dlc = 1;
+    EXPECT_EQ(reply_reason(stop), SERVO_OK);
+    EXPECT_EQ(status().faults, SERVO_FAULT_ESTOP);
+    hal_can_frame_t en = simple(CAN_CMD_ENABLE);
+    en.dlc = 0;
+    EXPECT_EQ(reply_reason(en), SERVO_E_LENGTH) << "other commands keep their length check";
+}
+
+// 12. The repetitive law engages only with a full period of history on the path: never from
+// HOLD history (d[k] - d[k-N] across modes is not bounded by Delta).
+TEST_F(ServoFake, RepetitiveLawEngagesOnlyAfterAPeriodOnThePath)
+{
+    set_float("follow_err_max_mm", 1000.0f);
+    set_float("host_timeout_s", 0.0f);
+    configure_tracking(1.0f, 1.0f); // N = 100
+    enable();
+    step(300); // three periods of HOLD history
+    ASSERT_EQ(reply_reason(set_mode(SERVO_STATE_TRACKING), 2), SERVO_OK);
+    Trace t;
+    for (int i = 0; i < 400; ++i) {
+        t.tick();
+    }
+    size_t first_smrc = t.st.size();
+    for (size_t k = 0; k < t.st.size(); ++k) {
+        if ((t.st[k].flags & SERVO_FLAG_SMRC) != 0u) {
+            first_smrc = k;
+            break;
+        }
+    }
+    EXPECT_GE(first_smrc, 101u) << "not before N + 1 ticks on the path";
+    EXPECT_LT(first_smrc, t.st.size()) << "but engaged eventually";
+    // Until then the band monitor judges |s| against the SMC's band (lag 1), never the SMRC's
+    // band on history from another mode.
+    for (size_t k = 0; k < first_smrc && k < t.st.size(); ++k) {
+        EXPECT_EQ(t.st[k].lag, 1) << k;
+    }
+}
+
+// 13. The meter's results survive a window change (no fake Delta = 0 result), and each result
+// says which law produced it.
+TEST_F(ServoFake, MeterResultsSurviveAWindowChangeAndNameTheirLaw)
+{
+    set_float("follow_err_max_mm", 1000.0f);
+    set_float("host_timeout_s", 0.0f);
+    enable();
+    step(250); // HOLD: windows of 100 ticks (one second)
+    const servo_status_t before = status();
+    ASSERT_GE(before.meter_seq, 1u);
+    EXPECT_EQ(before.meter_law, 0u);
+    configure_tracking(1.0f, 0.5f); // the window becomes N = 200
+    EXPECT_GE(status().meter_seq, before.meter_seq) << "no reset of the result count";
+    EXPECT_EQ(status().meter_delta_mm, before.meter_delta_mm);
+    ASSERT_EQ(reply_reason(set_mode(SERVO_STATE_TRACKING), 2), SERVO_OK);
+    EXPECT_EQ(status().meter_law, 0u) << "the last result is still the SMC's";
+}
+
+// Untested before: the soft limits are inclusive on both sides (MOVE_TO, ENABLE, at rest).
+TEST_F(ServoFake, SoftLimitsAreInclusiveOnBothSides)
+{
+    for (const int side : {+1, -1}) {
+        boot_at(40001 * side); // one count beyond
+        set_float("follow_err_max_mm", 1000.0f);
+        set_float("host_timeout_s", 0.0f);
+        const float lim = 200.0f * (float)side;
+        EXPECT_EQ(reply_reason(simple(CAN_CMD_ENABLE)), SERVO_E_RANGE) << side;
+        hal_fake.enc_counts = 40000 * side; // on the limit
+        step(2);
+        enable();
+        EXPECT_EQ(reply_reason(move_to(lim)), SERVO_OK) << "the limit itself";
+        EXPECT_EQ(reply_reason(move_to(std::nextafter(lim, lim * 2.0f))), SERVO_E_RANGE) << "just beyond";
+        step(20);
+        EXPECT_EQ(state(), SERVO_STATE_POSITIONING) << "resting on the limit is no fault";
+        hal_fake.enc_counts = 40001 * side;
+        step(1);
+        EXPECT_EQ(status().faults, SERVO_FAULT_SOFT_LIMIT) << side;
+    }
+}
+
+// Untested before: the firmware's own node check behind the acceptance filter.
+TEST_F(ServoFake, FramesForAnotherNodePastTheFilterAreIgnored)
+{
+    hal_can_frame_t other = simple(CAN_CMD_ENABLE);
+    other.id = (2u << 5) | CAN_CMD_ENABLE;
+    const int32_t mark = hal_fake.tx_count;
+    ASSERT_TRUE(hal_fake_rx_unfiltered(&other));
+    step(3);
+    EXPECT_TRUE(replies(std::vector<hal_can_frame_t>(hal_fake.tx + mark, hal_fake.tx + hal_fake.tx_count)).empty());
+    EXPECT_EQ(state(), SERVO_STATE_DISABLED);
+    EXPECT_FALSE(hal_fake.enabled);
 }
 
 } // namespace

@@ -38,6 +38,9 @@ protected:
         servo_init();
         run(1);
         if (mm_per_count != 0.005) {
+            // A fine scale needs a travel that fits 2^24 counts (params_check): +-80 mm at 10 nm.
+            ASSERT_EQ(reason(set_param_f((uint16_t)param_index("pos_min_mm"), -80.0f)), SERVO_OK);
+            ASSERT_EQ(reason(set_param_f((uint16_t)param_index("pos_max_mm"), 80.0f)), SERVO_OK);
             ASSERT_EQ(reason(set_param_f((uint16_t)param_index("enc_mm_per_count"), (float)mm_per_count)), SERVO_OK);
         }
     }
@@ -120,7 +123,7 @@ TEST_F(ServoHost, SwitchBetweenPositioningAndTrackingAtFullSpeedIsBumpless)
     ASSERT_EQ(reason(set_tracking(20.0f, 0.25f)), SERVO_OK);
     ASSERT_EQ(reason(set_offset(100.0f)), SERVO_OK);
     ASSERT_EQ(reason(simple(CAN_CMD_ENABLE)), SERVO_OK);
-    run(400); // a full period of history before the switch: the SMRC engages at once
+    run(400); // a full period of HOLD history: unused, the SMRC waits for a period on the path
     ASSERT_EQ(reason(move_to(190.0f)), SERVO_OK);
     run(100); // accelerated (0.5 s) and cruising at 100 mm/s
     ASSERT_NEAR(ref_velocity(trace_.size() - 1), 100.0f, 0.01f);
@@ -137,8 +140,9 @@ TEST_F(ServoHost, SwitchBetweenPositioningAndTrackingAtFullSpeedIsBumpless)
     }
     ASSERT_LT(k_sw, trace_.size());
     const float step_to_trk = max_du(k_sw, k_sw + 3);
-    EXPECT_NE(trace_[k_sw].st.flags & SERVO_FLAG_SMRC, 0u) << "SMRC engaged at once";
-    EXPECT_NEAR(trace_[k_sw].st.ref_mm, trace_[k_sw].st.pos_mm, 1e-6f) << "reference starts at the axis";
+    EXPECT_EQ(trace_[k_sw].st.flags & SERVO_FLAG_SMRC, 0u) << "the SMRC waits for a period on the path";
+    const float a_sw = (trace_[k_sw].st.ref_mm - 2.0f * trace_[k_sw - 1].st.ref_mm + trace_[k_sw - 2].st.ref_mm) / 1e-4f;
+    EXPECT_LE(std::fabs(a_sw), 200.0f * 1.03f) << "the approach starts from the reference's own state";
     run(800);
     // Back to positioning at the tracking reference's fastest point (phase 0 of the sine).
     size_t k = trace_.size() - 1;
@@ -187,12 +191,12 @@ TEST_F(ServoHost, SmrcEngagesAfterOnePeriodAndRejectsTheRepeatingDisturbance)
 }
 
 // The paper's xi: under lag N its sine part cancels and its alternating part doubles, so
-// d - d* spans [-0.2, 0.2]: measured Delta = 0.2, midpoint 0. With a 1 nm encoder the
-// measurement error is float rounding (< 1e-4 mm); with the 5 um scale it is at most the
-// quantisation of the terms of s[k+1] - target (about 0.011 mm, see the README).
+// d - d* spans [-0.2, 0.2]: measured Delta = 0.2, midpoint 0. The measurement error is the
+// quantisation of the terms of s[k+1] - target: about 0.011 mm with the 5 um scale (see the
+// README), 500 times less (2.2e-5 mm, under the 1e-4 asserted) with a 10 nm scale.
 TEST_F(ServoHost, DisturbanceMeterMeasuresThePapersDeltaAndMidpoint)
 {
-    for (const double res : {1e-6, 0.005}) {
+    for (const double res : {1e-5, 0.005}) {
         trace_.clear();
         boot(res);
         host_hal_set_disturbance(paper_xi, nullptr);
@@ -201,7 +205,7 @@ TEST_F(ServoHost, DisturbanceMeterMeasuresThePapersDeltaAndMidpoint)
         ASSERT_EQ(reason(set_mode(SERVO_STATE_TRACKING)), SERVO_OK);
         run(400 * 5);
         const servo_status_t st = trace_.back().st;
-        const float tol = (res < 1e-5) ? 1e-4f : 0.012f;
+        const float tol = (res < 1e-4) ? 1e-4f : 0.012f;
         std::printf("meter, encoder %.0e mm: Delta %.5f mm, midpoint %.5f mm (lag %d, %u results)\n", res,
                     st.meter_delta_mm, st.meter_mid_mm, st.meter_lag, st.meter_seq);
         EXPECT_EQ(st.meter_lag, 400);
@@ -213,7 +217,7 @@ TEST_F(ServoHost, DisturbanceMeterMeasuresThePapersDeltaAndMidpoint)
 
 TEST_F(ServoHost, RecentringMovesDstarOntoTheMeasuredMidpoint)
 {
-    boot(1e-6);
+    boot(1e-5);
     host_hal_set_disturbance(paper_xi, nullptr);
     ASSERT_EQ(reason(set_param_f((uint16_t)param_index("dstar_mm"), 0.05f)), SERVO_OK);
     ASSERT_EQ(reason(set_param_i((uint16_t)param_index("meter_recentre"), 1)), SERVO_OK);

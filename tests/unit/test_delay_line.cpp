@@ -2,6 +2,9 @@
 // delay_line: the period-N ring of the repetitive law.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <iterator>
+
 #include <array>
 
 #include "servo/delay_line.h"
@@ -113,7 +116,7 @@ TEST(DelayLine, DelayZeroOrBeyondCountIsNull)
     EXPECT_EQ(delay_line_at(&dl, 7), nullptr); // beyond length
 }
 
-TEST(DelayLine, ResetForgetsSamplesAndZeroesOnlyTheStorageInUse)
+TEST(DelayLine, ResetForgetsEverySampleWithoutTouchingTheStorage)
 {
     float storage[10];
     for (float &f : storage) {
@@ -124,18 +127,21 @@ TEST(DelayLine, ResetForgetsSamplesAndZeroesOnlyTheStorageInUse)
     for (int k = 0; k < 6; ++k) {
         delay_line_push(&dl, sample(k, 2).data());
     }
+    float before[10];
+    std::copy(std::begin(storage), std::end(storage), before);
     delay_line_reset(&dl);
     EXPECT_EQ(delay_line_count(&dl), 0);
-    EXPECT_EQ(delay_line_at(&dl, 1), nullptr);
-    for (int i = 0; i < 8; ++i) {
-        EXPECT_EQ(storage[i], 0.0f) << i;
+    for (int d = 0; d <= 5; ++d) {
+        EXPECT_EQ(delay_line_at(&dl, d), nullptr) << "no stale sample is readable at delay " << d;
     }
-    EXPECT_EQ(storage[8], -7.0f);
-    EXPECT_EQ(storage[9], -7.0f);
-    // And it works from scratch afterwards.
+    for (int i = 0; i < 10; ++i) {
+        EXPECT_EQ(storage[i], before[i]) << "O(1): nothing is written, " << i;
+    }
+    // And it works from scratch afterwards: only the new sample is visible.
     delay_line_push(&dl, sample(9, 2).data());
     EXPECT_EQ(delay_line_count(&dl), 1);
     expect_sample(delay_line_at(&dl, 1), 9, 2);
+    EXPECT_EQ(delay_line_at(&dl, 2), nullptr);
 }
 
 } // namespace

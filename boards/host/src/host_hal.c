@@ -22,6 +22,7 @@ static struct {
     plant_t *plant;
     double mm_per_count;
     int32_t nominal_rate_hz, rate_hz;
+    bool timer_running;
     int32_t ticks;
     float cmd_v;
     bool enabled;
@@ -82,6 +83,7 @@ void host_hal_reset(plant_t *plant, double y0_mm, double mm_per_count, int32_t n
     g_host.mm_per_count = mm_per_count;
     g_host.nominal_rate_hz = nominal_rate_hz;
     g_host.rate_hz = 0;
+    g_host.timer_running = false;
     g_host.ticks = 0;
     g_host.cmd_v = 0.0f;
     g_host.enabled = false;
@@ -123,6 +125,7 @@ void host_hal_step_plant(void)
 
 int32_t host_hal_ticks(void) { return g_host.ticks; }
 int32_t host_hal_rate_hz(void) { return g_host.rate_hz; }
+bool host_hal_timer_running(void) { return g_host.timer_running; }
 float host_hal_command_v(void) { return g_host.cmd_v; }
 bool host_hal_enabled(void) { return g_host.enabled; }
 int32_t host_hal_nonfinite_commands(void) { return g_host.nonfinite; }
@@ -187,7 +190,13 @@ void hal_can_set_filter(uint32_t match, uint32_t mask)
 bool hal_can_bus_off(void) { return g_host.bus_off; }
 
 int32_t hal_timer_nominal_rate_hz(void) { return g_host.nominal_rate_hz; }
-void hal_timer_set_rate_hz(int32_t rate_hz) { g_host.rate_hz = rate_hz; }
+void hal_timer_start(int32_t rate_hz)
+{
+    g_host.rate_hz = rate_hz;
+    g_host.timer_running = true;
+}
+
+void hal_timer_stop(void) { g_host.timer_running = false; }
 
 bool hal_timer_take_overrun(void)
 {

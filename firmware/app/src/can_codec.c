@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 #include "servo/app/can_codec.h"
 
+#include <stdbool.h>
 #include <stddef.h>
 
 #include "servo/app/wire.h"
@@ -115,7 +116,10 @@ servo_err_t can_codec_decode(const hal_can_frame_t *frame, can_cmd_t *out)
     if (m == NULL || m->dir != CAN_DIR_TO_DRIVE) {
         return SERVO_E_UNKNOWN;
     }
-    if (frame->dlc != CAN_CODEC_DLC) {
+    /* ESTOP and DISABLE carry nothing and make the axis safer: any length 0..8 is taken, so
+     * they never depend on padding. Every other command has exactly CAN_CODEC_DLC bytes. */
+    const bool any_length = (cmd == CAN_CMD_ESTOP || cmd == CAN_CMD_DISABLE);
+    if (frame->dlc > CAN_CODEC_DLC || (!any_length && frame->dlc != CAN_CODEC_DLC)) {
         return SERVO_E_LENGTH;
     }
     const uint16_t *b = frame->data;

@@ -15,6 +15,12 @@ void dist_meter_init(dist_meter_t *dm, int32_t window)
     dist_meter_restart(dm);
 }
 
+void dist_meter_set_window(dist_meter_t *dm, int32_t window)
+{
+    dm->window = (window < 1) ? 1 : window;
+    dist_meter_restart(dm);
+}
+
 void dist_meter_restart(dist_meter_t *dm)
 {
     dm->k = 0;

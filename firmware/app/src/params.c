@@ -1,6 +1,8 @@
 /* SPDX-License-Identifier: MIT */
 #include "servo/app/params.h"
 
+#include <math.h>
+
 #include "servo/app/wire.h"
 #include "servo/fmath.h"
 #include "servo/smc_bounds.h"
@@ -127,6 +129,10 @@ servo_err_t params_check(const servo_params_t *p)
         }
     }
     if (!(p->pos_min_mm < p->pos_max_mm)) {
+        return SERVO_E_RANGE;
+    }
+    if (!(fabsf(p->pos_min_mm) / p->enc_mm_per_count <= PARAMS_COUNTS_MAX) ||
+        !(fabsf(p->pos_max_mm) / p->enc_mm_per_count <= PARAMS_COUNTS_MAX)) {
         return SERVO_E_RANGE;
     }
     const smrc_arx_config_t law = {

@@ -1,14 +1,127 @@
 /* SPDX-License-Identifier: MIT */
 #include "servo/app/trk_ref.h"
 
+#include <math.h>
+
 #include "servo/fmath.h"
+
+static int32_t trk_ref_clamp_n(int32_t n)
+{
+    return (n < 2) ? 2 : ((n > TRK_REF_N_MAX) ? TRK_REF_N_MAX : n);
+}
+
+/* offset + A sin(2 pi (4 ph + q) / (4 N)) with ph = phase mod N: integer quarter-turn phase, one
+ * rounding (the quotient of two exact floats, 4 N <= 2^24), so base(j + N) == base(j) bit for bit. */
+static float trk_ref_base_q(float offset_mm, float amp_mm, int32_t n, int32_t q, int32_t phase)
+{
+    int32_t ph = phase % n;
+    if (ph < 0) {
+        ph += n;
+    }
+    const int32_t n4 = 4 * n;
+    int32_t qq = 4 * ph + q; /* < 8 N: one wrap */
+    if (qq >= n4) {
+        qq -= n4;
+    }
+    return offset_mm + amp_mm * fmath_sin_turns((float)qq / (float)n4);
+}
 
 float trk_ref_base(const trk_ref_t *t, int32_t phase)
 {
-    return t->offset_mm + t->amp_mm * fmath_sin_turns((float)phase / (float)t->period_n);
+    return trk_ref_base_q(t->offset_mm, t->amp_mm, t->period_n, t->quarter_q, phase);
 }
 
-/* c at blend tick k: h00(u) dp + h10(u) L dv with u = k / L (cubic Hermite to (0, 0)). */
+servo_err_t trk_ref_path_fits(const trk_path_t *path, float ts_s, float v_max_mm_s,
+                              float a_max_mm_s2, float pos_min_mm, float pos_max_mm)
+{
+    if (path == 0) {
+        return SERVO_E_NULL;
+    }
+    const float a = path->amp_mm;
+    const float off = path->offset_mm;
+    if (!fmath_is_finite(a) || !fmath_is_finite(off) || !fmath_is_finite(ts_s) ||
+        !fmath_is_finite(v_max_mm_s) || !fmath_is_finite(a_max_mm_s2) ||
+        !fmath_is_finite(pos_min_mm) || !fmath_is_finite(pos_max_mm)) {
+        return SERVO_E_NOT_FINITE;
+    }
+    if (path->period_n < 2 || path->period_n > TRK_REF_N_MAX) {
+        return SERVO_E_N_RANGE;
+    }
+    if (!(a >= 0.0f) || !(ts_s > 0.0f) || !(v_max_mm_s > 0.0f) || !(a_max_mm_s2 > 0.0f)) {
+        return SERVO_E_RANGE;
+    }
+    /* Sampled sine: |r[k+1]-r[k]| <= 2 A sin(pi/N), |second difference| <= 4 A sin^2(pi/N). */
+    const float s = fmath_sin_turns(0.5f / (float)path->period_n);
+    const float dv_mm = 2.0f * a * s;
+    const float d2_mm = 2.0f * dv_mm * s;
+    if (dv_mm > v_max_mm_s * ts_s || d2_mm > a_max_mm_s2 * ts_s * ts_s) {
+        return SERVO_E_RANGE;
+    }
+    if (!(off - a >= pos_min_mm) || !(off + a <= pos_max_mm)) {
+        return SERVO_E_RANGE;
+    }
+    return SERVO_OK;
+}
+
+float trk_ref_enter(trk_ref_t *t, const trk_path_t *path, const move_profile_limits_t *lim,
+                    float p0_mm, float v0_mm_s)
+{
+    const int32_t n = trk_ref_clamp_n(path->period_n);
+    t->offset_mm = path->offset_mm;
+    t->amp_mm = path->amp_mm;
+    t->period_n = n;
+    t->phase = 0;
+    t->path_ticks = 0;
+    t->blend_len = 1;
+    t->blend_k = 1;
+    t->blend_dp_mm = 0.0f;
+    t->blend_dv_mm = 0.0f;
+    /* Where braking from v0 at a_max would stop: the S-curve's inner trapezoid leads the output
+     * by v0 Ts (ma_len-1)/2, then needs v0 |v0| / (2 a_max). Enter at the extreme nearer to it. */
+    float p_stop = p0_mm;
+    if (lim->a_max_mm_s2 > 0.0f) {
+        const int32_t m = (lim->ma_len < 1) ? 1
+                        : ((lim->ma_len > MOVE_PROFILE_MA_MAX) ? MOVE_PROFILE_MA_MAX : lim->ma_len);
+        p_stop += v0_mm_s * (lim->ts_s * 0.5f * (float)(m - 1) + fabsf(v0_mm_s) / (2.0f * lim->a_max_mm_s2));
+    }
+    const float crest = trk_ref_base_q(t->offset_mm, t->amp_mm, n, n, 0);
+    const float trough = trk_ref_base_q(t->offset_mm, t->amp_mm, n, 3 * n, 0);
+    const bool use_trough = fabsf(p_stop - trough) < fabsf(p_stop - crest); /* ties: crest */
+    t->quarter_q = use_trough ? 3 * n : n;
+    t->entry_mm = use_trough ? trough : crest;
+    if (p0_mm == t->entry_mm && v0_mm_s == 0.0f) {
+        t->mode = TRK_REF_PATH; /* already there at rest: the present output is base(0) */
+        t->path_ticks = 1;
+        t->out_mm = t->entry_mm;
+        return t->out_mm;
+    }
+    /* The profile runs in x = r - entry, towards x = 0: its float steps are finest where it
+     * lands (near +-200 mm an ulp is 1.5e-5 mm, more than a 10 kHz tick's step at the end of a
+     * braking curve, so a profile in absolute coordinates could fail to land there), and at rest
+     * r = entry + 0 is exactly the entry point. Limits are translation invariant. */
+    t->mode = TRK_REF_APPROACH;
+    (void)move_profile_start(&t->approach, lim, p0_mm - t->entry_mm, v0_mm_s);
+    move_profile_set_target(&t->approach, 0.0f);
+    t->out_mm = p0_mm;
+    return t->out_mm;
+}
+
+bool trk_ref_on_path(const trk_ref_t *t)
+{
+    return t->mode == TRK_REF_PATH;
+}
+
+int32_t trk_ref_path_ticks(const trk_ref_t *t)
+{
+    return (t->mode == TRK_REF_PATH) ? t->path_ticks : 0;
+}
+
+int32_t trk_ref_phase(const trk_ref_t *t)
+{
+    return t->phase;
+}
+
+/* Legacy c at blend tick k: h00(u) dp + h10(u) L dv with u = k / L (cubic Hermite to (0, 0)). */
 static float trk_ref_blend(const trk_ref_t *t)
 {
     if (t->blend_k >= t->blend_len) {
@@ -28,11 +141,15 @@ float trk_ref_start(trk_ref_t *t, float offset_mm, float amp_mm, int32_t period_
 {
     t->offset_mm = offset_mm;
     t->amp_mm = amp_mm;
-    t->period_n = (period_n < 2) ? 2 : period_n;
+    t->period_n = trk_ref_clamp_n(period_n);
+    t->quarter_q = 0; /* the sine itself */
     t->phase = 0;
+    t->path_ticks = 0;
+    t->mode = TRK_REF_LEGACY;
     t->blend_len = (blend_ticks < 1) ? 1 : blend_ticks;
     t->blend_k = 0;
     const float b0 = trk_ref_base(t, 0);
+    t->entry_mm = b0;
     t->blend_dp_mm = p0_mm - b0;
     t->blend_dv_mm = v0_mm_per_tick - (trk_ref_base(t, 1) - b0);
     t->out_mm = p0_mm;
@@ -41,10 +158,27 @@ float trk_ref_start(trk_ref_t *t, float offset_mm, float amp_mm, int32_t period_
 
 float trk_ref_step(trk_ref_t *t)
 {
-    t->phase = (t->phase + 1 >= t->period_n) ? 0 : t->phase + 1;
-    if (t->blend_k < t->blend_len) {
-        t->blend_k += 1;
+    if (t->mode == TRK_REF_APPROACH) {
+        if (!move_profile_done(&t->approach)) {
+            t->out_mm = t->entry_mm + move_profile_step(&t->approach);
+            return t->out_mm;
+        }
+        /* The profile's output rested on the entry point last tick: the path starts at j = 0. */
+        t->mode = TRK_REF_PATH;
+        t->phase = 0;
+        t->path_ticks = 1;
+        t->out_mm = trk_ref_base(t, 0);
+        return t->out_mm;
     }
-    t->out_mm = trk_ref_base(t, t->phase) + trk_ref_blend(t);
+    t->phase = (t->phase + 1 >= t->period_n) ? 0 : t->phase + 1;
+    if (t->mode == TRK_REF_LEGACY) {
+        if (t->blend_k < t->blend_len) {
+            t->blend_k += 1;
+        }
+        t->out_mm = trk_ref_base(t, t->phase) + trk_ref_blend(t);
+        return t->out_mm;
+    }
+    t->path_ticks = (t->path_ticks < INT32_MAX) ? t->path_ticks + 1 : INT32_MAX;
+    t->out_mm = trk_ref_base(t, t->phase);
     return t->out_mm;
 }

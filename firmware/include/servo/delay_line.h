@@ -30,13 +30,16 @@ typedef struct {
 } delay_line_t;
 
 /**
- * Bind a ring to storage and set its shape; clears it. Refused (dl untouched) when
- * width < 1, length < 1 or width * length > capacity_floats. Background context.
+ * Bind a ring to storage and set its shape; clears it (O(1), see delay_line_reset). Refused (dl
+ * untouched) when width < 1, length < 1 or width * length > capacity_floats. Any context.
  */
 servo_err_t delay_line_init(delay_line_t *dl, float *storage, int32_t capacity_floats,
                             int32_t width, int32_t length);
 
-/** Forget every sample (count = 0) and zero the storage in use. Bounded by width * length. */
+/**
+ * Forget every sample (count = 0), O(1): the storage keeps its stale floats, but every read is
+ * guarded by the count (delay_line_at), so none of them is ever seen. Any context.
+ */
 void delay_line_reset(delay_line_t *dl);
 
 /** Append one sample of width floats, overwriting the oldest when full. Interrupt context. */

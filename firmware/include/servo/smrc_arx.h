@@ -19,7 +19,8 @@
  * this form against (18) written out term by term.
  *
  * The same code with N = 1 is the SMC (16) on the error model (the paper's positioning law).
- * First period and the rest-before-start rule: as for smrc.h (lag 1 until N + 1 samples exist;
+ * First period and the rest-before-start rule: as for smrc.h (lag 1 until N + 1 samples exist,
+ * counted from the last smrc_arx_mark;
  * before the first sample y[k-1] = y[k-2] = y[k], u = 0, r[k-1] = r[k]).
  */
 #ifndef SMRC_ARX_H
@@ -50,6 +51,7 @@ typedef struct {
     float inv_c2b1;         /**< 1/(c2 b1), once per accepted configuration */
     float inv_b1;           /**< 1/b1, once per accepted configuration */
     delay_line_t hist;      /**< per sample: y, u applied */
+    int32_t fresh;          /**< samples recorded since the last smrc_arx_mark (saturating at N + 1) */
     float r_prev;           /**< r[k-1] of the sample last recorded */
     float e;                /**< e2[k] = y[k] - r[k] of the last compute */
     smrc_tick_t tick;       /**< s, lag, target, u_req of the last compute; the measured d */
@@ -71,8 +73,16 @@ servo_err_t smrc_arx_init(smrc_arx_t *st, const smrc_arx_config_t *cfg, float *s
  */
 servo_err_t smrc_arx_configure(smrc_arx_t *st, const smrc_arx_config_t *cfg);
 
-/** Forget the history. Bounded by 2 (N + 1). */
+/** Forget the history. O(1). */
 void smrc_arx_reset(smrc_arx_t *st);
+
+/**
+ * Keep the history but let lag N engage only once N + 1 samples recorded after this call exist
+ * (the lag-1 terms still use the older samples, so the command does not jump). For a caller whose
+ * older history came from another regime, where d[k] - d[k-N] is not bounded by Delta. O(1);
+ * interrupt context.
+ */
+void smrc_arx_mark(smrc_arx_t *st);
 
 /**
  * u[k] from the measured y[k], the reference r[k] and the next reference r[k+1].

@@ -1,7 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /* servo_sim drive: the complete firmware (servo_init, servo_isr, servo_poll) on the host
  * board and a simulated plant, in simulated time, fed by a candump log. */
-#include <ctype.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -19,7 +18,9 @@
 #include "sim/plants.h"
 
 #define DRIVE_LINE_MAX 512
-#define DRIVE_KEEP_ABS 86400.0 /* first stamp above this: a wall-clock log, made relative */
+#define DRIVE_MAX_GAP_S 3600.0 /* default --max-gap: a longer silence is a broken log, not a pause */
+#define DRIVE_MAX_GAP_LIMIT_S 86400.0 /* --max-gap at most a day: each gap is simulated tick by tick */
+#define DRIVE_STAMP_TOL_S 0.5e-6 /* half of candump's 1 us: epoch stamps round by up to 0.24 us */
 
 typedef struct {
     double t_s;
@@ -27,17 +28,24 @@ typedef struct {
 } drive_rx_t;
 
 typedef struct {
-    drive_rx_t *v;
+    drive_rx_t *v; /* t_s relative to the first line */
     size_t n, cap;
+    double t0_s; /* the first line's stamp (candump -l: seconds since the epoch) */
 } drive_log_t;
 
-static int hexval(int c)
+/* Explicit digits, no <ctype.h>: a byte >= 0x80 is a negative char, undefined for tolower. */
+static int hexval(char c)
 {
     if (c >= '0' && c <= '9') {
         return c - '0';
     }
-    c = tolower(c);
-    return (c >= 'a' && c <= 'f') ? c - 'a' + 10 : -1;
+    if (c >= 'a' && c <= 'f') {
+        return c - 'a' + 10;
+    }
+    if (c >= 'A' && c <= 'F') {
+        return c - 'A' + 10;
+    }
+    return -1;
 }
 
 /* One candump -l line: "(SECONDS) IFACE ID#DATA". Returns NULL or why it is refused. */
@@ -106,8 +114,8 @@ static const char *drive_parse_line(const char *line, drive_rx_t *out, char *ifa
     memset(&f, 0, sizeof f);
     f.id = id;
     size_t nbytes = 0;
-    while (isxdigit((unsigned char)d[0])) {
-        if (!isxdigit((unsigned char)d[1])) {
+    while (hexval(d[0]) >= 0) {
+        if (hexval(d[1]) < 0) {
             return "odd number of data hex digits";
         }
         if (nbytes >= 8) {
@@ -141,13 +149,16 @@ static void drive_log_push(drive_log_t *log, const drive_rx_t *r)
     log->v[log->n++] = *r;
 }
 
-/* Read every line; malformed ones are reported with their number and skipped. */
-static int drive_read_log(FILE *in, drive_log_t *log, char *iface, size_t iface_len)
+/* Read every line; malformed ones are reported with their number and skipped. Times are made
+ * relative to the first frame. A stamp going backwards or more than max_gap_s after the previous
+ * frame makes the whole log bad input: refused (status 2) with its line number. */
+static int drive_read_log(FILE *in, drive_log_t *log, char *iface, size_t iface_len, double max_gap_s)
 {
     char line[DRIVE_LINE_MAX];
     long lineno = 0;
+    long lineno_last = 0;
     int bad = 0;
-    double t_last = -1.0;
+    double t_last = 0.0;
     while (fgets(line, sizeof line, in) != NULL) {
         ++lineno;
         const size_t len = strlen(line);
@@ -169,9 +180,6 @@ static int drive_read_log(FILE *in, drive_log_t *log, char *iface, size_t iface_
         drive_rx_t r;
         char name[64];
         const char *why = drive_parse_line(line, &r, name, sizeof name);
-        if (why == NULL && r.t_s < t_last) {
-            why = "timestamp goes backwards";
-        }
         if (why != NULL) {
             fprintf(stderr, "servo_sim drive: line %ld: %s, skipped\n", lineno, why);
             ++bad;
@@ -179,8 +187,17 @@ static int drive_read_log(FILE *in, drive_log_t *log, char *iface, size_t iface_
         }
         if (log->n == 0) {
             snprintf(iface, iface_len, "%s", name);
+            log->t0_s = r.t_s;
+        } else if (r.t_s < t_last) {
+            cli_fail("drive", "--log: line %ld: timestamp goes backwards (%.6f s, line %ld has %.6f s); log refused",
+                     lineno, r.t_s, lineno_last, t_last);
+        } else if (r.t_s - t_last > max_gap_s) {
+            cli_fail("drive", "--log: line %ld: %.6f s after line %ld, more than --max-gap %g s; log refused", lineno,
+                     r.t_s - t_last, lineno_last, max_gap_s);
         }
         t_last = r.t_s;
+        lineno_last = lineno;
+        r.t_s -= log->t0_s; /* exact for the first frame: the drive boots with it */
         drive_log_push(log, &r);
     }
     return bad;
@@ -215,7 +232,8 @@ static int32_t drive_param_index(const char *name)
 }
 
 /* --model FILE: the law's model as a host would set it, SET_PARAM frames to node 1 at t = 0
- * (the drive boots DISABLED, where the model may change). Prepended to the log. */
+ * (the drive boots DISABLED, where the model may change). Prepended to the log, whose times are
+ * relative to its first frame: they go out at that frame's tick, just before it. */
 static void drive_model_frames(const char *path, drive_log_t *log)
 {
     sim_model_t m;
@@ -225,7 +243,7 @@ static void drive_model_frames(const char *path, drive_log_t *log)
     }
     const char *const names[4] = {"a1", "a2", "b1", "b2"};
     const double vals[4] = {m.a1, m.a2, m.b1, m.b2};
-    drive_log_t out = {NULL, 0, 0};
+    drive_log_t out = {NULL, 0, 0, log->t0_s};
     for (int j = 0; j < 4; ++j) {
         const int32_t idx = drive_param_index(names[j]);
         if (idx < 0) {
@@ -254,13 +272,16 @@ static void drive_usage(FILE *f)
     fprintf(f,
             "usage: servo_sim drive [--plant paper|pmslm] [--log FILE|-] [--csv FILE] [--tail SECONDS]\n"
             "                       [--disturbance none|paper|csv:FILE] [--mm-per-count MM]\n"
-            "                       [--model FILE] [--axis NAME=VALUE ...]\n"
+            "                       [--model FILE] [--max-gap S] [--axis NAME=VALUE ...]\n"
             "Runs the drive firmware on the simulated plant. Reads candump -l lines\n"
-            "'(SECONDS) IFACE ID#DATA' (stdin by default), delivers each frame at its time,\n"
-            "prints every frame the drive sends in the same format on stdout, and stops\n"
-            "--tail seconds (default 1) after the last frame. Malformed lines are reported on\n"
-            "stderr with their line number and skipped. --model FILE (as identify --out\n"
-            "writes it) is sent to node 1 as SET_PARAM frames of a1, a2, b1, b2 at t = 0.\n");
+            "'(SECONDS) IFACE ID#DATA' (stdin by default), delivers each frame at its time\n"
+            "relative to the first frame (the drive boots then; epoch stamps work as they are),\n"
+            "prints every frame the drive sends in the same format on stdout, on the log's\n"
+            "clock, and stops --tail seconds (default 1) after the last frame. Malformed lines\n"
+            "are reported on stderr with their line number and skipped; a stamp going backwards\n"
+            "or more than --max-gap seconds (default 3600, at most 86400) after the previous\n"
+            "frame refuses the log (status 2). --model FILE (as identify --out writes it) is\n"
+            "sent to node 1 as SET_PARAM frames of a1, a2, b1, b2 at t = 0.\n");
 }
 
 int cmd_drive(int argc, char **argv)
@@ -271,6 +292,7 @@ int cmd_drive(int argc, char **argv)
     const char *dist_spec = "none";
     const char *model_path = NULL;
     double tail_s = 1.0;
+    double max_gap_s = DRIVE_MAX_GAP_S;
     double mm_per_count = 0.005;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
@@ -290,6 +312,11 @@ int cmd_drive(int argc, char **argv)
             tail_s = cli_double("drive", a, cli_value("drive", argc, argv, &i));
             if (tail_s < 0.0 || tail_s > 3600.0) {
                 cli_fail("drive", "--tail must be within 0..3600 s");
+            }
+        } else if (strcmp(a, "--max-gap") == 0) {
+            max_gap_s = cli_double("drive", a, cli_value("drive", argc, argv, &i));
+            if (!(max_gap_s > 0.0 && max_gap_s <= DRIVE_MAX_GAP_LIMIT_S)) {
+                cli_fail("drive", "--max-gap must be within (0, %g] s", DRIVE_MAX_GAP_LIMIT_S);
             }
         } else if (strcmp(a, "--mm-per-count") == 0) {
             mm_per_count = cli_double("drive", a, cli_value("drive", argc, argv, &i));
@@ -320,14 +347,20 @@ int cmd_drive(int argc, char **argv)
             cli_fail("drive", "--log: cannot open '%s'", log_path);
         }
     }
-    drive_log_t log = {NULL, 0, 0};
+    drive_log_t log = {NULL, 0, 0, 0.0};
     char iface[64] = "can0";
-    (void)drive_read_log(in, &log, iface, sizeof iface);
+    (void)drive_read_log(in, &log, iface, sizeof iface, max_gap_s);
     if (in != stdin) {
         fclose(in);
     }
     if (model_path != NULL) {
         drive_model_frames(model_path, &log);
+    }
+    const double t_end = ((log.n > 0) ? log.v[log.n - 1].t_s : 0.0) + tail_s;
+    const int32_t nominal = (int32_t)lround(1.0 / plant.ts_s);
+    if (t_end * (double)nominal > (double)(INT32_MAX - 1)) {
+        cli_fail("drive", "--log: spans %.0f s, more than the %.0f s the tick counter holds", t_end,
+                 (double)(INT32_MAX - 1) / (double)nominal);
     }
     FILE *csv = NULL;
     if (csv_path != NULL) {
@@ -337,9 +370,6 @@ int cmd_drive(int argc, char **argv)
         }
         fprintf(csv, "k,t_s,r_mm,y_mm,e_mm,s,u,state,lag,faults,flags\n");
     }
-    const double t0 = (log.n > 0 && log.v[0].t_s > DRIVE_KEEP_ABS) ? log.v[0].t_s : 0.0;
-    const double t_end = ((log.n > 0) ? log.v[log.n - 1].t_s - t0 : 0.0) + tail_s;
-    const int32_t nominal = (int32_t)lround(1.0 / plant.ts_s);
 
     host_hal_reset(&plant, 0.0, mm_per_count, nominal);
     g_drive_dist = &dist;
@@ -358,7 +388,7 @@ int cmd_drive(int argc, char **argv)
         if (t > t_end + 1e-9 || k > INT32_MAX - 1) {
             break;
         }
-        while (next < log.n && log.v[next].t_s - t0 <= t + 1e-9) {
+        while (next < log.n && log.v[next].t_s <= t + DRIVE_STAMP_TOL_S) {
             (void)host_hal_can_inject(&log.v[next].f); /* the acceptance filter applies */
             ++next;
         }
@@ -373,7 +403,7 @@ int cmd_drive(int argc, char **argv)
         servo_poll();
         hal_can_frame_t f;
         while (host_hal_can_take(&f)) {
-            drive_print_frame(stdout, t + t0, iface, &f);
+            drive_print_frame(stdout, t + log.t0_s, iface, &f);
         }
     }
     if (csv != NULL) {

@@ -19,6 +19,7 @@ void hal_fake_reset(void)
     for (int32_t i = 0; i < HAL_FAKE_NVM_WORDS; ++i) {
         hal_fake.nvm[i] = 0xFFFFu;
     }
+    hal_fake.nvm_cut_after_words = -1;
 }
 
 static void fake_point(void)
@@ -34,6 +35,9 @@ static void fake_point(void)
 
 void hal_fake_isr(void (*isr)(void))
 {
+    if (!hal_fake.timer_running) {
+        hal_fake.isr_while_stopped += 1;
+    }
     hal_fake.in_isr += 1;
     isr();
     hal_fake.in_isr -= 1;
@@ -41,8 +45,15 @@ void hal_fake_isr(void (*isr)(void))
 
 bool hal_fake_rx(const hal_can_frame_t *frame)
 {
-    if ((frame->id & hal_fake.filter_mask) != (hal_fake.filter_match & hal_fake.filter_mask) ||
-        hal_fake.rx_count >= HAL_FAKE_FRAMES) {
+    if ((frame->id & hal_fake.filter_mask) != (hal_fake.filter_match & hal_fake.filter_mask)) {
+        return false;
+    }
+    return hal_fake_rx_unfiltered(frame);
+}
+
+bool hal_fake_rx_unfiltered(const hal_can_frame_t *frame)
+{
+    if (hal_fake.rx_count >= HAL_FAKE_FRAMES) {
         return false;
     }
     hal_fake.rx[(hal_fake.rx_head + hal_fake.rx_count) % HAL_FAKE_FRAMES] = *frame;
@@ -103,7 +114,20 @@ void hal_can_set_filter(uint32_t match, uint32_t mask)
 
 bool hal_can_bus_off(void) { return hal_fake.bus_off; }
 int32_t hal_timer_nominal_rate_hz(void) { return hal_fake.nominal_rate_hz; }
-void hal_timer_set_rate_hz(int32_t rate_hz) { hal_fake.rate_hz = rate_hz; }
+void hal_timer_start(int32_t rate_hz)
+{
+    if (hal_fake.timer_running) {
+        hal_fake.rate_changes_running += 1;
+    }
+    hal_fake.rate_hz = rate_hz;
+    hal_fake.timer_running = true;
+    hal_fake.timer_starts += 1;
+    if (hal_fake.on_timer_start != NULL) {
+        hal_fake.on_timer_start();
+    }
+}
+
+void hal_timer_stop(void) { hal_fake.timer_running = false; }
 
 bool hal_timer_take_overrun(void)
 {
@@ -112,11 +136,15 @@ bool hal_timer_take_overrun(void)
     return o;
 }
 
-int32_t hal_nvm_size_words(void) { return HAL_FAKE_NVM_WORDS; }
+int32_t hal_nvm_size_words(void)
+{
+    const int32_t s = hal_fake.nvm_size_words;
+    return (s > 0 && s < HAL_FAKE_NVM_WORDS) ? s : HAL_FAKE_NVM_WORDS;
+}
 
 bool hal_nvm_read(int32_t offset_words, uint16_t *dst, int32_t n)
 {
-    if (hal_fake.nvm_fail || offset_words < 0 || offset_words + n > HAL_FAKE_NVM_WORDS) {
+    if (hal_fake.nvm_fail || offset_words < 0 || n < 0 || offset_words + n > hal_nvm_size_words()) {
         return false;
     }
     memcpy(dst, &hal_fake.nvm[offset_words], (size_t)n * sizeof *dst);
@@ -125,10 +153,23 @@ bool hal_nvm_read(int32_t offset_words, uint16_t *dst, int32_t n)
 
 bool hal_nvm_write(int32_t offset_words, const uint16_t *src, int32_t n)
 {
-    if (hal_fake.nvm_fail || offset_words < 0 || offset_words + n > HAL_FAKE_NVM_WORDS) {
+    if (hal_fake.nvm_fail || hal_fake.nvm_power_lost || offset_words < 0 || n < 0 ||
+        offset_words + n > hal_nvm_size_words()) {
         return false;
     }
-    memcpy(&hal_fake.nvm[offset_words], src, (size_t)n * sizeof *src);
+    for (int32_t i = 0; i < n; ++i) {
+        hal_fake.nvm[offset_words + i] = 0xFFFFu; /* erase first, as flash does */
+    }
+    for (int32_t i = 0; i < n; ++i) {
+        if (hal_fake.nvm_cut_after_words == 0) {
+            hal_fake.nvm_power_lost = true; /* power cut: the rest of the range stays erased */
+            return false;
+        }
+        if (hal_fake.nvm_cut_after_words > 0) {
+            hal_fake.nvm_cut_after_words -= 1;
+        }
+        hal_fake.nvm[offset_words + i] = src[i];
+    }
     return true;
 }
 

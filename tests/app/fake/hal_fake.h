@@ -39,10 +39,24 @@ typedef struct {
     hal_can_frame_t rx[HAL_FAKE_FRAMES];
     int32_t rx_head, rx_count;
     uint32_t filter_match, filter_mask;
-    int32_t rate_hz;
+    int32_t rate_hz;             /* rate of the last hal_timer_start */
+    bool timer_running;          /* between hal_timer_start and hal_timer_stop */
+    int32_t timer_starts;        /* hal_timer_start calls */
+    int32_t rate_changes_running;/* hal_timer_start while already running (a live reprogram) */
+    int32_t isr_while_stopped;   /* hal_fake_isr calls while the timer was stopped */
+    void (*on_timer_start)(void);/* runs right after hal_timer_start: the first interrupt at once */
     int32_t nominal_rate_hz;
     uint16_t nvm[HAL_FAKE_NVM_WORDS];
     bool nvm_fail;
+    int32_t nvm_cut_after_words; /* power cut: words hal_nvm_write may still program; -1 = never.
+                                    A write first erases its n words (0xFFFF, as flash does), then
+                                    programs them in order; when the budget runs out it stops,
+                                    sets nvm_power_lost and returns false: the rest stays erased */
+    int32_t nvm_size_words;      /* what hal_nvm_size_words reports and read/write allow;
+                                    0 (the reset value) = HAL_FAKE_NVM_WORDS */
+    bool nvm_power_lost;         /* set by a cut: later writes change nothing and return false
+                                    (the power is gone); a test "reboots" by clearing it and
+                                    setting nvm_cut_after_words back to -1 */
     int32_t in_critical;
     int32_t in_isr;              /* set by hal_fake_isr: the interrupt is no preemption point */
     void (*preempt_hook)(void);
@@ -52,7 +66,8 @@ typedef struct {
 
 extern hal_fake_t hal_fake;
 
-/** Everything back to power-on: encoder 0 OK, no faults, queues empty, NVM erased, 100 Hz. */
+/** Everything back to power-on: encoder 0 OK, no faults, queues empty, NVM erased and no
+ *  power cut (nvm_cut_after_words = -1), 100 Hz. */
 void hal_fake_reset(void);
 
 /** Run isr as the control interrupt (marks the context for the preemption points). */
@@ -60,6 +75,9 @@ void hal_fake_isr(void (*isr)(void));
 
 /** Queue a frame for the drive (the filter applies, as in hardware). */
 bool hal_fake_rx(const hal_can_frame_t *frame);
+
+/** Queue a frame past the acceptance filter (a controller whose filter is wider than asked). */
+bool hal_fake_rx_unfiltered(const hal_can_frame_t *frame);
 
 #ifdef __cplusplus
 }

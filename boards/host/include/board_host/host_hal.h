@@ -46,8 +46,11 @@ void host_hal_step_plant(void);
 /** Ticks stepped since reset; simulated time = ticks / rate. */
 int32_t host_hal_ticks(void);
 
-/** Rate the firmware set with hal_timer_set_rate_hz (0 before). */
+/** Rate of the firmware's last hal_timer_start (0 before). */
 int32_t host_hal_rate_hz(void);
+
+/** True between the firmware's hal_timer_start and hal_timer_stop. */
+bool host_hal_timer_running(void);
 
 /** Last command written, enable output, number of set_command calls with a non-finite value. */
 float host_hal_command_v(void);

@@ -86,7 +86,8 @@ uint32_t can_codec_id(uint16_t node, uint16_t cmd);
 
 /**
  * Decode a host -> drive frame (its ID's node bits are not checked here). out->cmd is set
- * even when refused, for the reply. SERVO_E_LENGTH (dlc != 8), SERVO_E_UNKNOWN (unused ID or
+ * even when refused, for the reply. SERVO_E_LENGTH (dlc != 8; ESTOP and DISABLE: dlc > 8, any
+ * shorter length is taken), SERVO_E_UNKNOWN (unused ID or
  * a drive -> host message), SERVO_E_NOT_FINITE, SERVO_E_RANGE (mode, source), SERVO_E_TYPE.
  * Background context.
  */

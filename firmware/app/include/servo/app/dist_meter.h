@@ -34,6 +34,10 @@ typedef struct {
 /** Set the window (< 1 taken as 1) and clear everything. Any context. */
 void dist_meter_init(dist_meter_t *dm, int32_t window);
 
+/** Change the window and restart it; the last result and the result count are kept (a reader
+ *  that watches seq sees no new result). Interrupt context. */
+void dist_meter_set_window(dist_meter_t *dm, int32_t window);
+
 /** Restart the present window (results kept). Interrupt context. */
 void dist_meter_restart(dist_meter_t *dm);
 

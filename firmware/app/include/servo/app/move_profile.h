@@ -8,6 +8,26 @@
  * trapezoid is an S-curve whose acceleration ramps over ma_len ticks (jerk = a_max/(ma_len Ts))
  * and whose velocity and acceleration stay within the trapezoid's limits. The average is
  * pre-filled as a ramp, so the output starts exactly at (p0, v0): bumpless entry while moving.
+ *
+ * Landing. The inner trapezoid integrates its position and velocity as float pairs (value plus
+ * rounding error, compensated summation), so a step of v Ts far below a float ulp of the position
+ * still moves it (at 40 kHz near 1e4 mm one tick of 1 mm/s is 0.04 ulp), and brakes on the remaining
+ * distance target - p, which keeps its full relative precision as it goes to 0. Its braking curve
+ * is the exact one of the discrete trapezoid (piecewise linear in the distance between the points
+ * where the speed is a whole number of a_max Ts), so on it the speed falls by exactly a_max Ts per
+ * tick and the last step, of at most a_max Ts, lands exactly on the target; a remaining distance
+ * that one step within the limits covers is landed at once. Every move therefore ends, in about the
+ * time-optimal time plus ma_len ticks, with the output equal to the target (bit for bit).
+ * Per tick the inner acceleration exceeds a_max by at most 0.1 % (float rounding of the braking
+ * curve is absorbed), the output's by no more; velocities stay within v_max (+0.01 %).
+ *
+ * Averaging. The window's sum is kept exactly, in fixed point (int64_t, 2^-30 mm) of each stored
+ * float, updated in O(1) per tick (the value entering is added, the same integer is subtracted
+ * when it leaves): no drift, and the mean is within 2^-30 mm plus one float rounding of the exact
+ * mean of the stored floats. Start and step are O(1) whatever ma_len.
+ *
+ * Requires IEEE-754 single precision with round to nearest and no reassociation of float
+ * expressions (the compensated sums depend on it, as fmath_sin_turns' bit-exactness does).
  */
 #ifndef SERVO_APP_MOVE_PROFILE_H
 #define SERVO_APP_MOVE_PROFILE_H
@@ -19,8 +39,12 @@
 extern "C" {
 #endif
 
-/** Longest moving average (ticks). */
-#define MOVE_PROFILE_MA_MAX 64
+/**
+ * Longest moving average (ticks): 2048 floats (8 KiB) per profile. Covers a jerk time of 0.5 s
+ * up to 4 kHz and 51 ms at 40 kHz; a longer one must be refused by the caller
+ * (move_profile_ma_len_for() > MOVE_PROFILE_MA_MAX), move_profile_start() only clamps.
+ */
+#define MOVE_PROFILE_MA_MAX 2048
 
 /** Limits of a profile. */
 typedef struct {
@@ -33,30 +57,52 @@ typedef struct {
 /** State (static allocation by the owner). */
 typedef struct {
     move_profile_limits_t lim;
-    float p_raw_mm;     /**< inner trapezoid position */
-    float v_raw_mm_s;   /**< inner trapezoid velocity */
+    float p_raw_mm;     /**< inner trapezoid position (the float nearest to p_raw + p_lo) */
+    float v_raw_mm_s;   /**< inner trapezoid velocity (the float nearest to v_raw + v_lo) */
+    float p_lo_mm;      /**< rounding error of p_raw_mm: the position is p_raw_mm + p_lo_mm */
+    float v_lo_mm_s;    /**< rounding error of v_raw_mm_s */
     float target_mm;    /**< goal when !stopping */
     bool stopping;      /**< true: decelerate to rest wherever that is */
-    float ring_mm[MOVE_PROFILE_MA_MAX]; /**< last ma_len inner positions */
+    float ring_mm[MOVE_PROFILE_MA_MAX]; /**< last ma_len inner positions (p_raw_mm) */
+    int64_t sum_q;      /**< exact sum of the window, in units of MOVE_PROFILE_Q_MM */
+    int64_t ramp_p_q;   /**< start ramp (slots not yet written): newest value ... */
+    int64_t ramp_v_q;   /**< ... and its step per slot, units of MOVE_PROFILE_Q_MM */
+    int32_t written;    /**< slots written since start (saturates at ma_len) */
     int32_t head;       /**< next ring slot */
     int32_t run_len;    /**< latest ring entries equal to p_raw_mm (saturates at ma_len) */
+    float out_scale;    /**< MOVE_PROFILE_Q_MM / ma_len */
     float out_mm;       /**< present output r[k] */
 } move_profile_t;
 
+/** Resolution of the window's fixed-point sum (mm): 2^-30. */
+#define MOVE_PROFILE_Q_MM 9.31322574615478515625e-10f
+
+/**
+ * Averaging length for a jerk time: jerk_time_s / ts_s rounded to the nearest tick, at least 1
+ * (0 or less than half a tick: the plain trapezoid). 2000000000 (never fits) for a negative or
+ * NaN jerk time or a tick period that is not > 0. The caller refuses a jerk time whose length
+ * exceeds MOVE_PROFILE_MA_MAX. Any context.
+ */
+int32_t move_profile_ma_len_for(float jerk_time_s, float ts_s);
+
 /**
  * Start at position p0 with velocity v0, stopping (no target yet). Returns r[k] = p0.
- * Limits are clamped into their admissible ranges. Interrupt context, bounded by ma_len.
+ * Limits are clamped into their admissible ranges (ma_len into 1..MOVE_PROFILE_MA_MAX).
+ * Interrupt context, O(1) (the pre-filled ramp is implicit).
  */
 float move_profile_start(move_profile_t *mp, const move_profile_limits_t *lim, float p0_mm,
                          float v0_mm_s);
 
-/** Head for target_mm from the present state (no restart, no bump). Interrupt context. */
+/**
+ * Head for target_mm from the present state (no restart, no bump). A non-finite target stops
+ * instead. Interrupt context.
+ */
 void move_profile_set_target(move_profile_t *mp, float target_mm);
 
 /** Decelerate to rest at a_max from the present state. Interrupt context. */
 void move_profile_stop(move_profile_t *mp);
 
-/** Advance one tick; returns the new output r[k+1]. Interrupt context, bounded by ma_len. */
+/** Advance one tick; returns the new output r[k+1]. Interrupt context, O(1). */
 float move_profile_step(move_profile_t *mp);
 
 /** True once the output is at rest (at the target unless stopping). Interrupt context, O(1). */

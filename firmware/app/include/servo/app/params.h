@@ -49,6 +49,13 @@ typedef struct {
     int32_t meter_recentre;      /**< 1: re-centre d* on the measured midpoint each period */
 } servo_params_t;
 
+/**
+ * Largest |soft limit| in encoder counts (2^24): a count converts to float mm within one count
+ * only below it, and every position inside the limits stays far from the int32 counter's wrap.
+ * params_check refuses a resolution and soft limits whose travel does not fit.
+ */
+#define PARAMS_COUNTS_MAX 16777216.0f
+
 /** Value type of a parameter. */
 typedef enum { PARAMS_FLOAT = 0, PARAMS_INT = 1 } params_type_t;
 
@@ -91,7 +98,8 @@ servo_err_t params_get(const servo_params_t *p, int32_t index, params_value_t *o
  */
 servo_err_t params_set(servo_params_t *p, int32_t index, const params_value_t *v);
 
-/** Whole-set check: ranges, pos_min < pos_max, and an admissible law. Background context. */
+/** Whole-set check: ranges, pos_min < pos_max, |limits| / enc_mm_per_count <= PARAMS_COUNTS_MAX,
+ *  and an admissible law. Background context. */
 servo_err_t params_check(const servo_params_t *p);
 
 /** The 32-bit image of parameter index (float bits or int32) for NVM. Any context. */

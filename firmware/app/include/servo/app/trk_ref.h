@@ -1,48 +1,142 @@
 /* SPDX-License-Identifier: MIT */
 /**
  * @file trk_ref.h
- * @brief Tracking reference r[k] = offset + A sin(2 pi j / N) + c[k], j = k mod N (an integer
- *        phase: no drift, the same bits on every target), entered bumplessly.
+ * @brief Tracking reference: an S-curve approach within the move limits, then the periodic path
+ *        r[k] = offset + sigma A cos(2 pi j / N), j = 0, 1, 2, ... (an integer phase: no drift,
+ *        exactly N-periodic, the same bits on every target).
  *
- * Entry at (p0, v0) while the axis moves: the sine starts at phase 0 and a blend c[k] (cubic
- * Hermite) starts at p0 - base(0) with slope v0 - base'(0) and fades to 0 with zero slope over
- * blend_ticks. So r and its velocity are continuous at entry; the repetitive law needs no
- * periodic reference (law (18) cancels any r exactly), only the disturbance must repeat.
+ * Entering TRACKING (trk_ref_enter):
+ *  1. Entry point. The path is entered at one of its extremes, where its velocity is zero: the
+ *     crest offset + A (sigma = +1) or the trough offset - A (sigma = -1), whichever is nearer to
+ *     the point where the axis reference would come to rest braking at a_max from (p0, v0) (at
+ *     rest that is p0 itself; ties: crest). Choosing by the stopping point rather than by p0 avoids
+ *     a needless reversal when entering while moving towards the far extreme.
+ *  2. Approach. A move_profile (jerk-limited S-curve with the caller's limits) starts at the
+ *     reference state (p0, v0), so entry while moving is bumpless, and heads for the entry point.
+ *     Its velocity and acceleration stay within v_max and a_max (up to the profile's own small
+ *     overshoot, see move_profile.h), whatever the distance, and it lands exactly at rest.
+ *  3. Path. On the tick after the profile is done (its output at rest on the entry point) the path
+ *     starts with j = 0, r = base(0) = the entry point again (one tick at rest: the approach's last
+ *     deceleration and the path's first acceleration never fall in the same second difference), then
+ *     base(1), base(2), ... Starting at rest exactly on the entry point, the path starts at once.
+ *
+ * Limits. On the path, the largest discrete velocity |r[k+1]-r[k]|/Ts is 2 A sin(pi/N)/Ts and the
+ * largest |r[k+1]-2r[k]+r[k-1]|/Ts^2 is 4 A sin^2(pi/N)/Ts^2 (both at most A w, A w^2); the one
+ * junction second difference is half the path's value at the extreme. trk_ref_path_fits checks
+ * those and the range offset +- A before a path is accepted. The approach moves within the hull of
+ * p0, the entry point and the point where braking from v0 at a_max stops (plus the averaging lead
+ * v0 Ts (ma_len-1)/2): it stays within the soft limits whenever the path does and (p0, v0) can be
+ * stopped within them, which holds for any state of a reference that itself respects them.
+ *
+ * Repetitive law: trk_ref_path_ticks counts the path samples output so far, the present one
+ * included; r[k] and r[k-N] both lie on the path once it exceeds N.
+ *
+ * Contexts: trk_ref_enter and trk_ref_step run in the control interrupt, O(1) apart from the
+ * move_profile calls (bounded by MOVE_PROFILE_MA_MAX); the rest any context.
  */
 #ifndef SERVO_APP_TRK_REF_H
 #define SERVO_APP_TRK_REF_H
 
+#include <stdbool.h>
 #include <stdint.h>
+
+#include "servo/app/move_profile.h"
+#include "servo/servo_err.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-/** State of the tracking reference. */
+/** Largest period: 4 N must be an exact float (2^24) for the integer phase in quarter turns. */
+#define TRK_REF_N_MAX 4194304
+
+/** A periodic path: offset + A cos(2 pi j / N) about the entry extreme. */
+typedef struct {
+    float offset_mm;  /**< centre of the path */
+    float amp_mm;     /**< A >= 0 */
+    int32_t period_n; /**< N: ticks per period, 2..TRK_REF_N_MAX */
+} trk_path_t;
+
+/** Phase of the reference. */
+typedef enum {
+    TRK_REF_APPROACH = 0, /**< S-curve towards the entry point */
+    TRK_REF_PATH = 1,     /**< on the periodic path */
+    TRK_REF_LEGACY = 2    /**< trk_ref_start's Hermite blend (deprecated) */
+} trk_ref_mode_t;
+
+/** State of the tracking reference (static allocation by the owner). */
 typedef struct {
     float offset_mm;
     float amp_mm;
     int32_t period_n;    /**< N >= 2 */
-    int32_t phase;       /**< j = k mod N */
-    int32_t blend_len;   /**< ticks of the entry blend (>= 1) */
-    int32_t blend_k;     /**< ticks since entry, saturating at blend_len */
-    float blend_dp_mm;   /**< c[0] */
-    float blend_dv_mm;   /**< c[1] - c[0] target: velocity mismatch per tick */
+    int32_t quarter_q;   /**< base(j) = offset + A sin(2 pi (4 j + q) / (4 N)): q = N crest entry,
+                              3 N trough entry, 0 the legacy sine */
+    int32_t phase;       /**< j in [0, N): phase of the present output */
+    int32_t path_ticks;  /**< path samples output, present one included (saturating) */
+    trk_ref_mode_t mode;
+    float entry_mm;      /**< base(0): target of the approach */
+    move_profile_t approach;
+    int32_t blend_len;   /**< legacy: ticks of the entry blend (>= 1) */
+    int32_t blend_k;     /**< legacy: ticks since entry, saturating at blend_len */
+    float blend_dp_mm;   /**< legacy: c[0] */
+    float blend_dv_mm;   /**< legacy: c[1] - c[0] target: velocity mismatch per tick */
     float out_mm;        /**< present r[k] */
 } trk_ref_t;
 
-/** The periodic part offset + A sin(2 pi j / N). Any context. */
+/**
+ * Whether a path may be run with these limits (pure; background, before accepting a path).
+ * SERVO_OK when 2 <= N <= TRK_REF_N_MAX, A >= 0, the path's discrete velocity 2 A sin(pi/N)/Ts
+ * <= v_max, its discrete acceleration 4 A sin^2(pi/N)/Ts^2 <= a_max and offset - A >= pos_min,
+ * offset + A <= pos_max. Otherwise SERVO_E_NULL (path NULL), SERVO_E_NOT_FINITE (a NaN or Inf),
+ * SERVO_E_N_RANGE (N) or SERVO_E_RANGE (A < 0, ts, v_max or a_max <= 0, a limit exceeded).
+ * The approach needs no check: it keeps the limits from any start (see the file comment).
+ * Any context, O(1).
+ */
+servo_err_t trk_ref_path_fits(const trk_path_t *path, float ts_s, float v_max_mm_s,
+                              float a_max_mm_s2, float pos_min_mm, float pos_max_mm);
+
+/**
+ * Enter the path from the axis reference state: p0 the present reference position (mm), v0 its
+ * velocity (mm/s), lim the move limits (the same as the positioning profile's, ts_s the tick).
+ * Returns r[k] = p0; trk_ref_step gives r[k+1], ... The path should have passed
+ * trk_ref_path_fits with these limits; p0 and v0 must be finite. N is clamped into
+ * 2..TRK_REF_N_MAX. Interrupt context; bounded (move_profile_start: ma_len).
+ */
+float trk_ref_enter(trk_ref_t *t, const trk_path_t *path, const move_profile_limits_t *lim,
+                    float p0_mm, float v0_mm_s);
+
+/**
+ * Advance one tick; returns r[k+1]. During the approach the S-curve's output; from the tick after
+ * it lands, base(0), base(1), ... with the phase wrapping at N. Interrupt context; O(1) plus one
+ * move_profile_step (bounded by ma_len) during the approach.
+ */
+float trk_ref_step(trk_ref_t *t);
+
+/** True from the first tick the periodic part runs (the present output is base(phase)). Any
+ *  context, O(1). */
+bool trk_ref_on_path(const trk_ref_t *t);
+
+/** Path samples output so far, the present one included (0 during the approach), saturating at
+ *  INT32_MAX. r[k] and r[k-N] are both on the path once this exceeds N. Any context, O(1). */
+int32_t trk_ref_path_ticks(const trk_ref_t *t);
+
+/** Phase j in [0, N) of the present output (meaningful on the path). Any context, O(1). */
+int32_t trk_ref_phase(const trk_ref_t *t);
+
+/**
+ * The periodic part at any integer phase (reduced mod N first, so base(j + N) has the same bits as
+ * base(j)): offset + A sin(2 pi (4 j + q) / (4 N)), i.e. offset + sigma A cos(2 pi j / N) after
+ * trk_ref_enter. Any context, O(1).
+ */
 float trk_ref_base(const trk_ref_t *t, int32_t phase);
 
 /**
- * Start at phase 0 from the axis state (p0 in mm, v0 in mm per tick); returns r[k] = p0.
- * period_n < 2 is taken as 2, blend_ticks < 1 as 1. Interrupt context.
+ * Deprecated (kept until the caller moves to trk_ref_enter; ignores the move and soft limits):
+ * r = offset + A sin(2 pi j / N) + a cubic Hermite blend from (p0, v0 in mm per tick) fading out
+ * over blend_ticks. period_n < 2 is taken as 2, blend_ticks < 1 as 1. Interrupt context, O(1).
  */
 float trk_ref_start(trk_ref_t *t, float offset_mm, float amp_mm, int32_t period_n, float p0_mm,
                     float v0_mm_per_tick, int32_t blend_ticks);
-
-/** Advance one tick; returns r[k+1]. Interrupt context, O(1). */
-float trk_ref_step(trk_ref_t *t);
 
 #ifdef __cplusplus
 }

@@ -1,0 +1,70 @@
+/* SPDX-License-Identifier: MIT */
+/**
+ * @file servo_bg.h
+ * @brief The background loop's own state and the functions its files share (servo_bg.c: CAN
+ *        receive, dispatch, replies, heartbeat and telemetry; servo_cfg.c: parameters, the
+ *        tracking request, NVM, the board settings they imply). Owned by the background: the
+ *        interrupt never reads it. Internal to the drive application.
+ */
+#ifndef SERVO_APP_SERVO_BG_H
+#define SERVO_APP_SERVO_BG_H
+
+#include <stdint.h>
+
+#include "hal/hal_can.h"
+#include "servo/app/can_codec.h"
+#include "servo/app/params.h"
+#include "servo/app/servo.h"
+#include "servo/app/servo_derive.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** The background's state. */
+typedef struct {
+    servo_params_t master;    /**< the parameters (what SAVE writes) */
+    servo_trk_req_t trk;      /**< the tracking request */
+    servo_rt_t rt;            /**< last derived from master and trk */
+    int32_t nominal_rate_hz;  /**< the board's */
+    int32_t dirty;            /**< master or trk changed since the last hand-over */
+    int32_t in_flight;        /**< commands queued to the interrupt, not yet answered */
+    hal_can_frame_t deferred; /**< a frame that must wait (ordering) */
+    int32_t has_deferred;
+    int32_t defaults_loaded;
+    int32_t bus_off_seen;
+    uint16_t node;
+    uint32_t last_hb_tick, last_telem_tick;
+    int32_t hb_sent;
+    uint16_t hb_state, hb_faults, hb_flags;
+    uint32_t meter_seen;
+    float meter_band_mm;
+} servo_bg_t;
+
+extern servo_bg_t g_servo_bg;
+
+/** Boot: parameters from NVM (defaults when blank or unusable), derived configuration, node.
+ *  Returns the boot faults. Background context, before the control timer starts. */
+uint16_t servo_cfg_boot(void);
+
+/**
+ * A configuration command (SET_TRACKING, SET_TRACKING_OFFSET, SET_GAINS, SET_PARAM, SAVE,
+ * RESTORE) against the settled state st: SERVO_OK (applied) or the reason (nothing changed).
+ * Background context.
+ */
+servo_err_t servo_cfg_command(const can_cmd_t *c, const servo_status_t *st);
+
+/** After the REPLY of a successful SET_PARAM/RESTORE: node filter and control rate. Background context. */
+void servo_cfg_apply_board(void);
+
+/** Hand a changed configuration to the interrupt when the shadow is free. Background context. */
+void servo_cfg_publish(void);
+
+/** A new disturbance-meter result: its band, and the optional re-centring of d*. Background context. */
+void servo_cfg_meter(const servo_status_t *st);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* SERVO_APP_SERVO_BG_H */

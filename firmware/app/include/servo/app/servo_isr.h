@@ -1,0 +1,96 @@
+/* SPDX-License-Identifier: MIT */
+/**
+ * @file servo_isr.h
+ * @brief The control interrupt's own state and the functions its files share (servo_isr.c:
+ *        sense, configuration swap, control, monitors, status; servo_mode.c: the mode state
+ *        machine). Owned by the interrupt: nothing outside these two files writes it, and the
+ *        background reaches it only through servo_link.h. Internal to the drive application.
+ */
+#ifndef SERVO_APP_SERVO_ISR_H
+#define SERVO_APP_SERVO_ISR_H
+
+#include <stdint.h>
+
+#include "servo/app/band_monitor.h"
+#include "servo/app/dist_meter.h"
+#include "servo/app/mailbox.h"
+#include "servo/app/move_profile.h"
+#include "servo/app/servo.h"
+#include "servo/app/servo_derive.h"
+#include "servo/app/trk_ref.h"
+#include "servo/smrc_arx.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** The interrupt's state. */
+typedef struct {
+    servo_rt_t act;          /**< configuration in use (from the last swap) */
+    servo_state_t state;
+    uint16_t faults;         /**< latched */
+    uint16_t pending_faults; /**< latched when the fault reaction (STOPPING) ends */
+    uint32_t tick;
+    smrc_arx_t smc, trk;     /**< the SMC (N = 1) and the tracking law; both record every enabled tick */
+    int32_t laws_need_cfg;   /**< the swap's gains are not yet in the laws */
+    move_profile_t prof;     /**< HOLD, POSITIONING, STOPPING reference */
+    trk_ref_t tref;          /**< TRACKING reference: approach, then the path */
+    float ref_prev, ref_k, ref_next; /**< r[k-1], r[k], r[k+1] (mm) */
+    int32_t ref_k_on_path;   /**< r[k] is a sample of the tracking path */
+    int32_t ref_next_on_path;
+    float target_mm;         /**< last MOVE_TO target */
+    int32_t target_valid;
+    int32_t counts;          /**< y[k] in encoder counts */
+    int32_t enc_prev_valid;
+    float y_mm, s_mm, e_mm, u_v, band_mm;
+    int32_t lag;
+    uint16_t law_id;         /**< 0 = SMC instance, 1 = tracking instance */
+    int32_t follow_count;
+    uint32_t feed_seen;
+    int32_t host_silent;
+    band_monitor_t band;
+    dist_meter_t meter;
+    uint16_t meter_law;      /**< law that produced the meter's last result */
+    int32_t stop_settle;
+    int32_t inject_nan;
+} servo_isr_t;
+
+/** Events of the mode state machine (servo_mode.c). */
+typedef enum {
+    SERVO_EV_ENABLE = 0,
+    SERVO_EV_DISABLE,
+    SERVO_EV_CLEAR_FAULTS,
+    SERVO_EV_HOLD,       /**< SET_MODE 1 */
+    SERVO_EV_POSITION,   /**< SET_MODE 2 */
+    SERVO_EV_TRACK,      /**< SET_MODE 3 */
+    SERVO_EV_MOVE,       /**< MOVE_TO target */
+    SERVO_EV_FAULT,      /**< fault bits detected: disable now */
+    SERVO_EV_HOST_LOST,  /**< the watchdog expired: the fault reaction (quick stop) */
+    SERVO_EV_STOPPED,    /**< the quick stop has come to rest */
+    SERVO_EV_COUNT
+} servo_event_t;
+
+/**
+ * The state machine: take event ev (with its fault bits or target) in the present state, by the
+ * one transition table. SERVO_OK: the transition and its action were taken; otherwise the reason
+ * it was refused, and nothing changed. Interrupt context (boot: before the timer starts).
+ */
+servo_err_t servo_mode_event(servo_isr_t *z, servo_event_t ev, uint16_t fault_bits, float target_mm);
+
+/** The state the table leads to from st on ev, when ev is not refused (for tests). Any context. */
+servo_state_t servo_mode_next(servo_state_t st, servo_event_t ev);
+
+/** True in the states where the amplifier is on. Any context. */
+bool servo_mode_enabled(servo_state_t st);
+
+/**
+ * Boot: bind the laws to their rings, configure everything from rt, publish the first status;
+ * latch boot_faults (FAULT). Background context before the control timer starts.
+ */
+void servo_isr_init(const servo_rt_t *rt, uint16_t boot_faults);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* SERVO_APP_SERVO_ISR_H */

@@ -1,0 +1,139 @@
+/* SPDX-License-Identifier: MIT */
+/**
+ * @file servo_link.h
+ * @brief The one handover between the two contexts of the drive. Everything the background and
+ *        the control interrupt share is here, and each datum has one writer:
+ *
+ *   configuration  background -> interrupt   shadow set + ready flag: the background writes the
+ *                                            shadow only while the flag is clear, the interrupt
+ *                                            copies it at the start of a tick and clears the flag
+ *   commands       background -> interrupt   mailbox (mode changes, moves: the interrupt decides)
+ *   results        interrupt -> background   mailbox (one per command: the REPLY's reason)
+ *   watchdog feed  background -> interrupt   a counter the background increments
+ *   emergency stop background -> interrupt   a flag the background sets and the interrupt clears
+ *   status         interrupt -> background   seqlock: odd while the interrupt writes
+ *
+ * The background never writes the interrupt's state or a law's ring; it asks. Functions say which
+ * context may call them; the ones on the interrupt's path are inline.
+ */
+#ifndef SERVO_APP_SERVO_LINK_H
+#define SERVO_APP_SERVO_LINK_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "hal/hal_board.h"
+#include "servo/app/mailbox.h"
+#include "servo/app/servo.h"
+#include "servo/app/servo_derive.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** The shared data (defined in servo_link.c; touch it only through the functions below). */
+typedef struct {
+    servo_rt_t shadow;             /**< background writes while !shadow_ready */
+    volatile int32_t shadow_ready; /**< background sets, interrupt clears */
+    volatile uint32_t feed_seq;    /**< background increments: a valid host command was seen */
+    volatile int32_t estop;        /**< background sets, interrupt clears */
+    mailbox_t cmd;                 /**< background -> interrupt */
+    mailbox_t res;                 /**< interrupt -> background */
+    volatile uint32_t snap_seq;    /**< interrupt: odd while it writes snap */
+    servo_status_t snap;           /**< interrupt writes */
+} servo_link_t;
+
+extern servo_link_t g_servo_link;
+
+/** Empty everything. Boot only: neither context running. */
+void servo_link_init(void);
+
+/* ---- background side ---- */
+
+/** True while a posted configuration has not yet reached the interrupt. Background context. */
+bool servo_link_config_pending(void);
+
+/** Hand rt to the interrupt's next safe point; false (nothing written) while one is pending. */
+bool servo_link_config_post(const servo_rt_t *rt);
+
+/** Hand rt over while the control timer is stopped (replaces a pending one). Background context. */
+void servo_link_config_post_stopped(const servo_rt_t *rt);
+
+/** Queue a command for the interrupt; false when the mailbox is full. Background context. */
+bool servo_link_cmd_post(const mailbox_msg_t *m);
+
+/** Take the next command result; false when none. Background context. */
+bool servo_link_result_take(mailbox_msg_t *m);
+
+/** A valid host command was seen: feed the watchdog. Background context. */
+void servo_link_feed(void);
+
+/** Request the emergency stop (never queued behind anything). Background context. */
+void servo_link_estop(void);
+
+/** A consistent copy of the interrupt's latest status. Background context. */
+void servo_link_status_read(servo_status_t *out);
+
+/* ---- interrupt side (inline: the control path) ---- */
+
+/** Copy a pending configuration into *act and release the shadow; false when none. Interrupt context. */
+static inline bool servo_link_config_take(servo_rt_t *act)
+{
+    if (g_servo_link.shadow_ready == 0) {
+        return false;
+    }
+    hal_board_barrier();
+    *act = g_servo_link.shadow;
+    hal_board_barrier();
+    g_servo_link.shadow_ready = 0;
+    return true;
+}
+
+/** The watchdog counter. Interrupt context. */
+static inline uint32_t servo_link_feed_seq(void)
+{
+    return g_servo_link.feed_seq;
+}
+
+/** True once per emergency-stop request. Interrupt context. */
+static inline bool servo_link_estop_take(void)
+{
+    if (g_servo_link.estop == 0) {
+        return false;
+    }
+    g_servo_link.estop = 0;
+    return true;
+}
+
+/** The next command; false when none. Interrupt context. */
+static inline bool servo_link_cmd_take(mailbox_msg_t *m)
+{
+    return mailbox_take(&g_servo_link.cmd, m);
+}
+
+/** Answer a command (room: the background keeps fewer than MAILBOX_DEPTH in flight). Interrupt context. */
+static inline void servo_link_result_post(const mailbox_msg_t *m)
+{
+    (void)mailbox_post(&g_servo_link.res, m);
+}
+
+/** Start writing the status: returns the record to fill. Interrupt context (or boot). */
+static inline servo_status_t *servo_link_status_begin(void)
+{
+    g_servo_link.snap_seq = g_servo_link.snap_seq + 1u;
+    hal_board_barrier();
+    return &g_servo_link.snap;
+}
+
+/** Finish writing the status. Interrupt context (or boot). */
+static inline void servo_link_status_end(void)
+{
+    hal_board_barrier();
+    g_servo_link.snap_seq = g_servo_link.snap_seq + 1u;
+}
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* SERVO_APP_SERVO_LINK_H */

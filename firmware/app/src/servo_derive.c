@@ -1,0 +1,153 @@
+/* SPDX-License-Identifier: MIT */
+/* Pure derivations (any context): no HAL, no state. */
+#include "servo/app/servo_derive.h"
+
+#include <math.h>
+
+#include "servo/app/trk_ref.h"
+#include "servo/fmath.h"
+#include "servo/servo_config.h"
+#include "servo/smc_bounds.h"
+
+#define SERVO_DERIVE_N_TOL_REL 2.0e-5f /* 1/(f Ts) within 20 ppm of an integer */
+#define SERVO_DERIVE_TICKS_SAT 2000000000
+
+int32_t servo_derive_rate_hz(const servo_params_t *p, int32_t nominal_hz)
+{
+    const int32_t rate = (p->ctrl_rate_hz > 0) ? p->ctrl_rate_hz : nominal_hz;
+    return (rate > 0) ? rate : 100;
+}
+
+int32_t servo_derive_ticks(float seconds, float ts_s)
+{
+    const float t = seconds / ts_s + 0.5f;
+    return (t >= 2.0e9f) ? SERVO_DERIVE_TICKS_SAT : (int32_t)t;
+}
+
+int32_t servo_derive_timeout_ticks(float seconds, float ts_s)
+{
+    if (!(seconds > 0.0f)) {
+        return 0;
+    }
+    const int32_t t = servo_derive_ticks(seconds, ts_s);
+    return (t < 1) ? 1 : t; /* a non-zero timeout never rounds to "off" */
+}
+
+float servo_derive_band(const servo_params_t *p, float big_delta_mm)
+{
+    const reaching_law_t law = {p->rho, p->eps_mm, p->delta_mm};
+    smc_bounds_t b;
+    return (smc_bounds_compute(&law, big_delta_mm, &b) == SERVO_OK) ? b.qsm : 0.0f;
+}
+
+/* Largest c with (float)c * res <= mm (smallest with >= mm when low); |mm / res| <= 2^24. */
+static int32_t servo_derive_count_at(float mm, float res, int32_t low)
+{
+    int32_t c = (int32_t)(mm / res); /* truncation: within a count or two of the answer */
+    for (int32_t i = 0; i < 8; ++i) { /* mm / res is within an ulp (<= 2 counts) of exact */
+        if (low != 0) {
+            if ((float)c * res < mm) {
+                c += 1;
+            } else if ((float)(c - 1) * res >= mm) {
+                c -= 1;
+            }
+        } else {
+            if ((float)c * res > mm) {
+                c -= 1;
+            } else if ((float)(c + 1) * res <= mm) {
+                c += 1;
+            }
+        }
+    }
+    return c;
+}
+
+void servo_derive_limit_counts(const servo_params_t *p, int32_t *min_counts, int32_t *max_counts)
+{
+    *min_counts = servo_derive_count_at(p->pos_min_mm, p->enc_mm_per_count, 1);
+    *max_counts = servo_derive_count_at(p->pos_max_mm, p->enc_mm_per_count, 0);
+}
+
+servo_err_t servo_derive_check(const servo_params_t *p, int32_t rate_hz)
+{
+    const float ts = 1.0f / (float)rate_hz;
+    const int32_t m = servo_derive_ticks(p->move_jerk_time_s, ts);
+    return (m <= MOVE_PROFILE_MA_MAX) ? SERVO_OK : SERVO_E_RANGE;
+}
+
+servo_err_t servo_derive_tracking(const servo_params_t *p, int32_t rate_hz, float amp_mm, float f_hz,
+                                  float offset_mm, servo_trk_req_t *out)
+{
+    if (!fmath_is_finite(amp_mm) || !fmath_is_finite(f_hz) || !fmath_is_finite(offset_mm)) {
+        return SERVO_E_NOT_FINITE;
+    }
+    if (!(amp_mm >= 0.0f) || !(f_hz > 0.0f)) {
+        return SERVO_E_RANGE;
+    }
+    const float ts = 1.0f / (float)rate_hz;
+    const float nf = 1.0f / (f_hz * ts);
+    if (!fmath_is_finite(nf) || nf > (float)SERVO_N_MAX + 0.5f || nf < 1.5f) {
+        return SERVO_E_N_RANGE;
+    }
+    const int32_t n = (int32_t)(nf + 0.5f);
+    if (fabsf(nf - (float)n) > SERVO_DERIVE_N_TOL_REL * nf) {
+        return SERVO_E_NOT_INTEGER_N;
+    }
+    const trk_path_t path = {offset_mm, amp_mm, n};
+    const servo_err_t err = trk_ref_path_fits(&path, ts, p->move_v_max_mm_s, p->move_a_max_mm_s2,
+                                              p->pos_min_mm, p->pos_max_mm);
+    if (err != SERVO_OK) {
+        return (err == SERVO_E_N_RANGE) ? SERVO_E_N_RANGE : SERVO_E_RANGE;
+    }
+    out->ready = 1;
+    out->amp_mm = amp_mm;
+    out->offset_mm = offset_mm;
+    out->freq_hz = f_hz;
+    out->n = n;
+    return SERVO_OK;
+}
+
+static void servo_derive_law(const servo_params_t *p, int32_t for_trk, int32_t n, smrc_arx_config_t *c)
+{
+    c->a1 = p->a1;
+    c->a2 = p->a2;
+    c->b1 = p->b1;
+    c->b2 = p->b2;
+    c->c1 = p->c1;
+    c->c2 = 1.0f;
+    c->gains.law.rho = p->rho;
+    c->gains.law.eps = p->eps_mm;
+    c->gains.law.delta = p->delta_mm;
+    c->gains.dstar = (for_trk != 0) ? p->dstar_mm : p->d1star_mm;
+    c->gains.period_n = n;
+}
+
+void servo_derive(const servo_params_t *p, const servo_trk_req_t *trk, int32_t rate_hz, servo_rt_t *rt)
+{
+    rt->rate_hz = rate_hz;
+    rt->ts_s = 1.0f / (float)rate_hz;
+    servo_derive_law(p, 0, 1, &rt->smc);
+    servo_derive_law(p, 1, (trk->ready != 0) ? trk->n : 1, &rt->trk);
+    rt->cmd_limit_v = p->cmd_limit_v;
+    rt->mm_per_count = p->enc_mm_per_count;
+    servo_derive_limit_counts(p, &rt->pos_min_counts, &rt->pos_max_counts);
+    rt->pos_min_mm = p->pos_min_mm;
+    rt->pos_max_mm = p->pos_max_mm;
+    rt->prof.v_max_mm_s = p->move_v_max_mm_s;
+    rt->prof.a_max_mm_s2 = p->move_a_max_mm_s2;
+    rt->prof.ma_len = servo_derive_ticks(p->move_jerk_time_s, rt->ts_s);
+    rt->prof.ts_s = rt->ts_s;
+    rt->follow_max_mm = p->follow_err_max_mm;
+    rt->follow_ticks = servo_derive_ticks(p->follow_err_time_s, rt->ts_s);
+    /* One tick at the axis' top speed, plus a count of quantisation. */
+    rt->enc_jump_counts = servo_derive_ticks(p->enc_v_max_mm_s * rt->ts_s / p->enc_mm_per_count, 1.0f) + 1;
+    rt->host_timeout_ticks = servo_derive_timeout_ticks(p->host_timeout_s, rt->ts_s);
+    rt->band_smc_mm = servo_derive_band(p, p->big_delta1_mm);
+    rt->band_trk_mm = servo_derive_band(p, p->big_delta_mm);
+    rt->band_m = p->band_m;
+    rt->meter_window = (trk->ready != 0) ? trk->n : rate_hz;
+    rt->trk_req = *trk;
+    if (trk->ready == 0) {
+        rt->trk_req.n = 1;
+    }
+}

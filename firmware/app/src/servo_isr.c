@@ -1,0 +1,329 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * The control interrupt: configuration swap (the safe point), sense, watchdog, commands,
+ * reference, law, clamp, command, record, monitors, status. Interrupt context throughout (except
+ * servo_isr_init, at boot before the timer starts). It owns its state (servo_isr.h) and both laws'
+ * rings; the background reaches it only through servo_link.h.
+ */
+#include <math.h>
+#include <stdbool.h>
+
+#include "hal/hal_drive.h"
+#include "hal/hal_encoder.h"
+#include "hal/hal_timer.h"
+#include "servo/app/can_codec.h"
+#include "servo/app/servo_fault.h"
+#include "servo/app/servo_isr.h"
+#include "servo/app/servo_link.h"
+#include "servo/app/wire.h"
+#include "servo/fmath.h"
+#include "servo/servo_config.h"
+
+#define SERVO_TRK_FLOATS SMRC_ARX_HIST_FLOATS(SERVO_N_MAX)
+#define SERVO_SMC_FLOATS SMRC_ARX_HIST_FLOATS(1)
+#define SERVO_STOP_SETTLE_TICKS 10 /* ticks at rest before a quick stop ends */
+#define SERVO_SILENT_SAT 2000000000
+
+static float g_trk_store[SERVO_TRK_FLOATS];
+static float g_smc_store[SERVO_SMC_FLOATS];
+static servo_isr_t g_isr;
+static const servo_isr_t k_isr_zero;
+
+/* The gains of the last swap into both laws (O(1): a new N only restarts the ring's count).
+ * While TRACKING the tracking law keeps its N (the background never changes the path then). */
+static void servo_isr_apply_laws(servo_isr_t *z)
+{
+    smrc_arx_config_t trk = z->act.trk;
+    int32_t deferred = 0;
+    if (z->state == SERVO_STATE_TRACKING && trk.gains.period_n != z->trk.cfg.gains.period_n) {
+        trk.gains.period_n = z->trk.cfg.gains.period_n;
+        deferred = 1;
+    }
+    (void)smrc_arx_configure(&z->smc, &z->act.smc);
+    (void)smrc_arx_configure(&z->trk, &trk);
+    z->laws_need_cfg = deferred;
+}
+
+/* The safe point: a new configuration is taken whole at the start of a tick. */
+static void servo_isr_swap(servo_isr_t *z)
+{
+    if (servo_link_config_take(&z->act)) {
+        z->band.m = (z->act.band_m < 1) ? 1 : z->act.band_m;
+        if (z->meter.window != z->act.meter_window) {
+            dist_meter_set_window(&z->meter, z->act.meter_window);
+        }
+        z->laws_need_cfg = 1;
+    }
+    if (z->laws_need_cfg != 0) {
+        servo_isr_apply_laws(z);
+    }
+}
+
+static void servo_isr_fault(servo_isr_t *z, uint16_t bits)
+{
+    (void)servo_mode_event(z, SERVO_EV_FAULT, bits, 0.0f);
+}
+
+/* Overrun, encoder (status and credible step), amplifier, emergency stop. */
+static void servo_isr_sense(servo_isr_t *z)
+{
+    if (hal_timer_take_overrun()) {
+        servo_isr_fault(z, SERVO_FAULT_OVERRUN);
+    }
+    int32_t counts = 0;
+    if (hal_encoder_read(&counts) != HAL_ENCODER_OK) {
+        z->enc_prev_valid = 0;
+        servo_isr_fault(z, SERVO_FAULT_ENCODER);
+    } else {
+        if (z->enc_prev_valid != 0) {
+            /* Unsigned difference: defined on wrap, then read as the signed step. */
+            const uint32_t du = (uint32_t)counts - (uint32_t)z->counts;
+            const int32_t step = (du > 0x7FFFFFFFu) ? -(int32_t)(~du) - 1 : (int32_t)du;
+            if (step > z->act.enc_jump_counts || step < -z->act.enc_jump_counts) {
+                servo_isr_fault(z, SERVO_FAULT_ENCODER);
+            }
+        }
+        z->counts = counts;
+        z->enc_prev_valid = 1;
+        /* Exact to one count: params keep |counts| inside the limits below 2^24. */
+        z->y_mm = (float)counts * z->act.mm_per_count;
+    }
+    if (hal_drive_fault()) {
+        servo_isr_fault(z, SERVO_FAULT_AMPLIFIER);
+    }
+    if (servo_link_estop_take()) {
+        servo_isr_fault(z, SERVO_FAULT_ESTOP);
+    }
+}
+
+/* Host silence while enabled starts the fault reaction (the table ignores it elsewhere). */
+static void servo_isr_watchdog(servo_isr_t *z)
+{
+    const uint32_t feed = servo_link_feed_seq();
+    if (feed != z->feed_seen) {
+        z->feed_seen = feed;
+        z->host_silent = 0;
+    } else if (z->host_silent < SERVO_SILENT_SAT) {
+        z->host_silent += 1;
+    }
+    if (z->act.host_timeout_ticks > 0 && z->host_silent > z->act.host_timeout_ticks &&
+        z->state != SERVO_STATE_STOPPING) {
+        (void)servo_mode_event(z, SERVO_EV_HOST_LOST, SERVO_FAULT_HOST_LOST, 0.0f);
+    }
+}
+
+/* One queued command through the state machine (the interrupt's state is authoritative). */
+static servo_err_t servo_isr_command(servo_isr_t *z, const mailbox_msg_t *m)
+{
+    switch (m->op) {
+    case CAN_CMD_ENABLE:
+        return servo_mode_event(z, SERVO_EV_ENABLE, 0u, 0.0f);
+    case CAN_CMD_DISABLE:
+        return servo_mode_event(z, SERVO_EV_DISABLE, 0u, 0.0f);
+    case CAN_CMD_CLEAR_FAULTS:
+        return servo_mode_event(z, SERVO_EV_CLEAR_FAULTS, 0u, 0.0f);
+    case CAN_CMD_SET_MODE:
+        if (m->arg == (uint16_t)SERVO_STATE_HOLD) {
+            return servo_mode_event(z, SERVO_EV_HOLD, 0u, 0.0f);
+        }
+        if (m->arg == (uint16_t)SERVO_STATE_POSITIONING) {
+            return servo_mode_event(z, SERVO_EV_POSITION, 0u, 0.0f);
+        }
+        return (m->arg == (uint16_t)SERVO_STATE_TRACKING) ? servo_mode_event(z, SERVO_EV_TRACK, 0u, 0.0f)
+                                                          : SERVO_E_RANGE;
+    case CAN_CMD_MOVE_TO:
+        return servo_mode_event(z, SERVO_EV_MOVE, 0u, m->value);
+    default:
+        return SERVO_E_UNKNOWN;
+    }
+}
+
+/* At most MAILBOX_DEPTH commands per tick, each answered. */
+static void servo_isr_commands(servo_isr_t *z)
+{
+    mailbox_msg_t m;
+    for (int32_t i = 0; i < MAILBOX_DEPTH && servo_link_cmd_take(&m); ++i) {
+        m.result = servo_isr_command(z, &m);
+        servo_link_result_post(&m);
+    }
+}
+
+/* Band monitor, disturbance meter and following error of the law that ran. */
+static void servo_isr_monitors(servo_isr_t *z, const smrc_arx_t *law, uint16_t law_id)
+{
+    if (law_id != z->law_id || law->tick.lag != z->lag) {
+        band_monitor_reset(&z->band);
+        dist_meter_restart(&z->meter);
+    }
+    z->law_id = law_id;
+    z->lag = law->tick.lag;
+    z->band_mm = (law_id != 0u && law->tick.lag > 1) ? z->act.band_trk_mm : z->act.band_smc_mm;
+    (void)band_monitor_update(&z->band, fabsf(z->s_mm), z->band_mm);
+    if (dist_meter_update(&z->meter, law->tick.d_meas, law->tick.d_meas_lag) != 0) {
+        z->meter_law = law_id;
+    }
+    if (fabsf(z->e_mm) > z->act.follow_max_mm) {
+        z->follow_count += 1;
+        if (z->follow_count > z->act.follow_ticks) {
+            servo_isr_fault(z, SERVO_FAULT_FOLLOWING);
+        }
+    } else {
+        z->follow_count = 0;
+    }
+}
+
+/* Reference, law, clamp, command, record, monitors. */
+static void servo_isr_control(servo_isr_t *z)
+{
+    if (z->counts < z->act.pos_min_counts || z->counts > z->act.pos_max_counts) {
+        servo_isr_fault(z, SERVO_FAULT_SOFT_LIMIT);
+        return;
+    }
+    const int32_t tracking = (z->state == SERVO_STATE_TRACKING) ? 1 : 0;
+    if (tracking != 0) {
+        z->ref_next = trk_ref_step(&z->tref);
+        z->ref_next_on_path = trk_ref_on_path(&z->tref) ? 1 : 0;
+    } else {
+        z->ref_next = move_profile_step(&z->prof);
+        z->ref_next_on_path = 0;
+    }
+    smrc_arx_t *law = (tracking != 0) ? &z->trk : &z->smc;
+    float y = z->y_mm;
+    if (z->inject_nan != 0) {
+        z->inject_nan = 0;
+        y = wire_bits_f32(0x7FC00000u); /* quiet NaN */
+    }
+    float u_req = 0.0f;
+    if (smrc_arx_compute(law, y, z->ref_k, z->ref_next, &u_req) != SERVO_OK) {
+        servo_isr_fault(z, SERVO_FAULT_NOT_FINITE);
+        return;
+    }
+    const float u = fmath_clamp(u_req, -z->act.cmd_limit_v, z->act.cmd_limit_v);
+    hal_drive_set_command(u);
+    z->u_v = u;
+    /* Both rings hold what was applied (the clamped u): no wind-up of the period memory. */
+    smrc_arx_record(&z->smc, z->y_mm, z->ref_k, u);
+    smrc_arx_record(&z->trk, z->y_mm, z->ref_k, u);
+    if (tracking != 0 && z->ref_k_on_path == 0) {
+        /* The repetitive law engages only on a full period recorded on the path. */
+        smrc_arx_mark(&z->trk);
+    }
+    z->e_mm = z->y_mm - z->ref_k;
+    z->s_mm = law->tick.s;
+    servo_isr_monitors(z, law, (uint16_t)tracking);
+    if (z->state == SERVO_STATE_STOPPING && move_profile_done(&z->prof)) {
+        /* Reference at rest: hold a moment for the axis to settle, then end the reaction. */
+        z->stop_settle += 1;
+        if (z->stop_settle > SERVO_STOP_SETTLE_TICKS) {
+            (void)servo_mode_event(z, SERVO_EV_STOPPED, 0u, 0.0f);
+        }
+    }
+}
+
+/* Heartbeat flags the interrupt knows. */
+static uint16_t servo_isr_flags(const servo_isr_t *z)
+{
+    uint32_t f = 0u;
+    const bool on = servo_mode_enabled(z->state);
+    if (on && z->band.flag) {
+        f |= SERVO_FLAG_BAND;
+    }
+    if (z->state == SERVO_STATE_TRACKING && z->trk.tick.lag > 1) {
+        f |= SERVO_FLAG_SMRC;
+    }
+    if ((z->state == SERVO_STATE_HOLD || z->state == SERVO_STATE_POSITIONING) && move_profile_done(&z->prof)) {
+        f |= SERVO_FLAG_MOVE_DONE;
+    }
+    if (z->act.trk_req.ready != 0) {
+        f |= SERVO_FLAG_TRK_READY;
+    }
+    if (on && z->act.host_timeout_ticks > 0) {
+        f |= SERVO_FLAG_WATCHDOG;
+    }
+    if (z->meter.seq > 0u) {
+        f |= SERVO_FLAG_METER;
+    }
+    return (uint16_t)f;
+}
+
+/* Seqlock write of the status. */
+static void servo_isr_publish(const servo_isr_t *z)
+{
+    servo_status_t *s = servo_link_status_begin();
+    s->tick = z->tick;
+    s->state = (uint16_t)z->state;
+    s->faults = z->faults;
+    s->flags = servo_isr_flags(z);
+    s->pos_mm = z->y_mm;
+    s->ref_mm = z->ref_k;
+    s->err_mm = z->e_mm;
+    s->s_mm = z->s_mm;
+    s->cmd_v = z->u_v;
+    s->band_mm = z->band_mm;
+    s->lag = z->lag;
+    s->law = z->law_id;
+    s->trk_history = smrc_arx_history(&z->trk);
+    s->trk_n = z->trk.cfg.gains.period_n;
+    s->meter_delta_mm = z->meter.delta_mm;
+    s->meter_mid_mm = z->meter.mid_mm;
+    s->meter_lag = z->meter.result_lag;
+    s->meter_law = z->meter_law;
+    s->meter_seq = z->meter.seq;
+    s->band_events = z->band.events;
+    servo_link_status_end();
+}
+
+void servo_isr(void)
+{
+    servo_isr_t *z = &g_isr;
+    z->tick += 1u;
+    servo_isr_swap(z);
+    servo_isr_sense(z);
+    if (servo_mode_enabled(z->state)) {
+        z->ref_prev = z->ref_k; /* r[k] is what the last tick planned as r[k+1] */
+        z->ref_k = z->ref_next;
+        z->ref_k_on_path = z->ref_next_on_path;
+    }
+    servo_isr_watchdog(z);
+    servo_isr_commands(z);
+    if (servo_mode_enabled(z->state)) {
+        servo_isr_control(z);
+    } else {
+        z->u_v = 0.0f;
+        hal_drive_set_command(0.0f);
+    }
+    servo_isr_publish(z);
+}
+
+void servo_isr_init(const servo_rt_t *rt, uint16_t boot_faults)
+{
+    servo_isr_t *z = &g_isr;
+    *z = k_isr_zero;
+    z->act = *rt;
+    uint16_t faults = boot_faults;
+    if (smrc_arx_init(&z->smc, &z->act.smc, g_smc_store, SERVO_SMC_FLOATS) != SERVO_OK ||
+        smrc_arx_init(&z->trk, &z->act.trk, g_trk_store, SERVO_TRK_FLOATS) != SERVO_OK) {
+        faults = (uint16_t)(faults | SERVO_FAULT_PARAM_CRC); /* defaults are always admissible */
+    }
+    band_monitor_init(&z->band, z->act.band_m);
+    dist_meter_init(&z->meter, z->act.meter_window);
+    z->lag = 1;
+    z->state = SERVO_STATE_DISABLED;
+    if (faults != 0u) {
+        servo_isr_fault(z, faults);
+    }
+    servo_isr_publish(z);
+}
+
+void servo_get_active_gains(smrc_gains_t *out)
+{
+    *out = g_isr.act.trk.gains;
+}
+
+#ifdef SERVO_APP_FAULT_INJECTION
+/* Test builds only (servo_app_inject). */
+void servo_inject_nan_once(void)
+{
+    g_isr.inject_nan = 1;
+}
+#endif

@@ -1,0 +1,74 @@
+/* SPDX-License-Identifier: MIT */
+/* The cross-context handover (servo_link.h): background-side functions. */
+#include "servo/app/servo_link.h"
+
+#define SERVO_LINK_SNAP_TRIES 4 /* seqlock read attempts */
+
+servo_link_t g_servo_link;
+
+void servo_link_init(void)
+{
+    g_servo_link.shadow_ready = 0;
+    g_servo_link.feed_seq = 0u;
+    g_servo_link.estop = 0;
+    g_servo_link.snap_seq = 0u;
+    mailbox_init(&g_servo_link.cmd);
+    mailbox_init(&g_servo_link.res);
+}
+
+bool servo_link_config_pending(void)
+{
+    return g_servo_link.shadow_ready != 0;
+}
+
+bool servo_link_config_post(const servo_rt_t *rt)
+{
+    if (g_servo_link.shadow_ready != 0) {
+        return false;
+    }
+    g_servo_link.shadow = *rt;
+    hal_board_barrier();
+    g_servo_link.shadow_ready = 1;
+    return true;
+}
+
+void servo_link_config_post_stopped(const servo_rt_t *rt)
+{
+    g_servo_link.shadow = *rt;
+    hal_board_barrier();
+    g_servo_link.shadow_ready = 1;
+}
+
+bool servo_link_cmd_post(const mailbox_msg_t *m)
+{
+    return mailbox_post(&g_servo_link.cmd, m);
+}
+
+bool servo_link_result_take(mailbox_msg_t *m)
+{
+    return mailbox_take(&g_servo_link.res, m);
+}
+
+void servo_link_feed(void)
+{
+    g_servo_link.feed_seq = g_servo_link.feed_seq + 1u;
+}
+
+void servo_link_estop(void)
+{
+    g_servo_link.estop = 1;
+}
+
+void servo_link_status_read(servo_status_t *out)
+{
+    for (int32_t i = 0; i < SERVO_LINK_SNAP_TRIES; ++i) {
+        const uint32_t s1 = g_servo_link.snap_seq;
+        hal_board_barrier();
+        *out = g_servo_link.snap;
+        hal_board_barrier();
+        if ((s1 & 1u) == 0u && s1 == g_servo_link.snap_seq) {
+            return;
+        }
+    }
+    /* Torn every time (cannot happen on one core: the interrupt never nests): keep the last copy. */
+}

@@ -1,0 +1,234 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * The mode state machine of the drive: one transition table, one action per transition.
+ * Interrupt context: every mode change happens here, in the control interrupt, which owns the
+ * state; the background only queues the commands (servo_link.h). States (CiA 402 in brackets):
+ * DISABLED (switch on disabled), HOLD / POSITIONING / TRACKING (operation enabled, modes of
+ * operation), STOPPING (fault reaction active: quick stop on a host loss), FAULT.
+ */
+#include <stddef.h>
+
+#include "hal/hal_drive.h"
+#include "servo/app/servo_isr.h"
+
+/* Interrupt context: an action checks before it changes anything; a non-OK result refuses. */
+typedef servo_err_t (*servo_action_t)(servo_isr_t *z, uint16_t bits, float target_mm);
+
+typedef struct {
+    int16_t next;          /* state after the event, or SERVO_STAY */
+    servo_action_t action; /* NULL: none */
+    servo_err_t refuse;    /* SERVO_OK: allowed; otherwise the reason, nothing happens */
+} servo_transition_t;
+
+#define SERVO_STAY (-1)
+#define SERVO_N_STATES 6
+
+/* Interrupt context: amplifier off, zero command. */
+static void servo_mode_amp_off(void)
+{
+    hal_drive_set_command(0.0f);
+    hal_drive_enable(false);
+}
+
+/* Velocity of the present reference, mm/s. */
+static float servo_mode_ref_velocity(const servo_isr_t *z)
+{
+    return (z->ref_k - z->ref_prev) / z->act.ts_s;
+}
+
+/* A fresh move profile from the reference's present position and velocity (bumpless). */
+static void servo_mode_profile_from_ref(servo_isr_t *z)
+{
+    const float v0 = servo_mode_ref_velocity(z);
+    z->ref_k = move_profile_start(&z->prof, &z->act.prof, z->ref_k, v0);
+}
+
+static servo_err_t act_enable(servo_isr_t *z, uint16_t bits, float target_mm)
+{
+    (void)bits;
+    (void)target_mm;
+    if (z->enc_prev_valid == 0 || z->counts < z->act.pos_min_counts || z->counts > z->act.pos_max_counts) {
+        return SERVO_E_RANGE;
+    }
+    /* The plant was not driven by the recorded u while disabled: both rings start afresh
+     * (O(1): reads are guarded by the sample count). */
+    smrc_arx_reset(&z->smc);
+    smrc_arx_reset(&z->trk);
+    z->ref_k = move_profile_start(&z->prof, &z->act.prof, z->y_mm, 0.0f);
+    z->ref_prev = z->ref_k;
+    z->ref_next = z->ref_k;
+    z->ref_k_on_path = 0;
+    z->ref_next_on_path = 0;
+    z->target_valid = 0;
+    z->follow_count = 0;
+    z->host_silent = 0;
+    band_monitor_reset(&z->band);
+    dist_meter_restart(&z->meter);
+    hal_drive_set_command(0.0f);
+    hal_drive_enable(true);
+    return SERVO_OK;
+}
+
+static servo_err_t act_disable(servo_isr_t *z, uint16_t bits, float target_mm)
+{
+    (void)bits;
+    (void)target_mm;
+    z->u_v = 0.0f;
+    servo_mode_amp_off();
+    return SERVO_OK;
+}
+
+static servo_err_t act_clear(servo_isr_t *z, uint16_t bits, float target_mm)
+{
+    (void)bits;
+    (void)target_mm;
+    z->faults = 0u;
+    z->pending_faults = 0u;
+    return SERVO_OK;
+}
+
+/* Latch the bits (and those of an interrupted fault reaction) and disable at once. */
+static servo_err_t act_fault(servo_isr_t *z, uint16_t bits, float target_mm)
+{
+    (void)target_mm;
+    z->faults = (uint16_t)(z->faults | bits | z->pending_faults);
+    z->pending_faults = 0u;
+    z->u_v = 0.0f;
+    servo_mode_amp_off();
+    return SERVO_OK;
+}
+
+static servo_err_t act_hold(servo_isr_t *z, uint16_t bits, float target_mm)
+{
+    (void)bits;
+    (void)target_mm;
+    if (z->state == SERVO_STATE_TRACKING) {
+        servo_mode_profile_from_ref(z);
+    }
+    move_profile_stop(&z->prof);
+    return SERVO_OK;
+}
+
+static servo_err_t act_position(servo_isr_t *z, uint16_t bits, float target_mm)
+{
+    (void)bits;
+    (void)target_mm;
+    if (z->state == SERVO_STATE_TRACKING) {
+        servo_mode_profile_from_ref(z);
+    }
+    if (z->target_valid != 0) {
+        move_profile_set_target(&z->prof, z->target_mm);
+    } else {
+        move_profile_stop(&z->prof);
+    }
+    return SERVO_OK;
+}
+
+static servo_err_t act_move(servo_isr_t *z, uint16_t bits, float target_mm)
+{
+    (void)bits;
+    if (!(target_mm >= z->act.pos_min_mm && target_mm <= z->act.pos_max_mm)) {
+        return SERVO_E_RANGE;
+    }
+    if (z->state == SERVO_STATE_TRACKING) {
+        servo_mode_profile_from_ref(z);
+    }
+    z->target_mm = target_mm;
+    z->target_valid = 1;
+    move_profile_set_target(&z->prof, target_mm);
+    return SERVO_OK;
+}
+
+static servo_err_t act_track(servo_isr_t *z, uint16_t bits, float target_mm)
+{
+    (void)bits;
+    (void)target_mm;
+    const servo_trk_req_t *q = &z->act.trk_req;
+    if (q->ready == 0 || q->n != z->trk.cfg.gains.period_n) {
+        return SERVO_E_STATE;
+    }
+    const trk_path_t path = {q->offset_mm, q->amp_mm, q->n};
+    const float v0 = servo_mode_ref_velocity(z);
+    z->ref_k = trk_ref_enter(&z->tref, &path, &z->act.prof, z->ref_k, v0);
+    z->ref_k_on_path = 0;
+    smrc_arx_mark(&z->trk); /* lag N only on a period recorded on the path (servo_isr_control) */
+    return SERVO_OK;
+}
+
+/* The fault reaction of CiA 402: decelerate to rest, then FAULT with the bits. */
+static servo_err_t act_quick_stop(servo_isr_t *z, uint16_t bits, float target_mm)
+{
+    (void)target_mm;
+    if (z->state == SERVO_STATE_TRACKING) {
+        servo_mode_profile_from_ref(z);
+    }
+    move_profile_stop(&z->prof);
+    z->pending_faults = (uint16_t)(z->pending_faults | bits);
+    z->stop_settle = 0;
+    return SERVO_OK;
+}
+
+#define T_(next, action) {(int16_t)(next), action, SERVO_OK}
+#define STAY_ {SERVO_STAY, NULL, SERVO_OK}
+#define NO_ {SERVO_STAY, NULL, SERVO_E_STATE}
+
+/* [state][event]: ENABLE DISABLE CLEAR HOLD POSITION TRACK MOVE FAULT HOST_LOST STOPPED */
+static const servo_transition_t k_table[SERVO_N_STATES][SERVO_EV_COUNT] = {
+    /* DISABLED */
+    {T_(SERVO_STATE_HOLD, act_enable), STAY_, STAY_, NO_, NO_, NO_, NO_, T_(SERVO_STATE_FAULT, act_fault),
+     STAY_, STAY_},
+    /* HOLD */
+    {STAY_, T_(SERVO_STATE_DISABLED, act_disable), STAY_, STAY_, T_(SERVO_STATE_POSITIONING, act_position),
+     T_(SERVO_STATE_TRACKING, act_track), T_(SERVO_STATE_POSITIONING, act_move),
+     T_(SERVO_STATE_FAULT, act_fault), T_(SERVO_STATE_STOPPING, act_quick_stop), STAY_},
+    /* POSITIONING */
+    {STAY_, T_(SERVO_STATE_DISABLED, act_disable), STAY_, T_(SERVO_STATE_HOLD, act_hold), STAY_,
+     T_(SERVO_STATE_TRACKING, act_track), T_(SERVO_STATE_POSITIONING, act_move),
+     T_(SERVO_STATE_FAULT, act_fault), T_(SERVO_STATE_STOPPING, act_quick_stop), STAY_},
+    /* TRACKING */
+    {STAY_, T_(SERVO_STATE_DISABLED, act_disable), STAY_, T_(SERVO_STATE_HOLD, act_hold),
+     T_(SERVO_STATE_POSITIONING, act_position), STAY_, T_(SERVO_STATE_POSITIONING, act_move),
+     T_(SERVO_STATE_FAULT, act_fault), T_(SERVO_STATE_STOPPING, act_quick_stop), STAY_},
+    /* STOPPING: the reaction ends in FAULT whatever the host sends; DISABLE only ends it sooner */
+    {NO_, T_(SERVO_STATE_FAULT, act_fault), NO_, NO_, NO_, NO_, NO_, T_(SERVO_STATE_FAULT, act_fault), STAY_,
+     T_(SERVO_STATE_FAULT, act_fault)},
+    /* FAULT */
+    {NO_, STAY_, T_(SERVO_STATE_DISABLED, act_clear), NO_, NO_, NO_, NO_, T_(SERVO_STATE_FAULT, act_fault),
+     STAY_, STAY_},
+};
+
+bool servo_mode_enabled(servo_state_t st)
+{
+    return st == SERVO_STATE_HOLD || st == SERVO_STATE_POSITIONING || st == SERVO_STATE_TRACKING ||
+           st == SERVO_STATE_STOPPING;
+}
+
+servo_state_t servo_mode_next(servo_state_t st, servo_event_t ev)
+{
+    if ((uint32_t)st >= (uint32_t)SERVO_N_STATES || (uint32_t)ev >= (uint32_t)SERVO_EV_COUNT) {
+        return st;
+    }
+    const servo_transition_t *t = &k_table[st][ev];
+    return (t->refuse != SERVO_OK || t->next == SERVO_STAY) ? st : (servo_state_t)t->next;
+}
+
+servo_err_t servo_mode_event(servo_isr_t *z, servo_event_t ev, uint16_t fault_bits, float target_mm)
+{
+    if ((uint32_t)ev >= (uint32_t)SERVO_EV_COUNT) {
+        return SERVO_E_UNKNOWN;
+    }
+    const servo_transition_t *t = &k_table[z->state][ev];
+    if (t->refuse != SERVO_OK) {
+        return t->refuse;
+    }
+    if (t->action != NULL) {
+        const servo_err_t err = t->action(z, fault_bits, target_mm);
+        if (err != SERVO_OK) {
+            return err;
+        }
+    }
+    if (t->next != SERVO_STAY) {
+        z->state = (servo_state_t)t->next;
+    }
+    return SERVO_OK;
+}

@@ -1,0 +1,397 @@
+// SPDX-License-Identifier: MIT
+// The tracking reference on its own: the approach to the path keeps the move limits and the soft
+// limits over a grid of rates, start states and paths; the path is exact and N-periodic.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <vector>
+
+extern "C" {
+#include "servo/app/trk_ref.h"
+}
+
+namespace {
+
+// The drive's defaults (params.c): move_v_max, move_a_max, move_jerk_time, soft limits.
+constexpr float kVMax = 100.0f;
+constexpr float kAMax = 200.0f;
+constexpr float kJerkTime = 0.05f;
+constexpr float kPosMin = -200.0f;
+constexpr float kPosMax = 200.0f;
+// The S-curve's known overshoot of a_max on its last inner step (up to 2.4 %).
+constexpr double kAccelTol = 1.03;
+
+move_profile_limits_t limits(float rate_hz)
+{
+    const float ts = 1.0f / rate_hz;
+    // As servo.c derives it: ma_len = jerk time in ticks, clamped by move_profile to its ring.
+    const int32_t m = std::min<int32_t>(static_cast<int32_t>(std::lround(kJerkTime * rate_hz)), MOVE_PROFILE_MA_MAX);
+    return {kVMax, kAMax, m, ts};
+}
+
+int32_t period_ticks(float f_hz, float ts)
+{
+    return static_cast<int32_t>(std::lround(1.0 / (static_cast<double>(f_hz) * ts)));
+}
+
+uint32_t bits(float x)
+{
+    uint32_t u;
+    std::memcpy(&u, &x, sizeof u);
+    return u;
+}
+
+double ulp(double scale)
+{
+    const float s = static_cast<float>(std::fabs(scale));
+    return static_cast<double>(std::nextafter(s, 3.0e38f) - s);
+}
+
+// Float rounding, in ulps of the largest magnitude involved ("scale": |r| and |r - entry|, the
+// coordinate the approach's S-curve works in). A sample's rounding is counted as kSampleUlp: the
+// S-curve's output is a float mean of m ring entries (consecutive sums differ in one slot, so
+// their errors mostly cancel in a difference), plus the approach's x0 = p0 - entry and
+// r = entry + x (half an ulp each), or the path's offset + A sin (the sine's 2e-7 and two
+// roundings). Over this grid 2 ulp suffice and 1.5 do not; 4 leave room for changes inside the
+// profile. A first difference carries 2 such errors, a second 4.
+// Moreover the inner position p += v Ts rounds by up to half an ulp per tick, coherently while v Ts
+// changes slowly, so over a stride of s ticks a second difference may drift by s ulp.
+//
+// Divided by Ts^2 the one-tick terms are small at 100 Hz (16 ulp(400 mm) = 4.9 mm/s^2) but
+// swamp a_max at 1 kHz and 10 kHz (500 and 49 000 mm/s^2): a float reference carries no
+// acceleration at that scale. So the acceleration is also measured over strides of 10 ms and
+// 50 ms, (r[k+s] - 2 r[k] + r[k-s]) / (s Ts)^2: a triangular mean of the one-tick second
+// differences, hence within a_max whenever they are, where the rounding shrinks as 1/s (at 10 kHz
+// over 50 ms: 6 mm/s^2).
+constexpr double kSampleUlp = 4.0;
+
+// A run: the caller's reference history (cruising at v0 before entry: a consistent state of a
+// profile moving at v0), the entry tick, the approach, then two periods on the path.
+struct Trace {
+    std::vector<float> r;     // r[0], r[1]: history; r[2]: trk_ref_enter's output
+    size_t k_on = 0;          // index of the first path sample
+    int32_t approach_ticks = 0;
+    bool ended = false;
+    // Peaks (mm/s, mm/s^2) and the largest excess over limit + rounding allowance (mm; <= 0 within).
+    double v_peak = 0.0, v_excess = -1e30;
+    double a_peak[3] = {0.0, 0.0, 0.0}, a_excess[3] = {-1e30, -1e30, -1e30}; // strides: 1 tick, 10 ms, 50 ms
+    size_t stride[3] = {1, 1, 1};
+    float r_min = 0.0f, r_max = 0.0f;
+    bool path_exact = true, path_periodic = true, phase_ok = true;
+};
+
+Trace run_entry(float rate_hz, const trk_path_t &path, float p0, float v0, int32_t periods = 2)
+{
+    const move_profile_limits_t lim = limits(rate_hz);
+    const float ts = lim.ts_s;
+    Trace out;
+    const double windows_s[3] = {0.0, 0.010, 0.050};
+    for (int w = 0; w < 3; ++w) {
+        out.stride[w] = static_cast<size_t>(std::max(1L, std::lround(windows_s[w] / ts)));
+    }
+    trk_ref_t t;
+    out.r.push_back(p0 - 2.0f * v0 * ts);
+    out.r.push_back(p0 - v0 * ts);
+    out.r.push_back(trk_ref_enter(&t, &path, &lim, p0, v0));
+    // Upper bound on the approach, from the limits: stop from v0 (|v0|/a), then a trapezoid over
+    // at most |entry - p0| + the braking distance v0^2/(2a) + the averaging lead |v0| Ts (m-1)/2
+    // (D/v + v/a bounds both the trapezoid and the triangle), then the ma_len-tick average settles,
+    // plus the tick at rest on the entry point. Slack: 2 % and 10 ticks for the discrete profile
+    // (its braking curve and landing take up to 0.4 % longer than the continuous one at 10 kHz).
+    const double a = kAMax, v = kVMax, m = lim.ma_len;
+    const double dist = std::fabs(static_cast<double>(path.offset_mm) - p0) + std::fabs(path.amp_mm) +
+                        static_cast<double>(v0) * v0 / (2.0 * a) + std::fabs(v0) * ts * (m - 1.0) / 2.0;
+    const double t_bound = std::fabs(v0) / a + dist / v + v / a;
+    const int32_t tick_bound = static_cast<int32_t>(std::ceil(1.02 * t_bound / ts)) + lim.ma_len + 10;
+    while (!trk_ref_on_path(&t) && out.approach_ticks <= tick_bound) {
+        out.r.push_back(trk_ref_step(&t));
+        out.approach_ticks += 1;
+    }
+    out.ended = trk_ref_on_path(&t);
+    if (!out.ended) {
+        return out;
+    }
+    out.k_on = out.r.size() - 1;
+    const int32_t n = path.period_n;
+    for (int32_t i = 0;; ++i) {
+        const float r = out.r.back();
+        const int32_t j = trk_ref_phase(&t);
+        out.phase_ok = out.phase_ok && j == i % n && trk_ref_path_ticks(&t) == i + 1;
+        out.path_exact = out.path_exact && bits(r) == bits(trk_ref_base(&t, j)) &&
+                         bits(r) == bits(trk_ref_base(&t, i));
+        if (i >= n) {
+            out.path_periodic = out.path_periodic && bits(r) == bits(out.r[out.r.size() - 1 - static_cast<size_t>(n)]);
+        }
+        if (i + 1 >= periods * n) {
+            break;
+        }
+        out.r.push_back(trk_ref_step(&t));
+    }
+    // Peaks over everything from the history through two periods.
+    const std::vector<float> &r = out.r;
+    const double entry = trk_ref_base(&t, 0);
+    // The inner position leads the output by up to v_max Ts (m-1)/2: widen the scale by that.
+    const double scale0 = std::max(std::fabs(static_cast<double>(path.offset_mm)) + std::fabs(path.amp_mm),
+                                   std::fabs(entry - p0)) + v * ts * m;
+    const auto scale_at = [&](size_t k) {
+        return std::max({scale0, std::fabs(static_cast<double>(r[k])), std::fabs(r[k] - entry)});
+    };
+    out.r_min = *std::min_element(r.begin() + 2, r.end());
+    out.r_max = *std::max_element(r.begin() + 2, r.end());
+    for (size_t k = 0; k + 1 < r.size(); ++k) {
+        const double dv = std::fabs(static_cast<double>(r[k + 1]) - r[k]);
+        const double u = ulp(std::max(scale_at(k), scale_at(k + 1)));
+        out.v_peak = std::max(out.v_peak, dv / ts);
+        out.v_excess = std::max(out.v_excess, dv - (v * ts + 2.0 * kSampleUlp * u));
+    }
+    for (int w = 0; w < 3; ++w) {
+        const size_t s = out.stride[w];
+        const double st = static_cast<double>(s) * ts;
+        for (size_t k = s; k + s < r.size(); ++k) {
+            const double d2 = std::fabs(static_cast<double>(r[k + s]) - 2.0 * r[k] + r[k - s]);
+            const double u = ulp(std::max({scale_at(k - s), scale_at(k), scale_at(k + s)}));
+            out.a_peak[w] = std::max(out.a_peak[w], d2 / (st * st));
+            out.a_excess[w] = std::max(out.a_excess[w],
+                                       d2 - (kAccelTol * a * st * st + (4.0 * kSampleUlp + static_cast<double>(s)) * u));
+        }
+    }
+    return out;
+}
+
+void expect_within_limits(const Trace &x, const char *what)
+{
+    ASSERT_TRUE(x.ended) << what << ": the approach ended within its tick bound";
+    EXPECT_LE(x.v_excess, 0.0) << what << ": velocity peak " << x.v_peak << " mm/s";
+    for (int w = 0; w < 3; ++w) {
+        EXPECT_LE(x.a_excess[w], 0.0) << what << ": acceleration peak " << x.a_peak[w] << " mm/s^2 over "
+                                      << x.stride[w] << " ticks";
+    }
+    EXPECT_GE(x.r_min, kPosMin) << what;
+    EXPECT_LE(x.r_max, kPosMax) << what;
+    EXPECT_TRUE(x.path_exact) << what << ": on the path r == base(j) bit for bit";
+    EXPECT_TRUE(x.path_periodic) << what << ": r[k+N] == r[k] bit for bit";
+    EXPECT_TRUE(x.phase_ok) << what << ": phase and path ticks count the path samples";
+}
+
+// The review: at 100 Hz from 150 mm at rest onto paths around 0. The Hermite blend over N ticks
+// gave 249 mm/s and 833 mm/s^2 (A = 5 mm, 1 Hz) and 459 mm/s and 3428 mm/s^2 (A = 1 mm, 2 Hz).
+TEST(TrkRef, ReviewCasesFrom150mmStayWithinTheMoveLimits)
+{
+    const float rate = 100.0f, ts = 1.0f / rate;
+    const trk_path_t p1 = {0.0f, 5.0f, period_ticks(1.0f, ts)};
+    const trk_path_t p2 = {0.0f, 1.0f, period_ticks(2.0f, ts)};
+    ASSERT_EQ(trk_ref_path_fits(&p1, ts, kVMax, kAMax, kPosMin, kPosMax), SERVO_OK);
+    ASSERT_EQ(trk_ref_path_fits(&p2, ts, kVMax, kAMax, kPosMin, kPosMax), SERVO_OK);
+    const Trace c1 = run_entry(rate, p1, 150.0f, 0.0f);
+    const Trace c2 = run_entry(rate, p2, 150.0f, 0.0f);
+    std::printf("from 150 mm, A = 5 mm at 1 Hz: %.2f mm/s, %.2f mm/s^2, on the path after %d ticks\n", c1.v_peak,
+                c1.a_peak[0], c1.approach_ticks);
+    std::printf("from 150 mm, A = 1 mm at 2 Hz: %.2f mm/s, %.2f mm/s^2, on the path after %d ticks\n", c2.v_peak,
+                c2.a_peak[0], c2.approach_ticks);
+    expect_within_limits(c1, "A = 5 mm, 1 Hz");
+    expect_within_limits(c2, "A = 1 mm, 2 Hz");
+    // Plainly, per tick (at 100 Hz float rounding is below 0.01 mm/s and 2 mm/s^2 here).
+    EXPECT_LE(c1.v_peak, kVMax * 1.0001);
+    EXPECT_LE(c1.a_peak[0], kAMax * kAccelTol);
+    EXPECT_LE(c2.v_peak, kVMax * 1.0001);
+    EXPECT_LE(c2.a_peak[0], kAMax * kAccelTol);
+    EXPECT_GT(c1.v_peak, kVMax * 0.99) << "the approach does use the full speed";
+}
+
+// Rates x start positions x start velocities x amplitudes x frequencies (accepted paths only,
+// around 0 and near the upper soft limit; start states that could not stop within the soft
+// limits are no state of a profile that keeps them, so they are left out).
+TEST(TrkRef, ApproachKeepsTheMoveAndSoftLimitsOverAGrid)
+{
+    const float rates[] = {100.0f, 1000.0f, 10000.0f};
+    const float offsets[] = {0.0f, 180.0f};
+    const float p0s[] = {-190.0f, -50.0f, 0.0f, 3.0f, 150.0f, 190.0f};
+    const float v0s[] = {-100.0f, -30.0f, 0.0f, 30.0f, 100.0f};
+    const float amps[] = {0.1f, 1.0f, 5.0f, 20.0f};
+    const float freqs[] = {0.25f, 1.0f, 2.0f, 5.0f};
+    int cases = 0;
+    for (const float rate : rates) {
+        const move_profile_limits_t lim = limits(rate);
+        const float ts = lim.ts_s;
+        Trace worst;
+        for (const float off : offsets) {
+            for (const float amp : amps) {
+                for (const float f : freqs) {
+                    const trk_path_t path = {off, amp, period_ticks(f, ts)};
+                    if (trk_ref_path_fits(&path, ts, kVMax, kAMax, kPosMin, kPosMax) != SERVO_OK) {
+                        continue;
+                    }
+                    for (const float p0 : p0s) {
+                        for (const float v0 : v0s) {
+                            const double lead = ts * (lim.ma_len - 1) / 2.0 + std::fabs(v0) / (2.0 * kAMax) + ts;
+                            const double stop = p0 + static_cast<double>(v0) * lead;
+                            if (stop < kPosMin || stop > kPosMax) {
+                                continue;
+                            }
+                            char what[160];
+                            std::snprintf(what, sizeof what, "%g Hz, path %g +- %g mm at %g Hz, from %g mm at %g mm/s",
+                                          static_cast<double>(rate), static_cast<double>(off),
+                                          static_cast<double>(amp), static_cast<double>(f),
+                                          static_cast<double>(p0), static_cast<double>(v0));
+                            const Trace x = run_entry(rate, path, p0, v0);
+                            expect_within_limits(x, what);
+                            ++cases;
+                            worst.v_peak = std::max(worst.v_peak, x.v_peak);
+                            for (int w = 0; w < 3; ++w) {
+                                worst.a_peak[w] = std::max(worst.a_peak[w], x.a_peak[w]);
+                                worst.stride[w] = x.stride[w];
+                            }
+                            worst.approach_ticks = std::max(worst.approach_ticks, x.approach_ticks);
+                        }
+                    }
+                }
+            }
+        }
+        std::printf("%5.0f Hz: peaks %.3f mm/s; %.1f, %.2f, %.2f mm/s^2 over %zu, %zu, %zu ticks; longest "
+                    "approach %d ticks\n",
+                    static_cast<double>(rate), worst.v_peak, worst.a_peak[0], worst.a_peak[1], worst.a_peak[2],
+                    worst.stride[0], worst.stride[1], worst.stride[2], worst.approach_ticks);
+    }
+    EXPECT_GT(cases, 1000);
+}
+
+// The path is entered at rest at an extreme, so the entry itself adds nothing: from rest exactly
+// there the path starts at once.
+TEST(TrkRef, AtRestOnTheEntryPointThePathStartsAtOnce)
+{
+    const trk_path_t path = {10.0f, 5.0f, 100};
+    const move_profile_limits_t lim = limits(100.0f);
+    trk_ref_t t;
+    // From above the offset: the crest.
+    trk_ref_enter(&t, &path, &lim, 20.0f, 0.0f);
+    const float crest = trk_ref_base(&t, 0);
+    EXPECT_NEAR(crest, 15.0f, 1e-5f);
+    EXPECT_EQ(trk_ref_enter(&t, &path, &lim, crest, 0.0f), crest);
+    EXPECT_TRUE(trk_ref_on_path(&t));
+    EXPECT_EQ(trk_ref_path_ticks(&t), 1);
+    EXPECT_EQ(trk_ref_phase(&t), 0);
+    EXPECT_EQ(bits(trk_ref_step(&t)), bits(trk_ref_base(&t, 1)));
+    EXPECT_NEAR(trk_ref_base(&t, 1), 10.0f + 5.0f * std::cos(2.0 * M_PI / 100.0), 1e-5);
+    EXPECT_EQ(trk_ref_path_ticks(&t), 2);
+    // Moving through the crest is not at rest: approach first.
+    trk_ref_enter(&t, &path, &lim, crest, 1.0f);
+    EXPECT_FALSE(trk_ref_on_path(&t));
+    EXPECT_EQ(trk_ref_path_ticks(&t), 0);
+}
+
+TEST(TrkRef, EntersAtTheExtremeNearerToWhereTheAxisWouldStop)
+{
+    const trk_path_t path = {0.0f, 5.0f, 100};
+    const move_profile_limits_t lim = limits(100.0f);
+    trk_ref_t t;
+    trk_ref_enter(&t, &path, &lim, 3.0f, 0.0f);
+    EXPECT_NEAR(trk_ref_base(&t, 0), 5.0f, 1e-5f) << "above the offset: crest";
+    trk_ref_enter(&t, &path, &lim, -0.5f, 0.0f);
+    EXPECT_NEAR(trk_ref_base(&t, 0), -5.0f, 1e-5f) << "below: trough";
+    EXPECT_NEAR(trk_ref_base(&t, 50), 5.0f, 1e-5f);
+    trk_ref_enter(&t, &path, &lim, 0.0f, 0.0f);
+    EXPECT_NEAR(trk_ref_base(&t, 0), 5.0f, 1e-5f) << "tie: crest";
+    // Below the offset but moving up at 100 mm/s: braking stops it near +25 mm, nearer the crest.
+    trk_ref_enter(&t, &path, &lim, -1.0f, 100.0f);
+    EXPECT_NEAR(trk_ref_base(&t, 0), 5.0f, 1e-5f);
+    // The approach lands exactly on the entry point and rests there one tick before the path.
+    float prev = 0.0f, r = 0.0f;
+    for (int k = 0; k < 1000 && !trk_ref_on_path(&t); ++k) {
+        prev = r;
+        r = trk_ref_step(&t);
+    }
+    ASSERT_TRUE(trk_ref_on_path(&t));
+    EXPECT_EQ(bits(prev), bits(trk_ref_base(&t, 0)));
+    EXPECT_EQ(bits(r), bits(trk_ref_base(&t, 0)));
+}
+
+TEST(TrkRef, EntryWhileMovingIsBumpless)
+{
+    const float ts = 0.001f;
+    const trk_path_t path = {0.0f, 1.0f, 1000};
+    const move_profile_limits_t lim = limits(1000.0f);
+    trk_ref_t t;
+    EXPECT_EQ(trk_ref_enter(&t, &path, &lim, 35.0f, 60.0f), 35.0f);
+    const float r1 = trk_ref_step(&t);
+    EXPECT_NEAR((r1 - 35.0f) / ts, 60.0f, 0.5f) << "keeps the reference velocity";
+    const float r2 = trk_ref_step(&t);
+    EXPECT_NEAR((r2 - 2.0f * r1 + 35.0f) / (ts * ts), 0.0f, kAMax * 1.03f);
+}
+
+TEST(TrkRef, BaseIsExactlyPeriodicInThePhase)
+{
+    for (const int32_t n : {2, 3, 7, 100, 400, 4001, 40000}) {
+        const trk_path_t path = {-3.5f, 2.0f, n};
+        const move_profile_limits_t lim = limits(1000.0f);
+        trk_ref_t t;
+        for (const float p0 : {10.0f, -10.0f}) {
+            trk_ref_enter(&t, &path, &lim, p0, 0.0f);
+            const double sigma = (p0 > 0.0f) ? 1.0 : -1.0;
+            for (int32_t j = 0; j < n; j += (n > 500) ? 37 : 1) {
+                const float b = trk_ref_base(&t, j);
+                EXPECT_EQ(bits(b), bits(trk_ref_base(&t, j + n))) << n << " " << j;
+                EXPECT_EQ(bits(b), bits(trk_ref_base(&t, j - n))) << n << " " << j;
+                EXPECT_EQ(bits(b), bits(trk_ref_base(&t, j + 5 * n))) << n << " " << j;
+                EXPECT_NEAR(b, -3.5 + sigma * 2.0 * std::cos(2.0 * M_PI * j / n), 2e-6) << n << " " << j;
+            }
+        }
+    }
+}
+
+TEST(TrkRef, PathTicksSaturate)
+{
+    const trk_path_t path = {0.0f, 1.0f, 10};
+    const move_profile_limits_t lim = limits(100.0f);
+    trk_ref_t t;
+    trk_ref_enter(&t, &path, &lim, 2.0f, 0.0f);
+    for (int k = 0; k < 100 && !trk_ref_on_path(&t); ++k) {
+        trk_ref_step(&t);
+    }
+    ASSERT_TRUE(trk_ref_on_path(&t));
+    t.path_ticks = INT32_MAX - 1;
+    trk_ref_step(&t);
+    EXPECT_EQ(trk_ref_path_ticks(&t), INT32_MAX);
+    trk_ref_step(&t);
+    EXPECT_EQ(trk_ref_path_ticks(&t), INT32_MAX);
+}
+
+TEST(TrkRef, PathFitsChecksTheSampledPathAndRefusesWithAReason)
+{
+    const float ts = 0.01f;
+    trk_path_t p = {0.0f, 5.0f, 100};
+    EXPECT_EQ(trk_ref_path_fits(&p, ts, kVMax, kAMax, kPosMin, kPosMax), SERVO_OK);
+    EXPECT_EQ(trk_ref_path_fits(nullptr, ts, kVMax, kAMax, kPosMin, kPosMax), SERVO_E_NULL);
+    // The sampled sine's bounds, 2 A sin(pi/N)/Ts and 4 A sin^2(pi/N)/Ts^2, not A w and A w^2:
+    // N = 4 at 100 Hz (25 Hz): A = 0.081 mm gives 2 A / sqrt(2) / Ts = 11.5 mm/s and
+    // 4 A / 2 / Ts^2 = 1620 mm/s^2 (A w^2 would be 2000).
+    p = {0.0f, 0.081f, 4};
+    EXPECT_EQ(trk_ref_path_fits(&p, ts, kVMax, 1700.0f, kPosMin, kPosMax), SERVO_OK);
+    EXPECT_EQ(trk_ref_path_fits(&p, ts, kVMax, 1600.0f, kPosMin, kPosMax), SERVO_E_RANGE);
+    p = {0.0f, 1.0f, 2}; // alternating +-1 mm: 200 mm/s, 40000 mm/s^2
+    EXPECT_EQ(trk_ref_path_fits(&p, ts, 199.0f, 1e6f, kPosMin, kPosMax), SERVO_E_RANGE);
+    EXPECT_EQ(trk_ref_path_fits(&p, ts, 201.0f, 1e6f, kPosMin, kPosMax), SERVO_OK);
+    p = {0.0f, 1.0f, 1};
+    EXPECT_EQ(trk_ref_path_fits(&p, ts, kVMax, kAMax, kPosMin, kPosMax), SERVO_E_N_RANGE);
+    p = {0.0f, 1.0f, TRK_REF_N_MAX + 1};
+    EXPECT_EQ(trk_ref_path_fits(&p, ts, kVMax, kAMax, kPosMin, kPosMax), SERVO_E_N_RANGE);
+    p = {0.0f, -1.0f, 100};
+    EXPECT_EQ(trk_ref_path_fits(&p, ts, kVMax, kAMax, kPosMin, kPosMax), SERVO_E_RANGE);
+    p = {0.0f, NAN, 100};
+    EXPECT_EQ(trk_ref_path_fits(&p, ts, kVMax, kAMax, kPosMin, kPosMax), SERVO_E_NOT_FINITE);
+    p = {0.0f, 1.0f, 100};
+    EXPECT_EQ(trk_ref_path_fits(&p, INFINITY, kVMax, kAMax, kPosMin, kPosMax), SERVO_E_NOT_FINITE);
+    EXPECT_EQ(trk_ref_path_fits(&p, 0.0f, kVMax, kAMax, kPosMin, kPosMax), SERVO_E_RANGE);
+    // Range: offset +- A within the soft limits, the edges included.
+    p = {195.0f, 5.0f, 400};
+    EXPECT_EQ(trk_ref_path_fits(&p, ts, kVMax, kAMax, kPosMin, kPosMax), SERVO_OK);
+    p = {195.5f, 5.0f, 400};
+    EXPECT_EQ(trk_ref_path_fits(&p, ts, kVMax, kAMax, kPosMin, kPosMax), SERVO_E_RANGE);
+    p = {-195.5f, 5.0f, 400};
+    EXPECT_EQ(trk_ref_path_fits(&p, ts, kVMax, kAMax, kPosMin, kPosMax), SERVO_E_RANGE);
+}
+
+} // namespace
