@@ -31,6 +31,11 @@ servo_add_gtest(test_app_nvm_banks
   DEPENDS servo_app app_hal_fake
   LABELS app)
 
+servo_add_gtest(test_app_servo_derive
+  SOURCES test_servo_derive.cpp
+  DEPENDS servo_app app_hal_fake
+  LABELS app)
+
 servo_add_gtest(test_app_servo_host
   SOURCES test_servo_host.cpp
   DEPENDS servo_app servo_board_host servo_host

@@ -288,13 +288,40 @@ TEST_F(ServoHost, CommandIsClampedAndTheHistoryDoesNotWindUp)
     }
     EXPECT_LE(u_max, 0.5f);
     ASSERT_EQ(reason(set_param_f((uint16_t)param_index("cmd_limit_v"), 10.0f)), SERVO_OK);
+    const size_t released = trace_.size();
     run(400 * 3);
+    // The first period after the release reads the rings' clamped history: had they recorded
+    // the unclamped request, u[k-N] would carry the wound-up demand into it (mm of error).
+    float e_first = 0.0f;
+    for (size_t k = released; k < released + 400; ++k) {
+        e_first = std::max(e_first, std::fabs(trace_[k].st.err_mm));
+    }
+    std::printf("after saturation at 0.5 V: |e| max in the first period after release %.4f mm\n", e_first);
+    EXPECT_LT(e_first, 0.1f);
     float e_last = 0.0f;
     for (size_t k = trace_.size() - 400; k < trace_.size(); ++k) {
         e_last = std::max(e_last, std::fabs(trace_[k].st.err_mm));
     }
     std::printf("after saturation at 0.5 V: |e| max in the last period %.4f mm\n", e_last);
     EXPECT_LT(e_last, 0.01f);
+}
+
+// Anti-windup in POSITIONING: a move under a 0.3 V clamp (slower than the profile) still ends on
+// the target, because the SMC's ring holds the applied command, not the request.
+TEST_F(ServoHost, MoveUnderAClampEndsOnTheTarget)
+{
+    ASSERT_EQ(reason(set_param_f((uint16_t)param_index("cmd_limit_v"), 0.3f)), SERVO_OK);
+    ASSERT_EQ(reason(set_param_f((uint16_t)param_index("follow_err_max_mm"), 100.0f)), SERVO_OK);
+    ASSERT_EQ(reason(simple(CAN_CMD_ENABLE)), SERVO_OK);
+    ASSERT_EQ(reason(move_to(60.0f)), SERVO_OK);
+    run(2000);
+    float u_max = 0.0f;
+    for (const auto &t : trace_) {
+        u_max = std::max(u_max, std::fabs(t.u));
+    }
+    std::printf("move to 60 mm under a 0.3 V clamp: final %.4f mm, |u| max %.3f V\n", host_hal_position_mm(), u_max);
+    EXPECT_LE(u_max, 0.3f);
+    EXPECT_NEAR(host_hal_position_mm(), 60.0, 0.005) << "within one count";
 }
 
 } // namespace

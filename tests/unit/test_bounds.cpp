@@ -207,6 +207,20 @@ TEST(SmcBounds, QsmRegime2IsMaxOfDipAndDeltaU)
     expect_rel(bd.qsm, paper::dip(rho, 0.17f, delta, dd), kRelFormula);
 }
 
+// The boundary of (11): eps == (1-rho)(delta+Delta) belongs to regime 2 ("eps <= ..."), one float
+// step above it to regime 3 or 4. rho = 0.5, delta = Delta = 0.25 make the product exact in
+// float (0.5 * 0.5 = 0.25), so the comparison sees the equality itself.
+TEST(SmcBounds, QsmRegimeAtTheThresholdIsRegime2AndAboveItIsNot)
+{
+    const float rho = 0.5f, delta = 0.25f, dd = 0.25f;
+    const float eps_al = (1.0f - rho) * (delta + dd);
+    ASSERT_EQ(eps_al, 0.25f);
+    EXPECT_EQ(compute_ok(rho, eps_al, delta, dd).qsm_regime, SMC_QSM_R2_MAX);
+    const smc_bounds_t above = compute_ok(rho, std::nextafter(eps_al, 1.0f), delta, dd);
+    EXPECT_TRUE(above.qsm_regime == SMC_QSM_R3_DIP || above.qsm_regime == SMC_QSM_R4_L);
+    EXPECT_EQ(compute_ok(rho, std::nextafter(eps_al, 0.0f), delta, dd).qsm_regime, SMC_QSM_R2_MAX);
+}
+
 // Regime 3: eps > (1-rho)(delta+Delta) and s_min <= Delta_L -> D_dip.
 TEST(SmcBounds, QsmRegime3IsDipWhenMinimumInsideLayer)
 {
