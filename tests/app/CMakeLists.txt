@@ -21,6 +21,11 @@ servo_add_gtest(test_app_modules
   DEPENDS servo_app app_hal_fake
   LABELS app)
 
+servo_add_gtest(test_app_move_profile
+  SOURCES test_move_profile.cpp
+  DEPENDS servo_app app_hal_fake
+  LABELS app)
+
 servo_add_gtest(test_app_trk_ref
   SOURCES test_trk_ref.cpp
   DEPENDS servo_app app_hal_fake

@@ -350,6 +350,24 @@ TEST(nvm_banks, StorageMustHoldBothBanks)
     EXPECT_TRUE(same(r.p, kB));
 }
 
+// A bank that does not take the block (a worn cell) must fail the SAVE every time: else each
+// save would go to that bank, "succeed", and the older block in the other bank would load.
+TEST(nvm_banks, ASaveThatDoesNotReadBackIsRefused)
+{
+    hal_fake_reset();
+    ASSERT_EQ(nvm_block_save(&kA), SERVO_OK); // bank 0
+    const int32_t w = kBank[1] + kHeader + 2 * 3 + 1; // eps_mm, high word, in bank 1
+    ASSERT_NE(image_of(kB, (uint16_t)(seq(0) + 1u))[(size_t)(w - kBank[1])], 0xFFFFu);
+    hal_fake.nvm_stuck_word = w + 1;
+    hal_fake.nvm_stuck_bits = 0xFFFFu;
+    for (int attempt = 0; attempt < 2; ++attempt) {
+        EXPECT_EQ(nvm_block_save(&kB), SERVO_E_NVM) << "attempt " << attempt;
+        const Loaded r = load();
+        ASSERT_EQ(r.st, NVM_BLOCK_LOADED);
+        EXPECT_TRUE(same(r.p, kA));
+    }
+}
+
 TEST(nvm_banks, DeviceErrorOnBothBanksIsBad)
 {
     hal_fake_reset();

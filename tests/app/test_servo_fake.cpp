@@ -889,6 +889,7 @@ TEST_F(ServoFake, TimerStartsLastAndIsNeverReprogrammedWhileRunning)
     EXPECT_EQ(hal_fake.rate_hz, 1000);
     EXPECT_EQ(hal_fake.rate_changes_running, 0) << "stopped before the new rate";
     EXPECT_TRUE(hal_fake.timer_running);
+    EXPECT_EQ(hal_fake.isr_while_stopped, 0);
 }
 
 // 10. The stored tracking request is re-checked when the limits change: one that no longer fits

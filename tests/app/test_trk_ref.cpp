@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The tracking reference on its own: the approach to the path keeps the move limits and the soft
-// limits over a grid of rates, start states and paths; the path is exact and N-periodic.
+// limits over a grid of rates, start states and paths; the path is exact and N-periodic. The
+// suite is named after the module, so that ctest -R trk selects it.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -8,6 +9,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <iomanip>
 #include <vector>
 
 extern "C" {
@@ -22,13 +24,14 @@ constexpr float kAMax = 200.0f;
 constexpr float kJerkTime = 0.05f;
 constexpr float kPosMin = -200.0f;
 constexpr float kPosMax = 200.0f;
-// The S-curve's known overshoot of a_max on its last inner step (up to 2.4 %).
+// The S-curve's known overshoot of a_max on its last inner step (up to 2.4 % in the float-summing
+// profile; the compensated one documents 0.1 %).
 constexpr double kAccelTol = 1.03;
 
 move_profile_limits_t limits(float rate_hz)
 {
     const float ts = 1.0f / rate_hz;
-    // As servo.c derives it: ma_len = jerk time in ticks, clamped by move_profile to its ring.
+    // As the drive derives it: ma_len = the jerk time in ticks (at most MOVE_PROFILE_MA_MAX).
     const int32_t m = std::min<int32_t>(static_cast<int32_t>(std::lround(kJerkTime * rate_hz)), MOVE_PROFILE_MA_MAX);
     return {kVMax, kAMax, m, ts};
 }
@@ -51,22 +54,22 @@ double ulp(double scale)
     return static_cast<double>(std::nextafter(s, 3.0e38f) - s);
 }
 
-// Float rounding, in ulps of the largest magnitude involved ("scale": |r| and |r - entry|, the
-// coordinate the approach's S-curve works in). A sample's rounding is counted as kSampleUlp: the
-// S-curve's output is a float mean of m ring entries (consecutive sums differ in one slot, so
-// their errors mostly cancel in a difference), plus the approach's x0 = p0 - entry and
-// r = entry + x (half an ulp each), or the path's offset + A sin (the sine's 2e-7 and two
-// roundings). Over this grid 2 ulp suffice and 1.5 do not; 4 leave room for changes inside the
-// profile. A first difference carries 2 such errors, a second 4.
-// Moreover the inner position p += v Ts rounds by up to half an ulp per tick, coherently while v Ts
-// changes slowly, so over a stride of s ticks a second difference may drift by s ulp.
+// Float rounding, in ulps of the largest magnitude involved ("scale": |r|, |offset| + A, widened
+// by the S-curve's lead of its inner position). A sample's rounding is counted as kSampleUlp: the
+// S-curve's output is a float mean of its window (one rounding or a few), the path's
+// offset + A sin carries the sine's 2e-7 and two roundings. A first difference carries 2 such
+// errors, a second 4. Moreover an inner position integrated in float may round by up to half an
+// ulp per tick, coherently while v Ts changes slowly, so a second difference over a stride of s
+// ticks is allowed s ulp more (a profile with compensated sums needs none of it). Over this grid
+// kSampleUlp = 0.5 suffices with the compensated, fixed-point-mean profile and 2 did with the
+// earlier float-summing one; 4 leaves room for changes inside it.
 //
-// Divided by Ts^2 the one-tick terms are small at 100 Hz (16 ulp(400 mm) = 4.9 mm/s^2) but
-// swamp a_max at 1 kHz and 10 kHz (500 and 49 000 mm/s^2): a float reference carries no
+// Divided by Ts^2 the one-tick terms are small at 100 Hz (16 ulp(200 mm) = 2.4 mm/s^2) but
+// swamp a_max at 1 kHz and 10 kHz (240 and 24 000 mm/s^2): a float reference carries no
 // acceleration at that scale. So the acceleration is also measured over strides of 10 ms and
 // 50 ms, (r[k+s] - 2 r[k] + r[k-s]) / (s Ts)^2: a triangular mean of the one-tick second
 // differences, hence within a_max whenever they are, where the rounding shrinks as 1/s (at 10 kHz
-// over 50 ms: 6 mm/s^2).
+// over 50 ms: 3 mm/s^2).
 constexpr double kSampleUlp = 4.0;
 
 // A run: the caller's reference history (cruising at v0 before entry: a consistent state of a
@@ -81,7 +84,7 @@ struct Trace {
     double a_peak[3] = {0.0, 0.0, 0.0}, a_excess[3] = {-1e30, -1e30, -1e30}; // strides: 1 tick, 10 ms, 50 ms
     size_t stride[3] = {1, 1, 1};
     float r_min = 0.0f, r_max = 0.0f;
-    bool path_exact = true, path_periodic = true, phase_ok = true;
+    bool path_exact = true, path_periodic = true, phase_ok = true, lands_exact = false;
 };
 
 Trace run_entry(float rate_hz, const trk_path_t &path, float p0, float v0, int32_t periods = 2)
@@ -133,13 +136,13 @@ Trace run_entry(float rate_hz, const trk_path_t &path, float p0, float v0, int32
     }
     // Peaks over everything from the history through two periods.
     const std::vector<float> &r = out.r;
-    const double entry = trk_ref_base(&t, 0);
+    // The approach lands exactly on the entry point and rests there one tick before the path.
+    const float entry = trk_ref_base(&t, 0);
+    out.lands_exact = out.approach_ticks == 0 || (bits(r[out.k_on - 1]) == bits(entry) && bits(r[out.k_on]) == bits(entry));
     // The inner position leads the output by up to v_max Ts (m-1)/2: widen the scale by that.
-    const double scale0 = std::max(std::fabs(static_cast<double>(path.offset_mm)) + std::fabs(path.amp_mm),
-                                   std::fabs(entry - p0)) + v * ts * m;
-    const auto scale_at = [&](size_t k) {
-        return std::max({scale0, std::fabs(static_cast<double>(r[k])), std::fabs(r[k] - entry)});
-    };
+    const double scale0 = std::fabs(static_cast<double>(path.offset_mm)) + std::fabs(path.amp_mm);
+    const double lead = v * ts * m;
+    const auto scale_at = [&](size_t k) { return std::max(scale0, std::fabs(static_cast<double>(r[k])) + lead); };
     out.r_min = *std::min_element(r.begin() + 2, r.end());
     out.r_max = *std::max_element(r.begin() + 2, r.end());
     for (size_t k = 0; k + 1 < r.size(); ++k) {
@@ -170,8 +173,9 @@ void expect_within_limits(const Trace &x, const char *what)
         EXPECT_LE(x.a_excess[w], 0.0) << what << ": acceleration peak " << x.a_peak[w] << " mm/s^2 over "
                                       << x.stride[w] << " ticks";
     }
-    EXPECT_GE(x.r_min, kPosMin) << what;
-    EXPECT_LE(x.r_max, kPosMax) << what;
+    EXPECT_GE(x.r_min, kPosMin) << what << ": lowest r " << std::setprecision(9) << x.r_min;
+    EXPECT_LE(x.r_max, kPosMax) << what << ": highest r " << std::setprecision(9) << x.r_max;
+    EXPECT_TRUE(x.lands_exact) << what << ": the approach ends at rest exactly on base(0)";
     EXPECT_TRUE(x.path_exact) << what << ": on the path r == base(j) bit for bit";
     EXPECT_TRUE(x.path_periodic) << what << ": r[k+N] == r[k] bit for bit";
     EXPECT_TRUE(x.phase_ok) << what << ": phase and path ticks count the path samples";
@@ -179,7 +183,7 @@ void expect_within_limits(const Trace &x, const char *what)
 
 // The review: at 100 Hz from 150 mm at rest onto paths around 0. The Hermite blend over N ticks
 // gave 249 mm/s and 833 mm/s^2 (A = 5 mm, 1 Hz) and 459 mm/s and 3428 mm/s^2 (A = 1 mm, 2 Hz).
-TEST(TrkRef, ReviewCasesFrom150mmStayWithinTheMoveLimits)
+TEST(trk_ref, ReviewCasesFrom150mmStayWithinTheMoveLimits)
 {
     const float rate = 100.0f, ts = 1.0f / rate;
     const trk_path_t p1 = {0.0f, 5.0f, period_ticks(1.0f, ts)};
@@ -205,7 +209,7 @@ TEST(TrkRef, ReviewCasesFrom150mmStayWithinTheMoveLimits)
 // Rates x start positions x start velocities x amplitudes x frequencies (accepted paths only,
 // around 0 and near the upper soft limit; start states that could not stop within the soft
 // limits are no state of a profile that keeps them, so they are left out).
-TEST(TrkRef, ApproachKeepsTheMoveAndSoftLimitsOverAGrid)
+TEST(trk_ref, ApproachKeepsTheMoveAndSoftLimitsOverAGrid)
 {
     const float rates[] = {100.0f, 1000.0f, 10000.0f};
     const float offsets[] = {0.0f, 180.0f};
@@ -261,7 +265,7 @@ TEST(TrkRef, ApproachKeepsTheMoveAndSoftLimitsOverAGrid)
 
 // The path is entered at rest at an extreme, so the entry itself adds nothing: from rest exactly
 // there the path starts at once.
-TEST(TrkRef, AtRestOnTheEntryPointThePathStartsAtOnce)
+TEST(trk_ref, AtRestOnTheEntryPointThePathStartsAtOnce)
 {
     const trk_path_t path = {10.0f, 5.0f, 100};
     const move_profile_limits_t lim = limits(100.0f);
@@ -283,7 +287,7 @@ TEST(TrkRef, AtRestOnTheEntryPointThePathStartsAtOnce)
     EXPECT_EQ(trk_ref_path_ticks(&t), 0);
 }
 
-TEST(TrkRef, EntersAtTheExtremeNearerToWhereTheAxisWouldStop)
+TEST(trk_ref, EntersAtTheExtremeNearerToWhereTheAxisWouldStop)
 {
     const trk_path_t path = {0.0f, 5.0f, 100};
     const move_profile_limits_t lim = limits(100.0f);
@@ -309,7 +313,7 @@ TEST(TrkRef, EntersAtTheExtremeNearerToWhereTheAxisWouldStop)
     EXPECT_EQ(bits(r), bits(trk_ref_base(&t, 0)));
 }
 
-TEST(TrkRef, EntryWhileMovingIsBumpless)
+TEST(trk_ref, EntryWhileMovingIsBumpless)
 {
     const float ts = 0.001f;
     const trk_path_t path = {0.0f, 1.0f, 1000};
@@ -322,7 +326,7 @@ TEST(TrkRef, EntryWhileMovingIsBumpless)
     EXPECT_NEAR((r2 - 2.0f * r1 + 35.0f) / (ts * ts), 0.0f, kAMax * 1.03f);
 }
 
-TEST(TrkRef, BaseIsExactlyPeriodicInThePhase)
+TEST(trk_ref, BaseIsExactlyPeriodicInThePhase)
 {
     for (const int32_t n : {2, 3, 7, 100, 400, 4001, 40000}) {
         const trk_path_t path = {-3.5f, 2.0f, n};
@@ -342,7 +346,7 @@ TEST(TrkRef, BaseIsExactlyPeriodicInThePhase)
     }
 }
 
-TEST(TrkRef, PathTicksSaturate)
+TEST(trk_ref, PathTicksSaturate)
 {
     const trk_path_t path = {0.0f, 1.0f, 10};
     const move_profile_limits_t lim = limits(100.0f);
@@ -359,7 +363,7 @@ TEST(TrkRef, PathTicksSaturate)
     EXPECT_EQ(trk_ref_path_ticks(&t), INT32_MAX);
 }
 
-TEST(TrkRef, PathFitsChecksTheSampledPathAndRefusesWithAReason)
+TEST(trk_ref, PathFitsChecksTheSampledPathAndRefusesWithAReason)
 {
     const float ts = 0.01f;
     trk_path_t p = {0.0f, 5.0f, 100};

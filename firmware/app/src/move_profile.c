@@ -71,20 +71,22 @@ float move_profile_start(move_profile_t *mp, const move_profile_limits_t *lim, f
     const float ts = mp->lim.ts_s;
     const float v0 = fmath_is_finite(v0_mm_s) ? v0_mm_s : 0.0f;
     /* The mean of a ramp ending at p_raw lags it by v0 Ts (m-1)/2: lead by that much. */
-    mp_two_sum(p0_mm, v0 * ts * 0.5f * (float)(m - 1), &mp->p_raw_mm, &mp->p_lo_mm);
+    mp->dstep_mm = mp->lim.a_max_mm_s2 * ts * ts;
+    mp->step_max_mm = mp->lim.v_max_mm_s * ts;
+    mp->step_mm = v0 * ts;
+    mp->step_lo_mm = 0.0f;
     mp->v_raw_mm_s = v0;
-    mp->v_lo_mm_s = 0.0f;
+    mp_two_sum(p0_mm, mp->step_mm * 0.5f * (float)(m - 1), &mp->p_raw_mm, &mp->p_lo_mm);
     /* The window holds the ramp p_raw - v0 Ts (m-1-j), j = 0..m-1, implicitly: a slot not yet
      * written since the start holds ramp_p - ramp_v (m-1-j) (integers, so its exit from the sum
      * is exact), and their sum has a closed form. O(1) whatever m. */
     mp->ramp_p_q = mp_q(mp->p_raw_mm);
-    mp->ramp_v_q = (int64_t)fmath_clamp(v0 * ts * MP_Q_INV, -MP_RAMP_V_LIM, MP_RAMP_V_LIM);
+    mp->ramp_v_q = (int64_t)fmath_clamp(mp->step_mm * MP_Q_INV, -MP_RAMP_V_LIM, MP_RAMP_V_LIM);
     mp->sum_q = (int64_t)m * mp->ramp_p_q - mp->ramp_v_q * (((int64_t)m * (int64_t)(m - 1)) / 2);
     mp->written = 0;
     mp->head = 0;
     /* At rest every entry equals p_raw; moving, only the newest does. */
     mp->run_len = (v0 == 0.0f) ? m : 1;
-    mp->out_scale = MOVE_PROFILE_Q_MM / (float)m;
     mp->target_mm = p0_mm;
     mp->stopping = true;
     mp->out_mm = p0_mm;
@@ -107,70 +109,73 @@ void move_profile_stop(move_profile_t *mp)
 }
 
 /*
- * Highest speed from which the discrete trapezoid (speed falling by dv = a Ts per tick, each tick
- * moving speed * Ts) stops within dist. From speed s in [n dv, (n+1) dv] it covers
- * Ts ((n+1) s - dv n (n+1)/2) before rest: linear in s, equal to dv Ts n(n+1)/2 at s = n dv.
- * n is the whole part of the smooth curve's speed -h + sqrt(h^2 + 2 a dist), h = dv/2, which
- * passes through those points (computed without cancellation); between them the exact curve is
- * the chord, so that from a speed on it the next is exactly dv less and the last step lands.
+ * Longest step (mm per tick) from which the discrete trapezoid, its step shrinking by du per tick,
+ * stops within dist. From a step u in [n du, (n+1) du] it covers (n+1) u - du n (n+1)/2 before rest:
+ * linear in u, equal to du n(n+1)/2 at u = n du. n is the whole part of the smooth curve's step
+ * -h + sqrt(h^2 + 2 du dist), h = du/2, which passes through those points (computed without
+ * cancellation); between them the exact curve is the chord, so that from a step on it the next is
+ * exactly du shorter and the last one, at most du, lands on the target.
  */
-static float mp_brake_speed(float dist, float a, float dv, float ts)
+static float mp_brake_step(float dist, float du)
 {
-    const float h = 0.5f * dv;
-    const float two_ad = 2.0f * a * dist;
-    float vb = two_ad / (h + sqrtf(h * h + two_ad));
-    const float r = vb / dv;
+    const float h = 0.5f * du;
+    const float two_ud = 2.0f * du * dist;
+    float ub = two_ud / (h + sqrtf(h * h + two_ud));
+    const float r = ub / du;
     if (r < MP_EXACT_LEVELS) {
         const float n = (float)(int32_t)r;
-        vb = dist / ((n + 1.0f) * ts) + h * n;
+        ub = dist / (n + 1.0f) + h * n;
     }
-    return vb;
+    return ub;
 }
 
-/* One tick of the inner trapezoid. */
+/* One tick of the inner trapezoid, in mm per tick (no product with Ts to round). */
 static void move_profile_inner(move_profile_t *mp)
 {
-    const float ts = mp->lim.ts_s;
-    const float a = mp->lim.a_max_mm_s2;
-    const float v_max = mp->lim.v_max_mm_s;
-    const float dv = a * ts;
-    const float v = mp->v_raw_mm_s;
-    float v_goal = 0.0f;
+    const float du = mp->dstep_mm;
+    const float u_max = mp->step_max_mm;
+    const float u = mp->step_mm;
+    float u_goal = 0.0f;
     if (!mp->stopping) {
         /* Remaining distance: target - p_raw is exact near the target (Sterbenz), and so d
          * keeps its relative precision down to 0. */
         const float d = (mp->target_mm - mp->p_raw_mm) - mp->p_lo_mm;
-        /* Land when one step within the limits covers d: its speed s = d/Ts is within v_max, a
-         * speed change of at most dv from v, and at most dv from the rest that follows. */
-        const float s = d / ts;
-        const float s_max = (dv < v_max) ? (dv * MP_DV_TOL) : (v_max * MP_V_TOL);
-        if (fabsf(s) <= s_max && fabsf(s - v) <= dv * MP_DV_TOL) {
+        /* Land when one step within the limits covers d: at most u_max, a change of at most du
+         * from the present step, and at most du from the rest that follows. */
+        const float d_max = (du < u_max) ? (du * MP_DV_TOL) : (u_max * MP_V_TOL);
+        if (fabsf(d) <= d_max && fabsf(d - u) <= du * MP_DV_TOL) {
             mp->p_raw_mm = mp->target_mm; /* the last step lands exactly */
             mp->p_lo_mm = 0.0f;
+            /* At rest (v_raw 0) from now on; the step taken is kept so that a new target at
+             * once still changes the step by at most du from it. The tick after, d = 0 lands
+             * again, with a step of 0. */
+            mp->step_mm = d;
+            mp->step_lo_mm = 0.0f;
             mp->v_raw_mm_s = 0.0f;
-            mp->v_lo_mm_s = 0.0f;
             return;
         }
-        const float vb = mp_brake_speed(fabsf(d), a, dv, ts);
-        const float vm = (vb < v_max) ? vb : v_max;
-        v_goal = (d >= 0.0f) ? vm : -vm;
+        const float ub = mp_brake_step(fabsf(d), du);
+        const float um = (ub < u_max) ? ub : u_max;
+        u_goal = (d >= 0.0f) ? um : -um;
     }
-    const float dvel = (v_goal - mp->v_raw_mm_s) - mp->v_lo_mm_s;
-    if (fabsf(dvel) <= dv * MP_DV_TOL) {
-        mp->v_raw_mm_s = v_goal; /* on the goal (the braking curve, v_max, or rest) exactly */
-        mp->v_lo_mm_s = 0.0f;
+    const float dstep = (u_goal - mp->step_mm) - mp->step_lo_mm;
+    if (fabsf(dstep) <= du * MP_DV_TOL) {
+        mp->step_mm = u_goal; /* on the goal (the braking curve, v_max, or rest) exactly */
+        mp->step_lo_mm = 0.0f;
     } else {
-        /* Braking towards the target above the braking curve: at dv (1 + 0.1 %), so that float
-         * rounding of the curve (relative 2^-24 of the speed) is absorbed instead of growing. */
-        const bool braking = !mp->stopping && (dvel * v < 0.0f) && (v_goal * v > 0.0f);
-        const float step_v = braking ? (dv * MP_DV_TOL) : dv;
-        mp_two_sum(mp->v_raw_mm_s, mp->v_lo_mm_s + ((dvel > 0.0f) ? step_v : -step_v),
-                   &mp->v_raw_mm_s, &mp->v_lo_mm_s);
+        /* Braking towards the target above the braking curve: at du (1 + 0.1 %), so that float
+         * rounding of the curve (relative 2^-24 of the step) is absorbed instead of growing. */
+        const bool braking = !mp->stopping && (dstep * u < 0.0f) && (u_goal * u > 0.0f);
+        const float change = braking ? (du * MP_DV_TOL) : du;
+        mp_two_sum(mp->step_mm, mp->step_lo_mm + ((dstep > 0.0f) ? change : -change), &mp->step_mm,
+                   &mp->step_lo_mm);
     }
-    if (mp->v_raw_mm_s != 0.0f || mp->v_lo_mm_s != 0.0f) {
-        const float step = mp->v_raw_mm_s * ts + (mp->v_lo_mm_s * ts + mp->p_lo_mm);
-        mp_two_sum(mp->p_raw_mm, step, &mp->p_raw_mm, &mp->p_lo_mm);
+    if (mp->step_mm != 0.0f || mp->step_lo_mm != 0.0f) {
+        float e;
+        mp_two_sum(mp->p_raw_mm, mp->step_mm, &mp->p_raw_mm, &e);
+        mp_two_sum(mp->p_raw_mm, mp->p_lo_mm + (e + mp->step_lo_mm), &mp->p_raw_mm, &mp->p_lo_mm);
     }
+    mp->v_raw_mm_s = mp->step_mm / mp->lim.ts_s;
 }
 
 float move_profile_step(move_profile_t *mp)
@@ -195,7 +200,11 @@ float move_profile_step(move_profile_t *mp)
     } else {
         mp->run_len = 1;
     }
-    mp->out_mm = (float)mp->sum_q * mp->out_scale;
+    /* The mean truncated to the fixed point, then one rounding to float (times 2^-30, exact):
+     * monotonic, so the output never leaves the range of the window's values (a float x with
+     * |x| >= 2^-7 mm is a whole number of 2^-30 mm, and so q(x) = x 2^30 exactly): no overshoot
+     * of the target or of a soft limit by rounding. */
+    mp->out_mm = (float)(mp->sum_q / (int64_t)m) * MOVE_PROFILE_Q_MM;
     if (mp->run_len >= m && mp->v_raw_mm_s == 0.0f) {
         mp->out_mm = p; /* exact rest: the fixed-point mean of equal floats can round */
     }

@@ -150,7 +150,7 @@ static servo_err_t act_track(servo_isr_t *z, uint16_t bits, float target_mm)
     const trk_path_t path = {q->offset_mm, q->amp_mm, q->n};
     const float v0 = servo_mode_ref_velocity(z);
     z->ref_k = trk_ref_enter(&z->tref, &path, &z->act.prof, z->ref_k, v0);
-    z->ref_k_on_path = 0;
+    z->ref_k_on_path = trk_ref_on_path(&z->tref) ? 1 : 0; /* at rest on the entry point: at once */
     smrc_arx_mark(&z->trk); /* lag N only on a period recorded on the path (servo_isr_control) */
     return SERVO_OK;
 }

@@ -72,10 +72,6 @@ float trk_ref_enter(trk_ref_t *t, const trk_path_t *path, const move_profile_lim
     t->period_n = n;
     t->phase = 0;
     t->path_ticks = 0;
-    t->blend_len = 1;
-    t->blend_k = 1;
-    t->blend_dp_mm = 0.0f;
-    t->blend_dv_mm = 0.0f;
     /* Where braking from v0 at a_max would stop: the S-curve's inner trapezoid leads the output
      * by v0 Ts (ma_len-1)/2, then needs v0 |v0| / (2 a_max). Enter at the extreme nearer to it. */
     float p_stop = p0_mm;
@@ -95,14 +91,11 @@ float trk_ref_enter(trk_ref_t *t, const trk_path_t *path, const move_profile_lim
         t->out_mm = t->entry_mm;
         return t->out_mm;
     }
-    /* The profile runs in x = r - entry, towards x = 0: its float steps are finest where it
-     * lands (near +-200 mm an ulp is 1.5e-5 mm, more than a 10 kHz tick's step at the end of a
-     * braking curve, so a profile in absolute coordinates could fail to land there), and at rest
-     * r = entry + 0 is exactly the entry point. Limits are translation invariant. */
+    /* The profile lands bit for bit on its target (move_profile.h), so once it is done its
+     * output is the entry point itself. */
     t->mode = TRK_REF_APPROACH;
-    (void)move_profile_start(&t->approach, lim, p0_mm - t->entry_mm, v0_mm_s);
-    move_profile_set_target(&t->approach, 0.0f);
-    t->out_mm = p0_mm;
+    t->out_mm = move_profile_start(&t->approach, lim, p0_mm, v0_mm_s);
+    move_profile_set_target(&t->approach, t->entry_mm);
     return t->out_mm;
 }
 
@@ -121,46 +114,11 @@ int32_t trk_ref_phase(const trk_ref_t *t)
     return t->phase;
 }
 
-/* Legacy c at blend tick k: h00(u) dp + h10(u) L dv with u = k / L (cubic Hermite to (0, 0)). */
-static float trk_ref_blend(const trk_ref_t *t)
-{
-    if (t->blend_k >= t->blend_len) {
-        return 0.0f;
-    }
-    const float len = (float)t->blend_len;
-    const float u = (float)t->blend_k / len;
-    const float u2 = u * u;
-    const float u3 = u2 * u;
-    const float h00 = 2.0f * u3 - 3.0f * u2 + 1.0f;
-    const float h10 = u3 - 2.0f * u2 + u;
-    return h00 * t->blend_dp_mm + h10 * len * t->blend_dv_mm;
-}
-
-float trk_ref_start(trk_ref_t *t, float offset_mm, float amp_mm, int32_t period_n, float p0_mm,
-                    float v0_mm_per_tick, int32_t blend_ticks)
-{
-    t->offset_mm = offset_mm;
-    t->amp_mm = amp_mm;
-    t->period_n = trk_ref_clamp_n(period_n);
-    t->quarter_q = 0; /* the sine itself */
-    t->phase = 0;
-    t->path_ticks = 0;
-    t->mode = TRK_REF_LEGACY;
-    t->blend_len = (blend_ticks < 1) ? 1 : blend_ticks;
-    t->blend_k = 0;
-    const float b0 = trk_ref_base(t, 0);
-    t->entry_mm = b0;
-    t->blend_dp_mm = p0_mm - b0;
-    t->blend_dv_mm = v0_mm_per_tick - (trk_ref_base(t, 1) - b0);
-    t->out_mm = p0_mm;
-    return p0_mm;
-}
-
 float trk_ref_step(trk_ref_t *t)
 {
     if (t->mode == TRK_REF_APPROACH) {
         if (!move_profile_done(&t->approach)) {
-            t->out_mm = t->entry_mm + move_profile_step(&t->approach);
+            t->out_mm = move_profile_step(&t->approach);
             return t->out_mm;
         }
         /* The profile's output rested on the entry point last tick: the path starts at j = 0. */
@@ -171,13 +129,6 @@ float trk_ref_step(trk_ref_t *t)
         return t->out_mm;
     }
     t->phase = (t->phase + 1 >= t->period_n) ? 0 : t->phase + 1;
-    if (t->mode == TRK_REF_LEGACY) {
-        if (t->blend_k < t->blend_len) {
-            t->blend_k += 1;
-        }
-        t->out_mm = trk_ref_base(t, t->phase) + trk_ref_blend(t);
-        return t->out_mm;
-    }
     t->path_ticks = (t->path_ticks < INT32_MAX) ? t->path_ticks + 1 : INT32_MAX;
     t->out_mm = trk_ref_base(t, t->phase);
     return t->out_mm;

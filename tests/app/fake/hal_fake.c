@@ -169,6 +169,9 @@ bool hal_nvm_write(int32_t offset_words, const uint16_t *src, int32_t n)
             hal_fake.nvm_cut_after_words -= 1;
         }
         hal_fake.nvm[offset_words + i] = src[i];
+        if (offset_words + i + 1 == hal_fake.nvm_stuck_word) {
+            hal_fake.nvm[offset_words + i] = (uint16_t)(src[i] | hal_fake.nvm_stuck_bits);
+        }
     }
     return true;
 }

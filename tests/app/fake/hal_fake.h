@@ -54,6 +54,10 @@ typedef struct {
                                     sets nvm_power_lost and returns false: the rest stays erased */
     int32_t nvm_size_words;      /* what hal_nvm_size_words reports and read/write allow;
                                     0 (the reset value) = HAL_FAKE_NVM_WORDS */
+    int32_t nvm_stuck_word;      /* a worn cell: word index + 1 whose programming leaves
+                                    nvm_stuck_bits at 1 (the write still reports success);
+                                    0 = none */
+    uint16_t nvm_stuck_bits;
     bool nvm_power_lost;         /* set by a cut: later writes change nothing and return false
                                     (the power is gone); a test "reboots" by clearing it and
                                     setting nvm_cut_after_words back to -1 */

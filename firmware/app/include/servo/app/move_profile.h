@@ -11,20 +11,23 @@
  *
  * Landing. The inner trapezoid integrates its position and velocity as float pairs (value plus
  * rounding error, compensated summation), so a step of v Ts far below a float ulp of the position
- * still moves it (at 40 kHz near 1e4 mm one tick of 1 mm/s is 0.04 ulp), and brakes on the remaining
+ * still moves it (at 40 kHz near 1e4 mm one tick of 1 mm/s is 0.03 ulp), and brakes on the remaining
  * distance target - p, which keeps its full relative precision as it goes to 0. Its braking curve
  * is the exact one of the discrete trapezoid (piecewise linear in the distance between the points
  * where the speed is a whole number of a_max Ts), so on it the speed falls by exactly a_max Ts per
  * tick and the last step, of at most a_max Ts, lands exactly on the target; a remaining distance
  * that one step within the limits covers is landed at once. Every move therefore ends, in about the
  * time-optimal time plus ma_len ticks, with the output equal to the target (bit for bit).
- * Per tick the inner acceleration exceeds a_max by at most 0.1 % (float rounding of the braking
- * curve is absorbed), the output's by no more; velocities stay within v_max (+0.01 %).
+ * Per tick the inner acceleration exceeds a_max by at most 0.1 % (it brakes onto the curve at up
+ * to that much, so that float rounding of the curve is absorbed instead of growing into an
+ * overshoot), the output's by no more; velocities stay within v_max (+0.01 %). The target is never
+ * passed unless the present state cannot stop before it.
  *
  * Averaging. The window's sum is kept exactly, in fixed point (int64_t, 2^-30 mm) of each stored
  * float, updated in O(1) per tick (the value entering is added, the same integer is subtracted
- * when it leaves): no drift, and the mean is within 2^-30 mm plus one float rounding of the exact
- * mean of the stored floats. Start and step are O(1) whatever ma_len.
+ * when it leaves): no drift. The output is the fixed-point mean rounded once to float: within
+ * 2^-30 mm plus half an ulp of the exact mean of the stored floats, and never outside their
+ * range (no overshoot by rounding). Start and step are O(1) whatever ma_len.
  *
  * Requires IEEE-754 single precision with round to nearest and no reassociation of float
  * expressions (the compensated sums depend on it, as fmath_sin_turns' bit-exactness does).
@@ -46,6 +49,9 @@ extern "C" {
  */
 #define MOVE_PROFILE_MA_MAX 2048
 
+/** Resolution of the window's fixed-point sum (mm): 2^-30. */
+#define MOVE_PROFILE_Q_MM 9.31322574615478515625e-10f
+
 /** Limits of a profile. */
 typedef struct {
     float v_max_mm_s;   /**< > 0 */
@@ -58,24 +64,26 @@ typedef struct {
 typedef struct {
     move_profile_limits_t lim;
     float p_raw_mm;     /**< inner trapezoid position (the float nearest to p_raw + p_lo) */
-    float v_raw_mm_s;   /**< inner trapezoid velocity (the float nearest to v_raw + v_lo) */
+    float v_raw_mm_s;   /**< inner trapezoid velocity, step_mm / ts_s; 0 from the landing tick on
+                             (whose step step_mm keeps for one tick) */
     float p_lo_mm;      /**< rounding error of p_raw_mm: the position is p_raw_mm + p_lo_mm */
-    float v_lo_mm_s;    /**< rounding error of v_raw_mm_s */
+    float step_mm;      /**< inner velocity in mm per tick: step_mm + step_lo_mm */
+    float step_lo_mm;   /**< rounding error of step_mm */
+    float dstep_mm;     /**< a_max Ts^2: the step's change per tick at a_max */
+    float step_max_mm;  /**< v_max Ts: the longest step */
     float target_mm;    /**< goal when !stopping */
     bool stopping;      /**< true: decelerate to rest wherever that is */
-    float ring_mm[MOVE_PROFILE_MA_MAX]; /**< last ma_len inner positions (p_raw_mm) */
+    float ring_mm[MOVE_PROFILE_MA_MAX]; /**< last ma_len inner positions (p_raw_mm); a slot not
+                                             yet written since the start stands for the start
+                                             ramp (ramp_p_q, ramp_v_q) */
     int64_t sum_q;      /**< exact sum of the window, in units of MOVE_PROFILE_Q_MM */
     int64_t ramp_p_q;   /**< start ramp (slots not yet written): newest value ... */
     int64_t ramp_v_q;   /**< ... and its step per slot, units of MOVE_PROFILE_Q_MM */
     int32_t written;    /**< slots written since start (saturates at ma_len) */
     int32_t head;       /**< next ring slot */
     int32_t run_len;    /**< latest ring entries equal to p_raw_mm (saturates at ma_len) */
-    float out_scale;    /**< MOVE_PROFILE_Q_MM / ma_len */
     float out_mm;       /**< present output r[k] */
 } move_profile_t;
-
-/** Resolution of the window's fixed-point sum (mm): 2^-30. */
-#define MOVE_PROFILE_Q_MM 9.31322574615478515625e-10f
 
 /**
  * Averaging length for a jerk time: jerk_time_s / ts_s rounded to the nearest tick, at least 1
@@ -105,7 +113,11 @@ void move_profile_stop(move_profile_t *mp);
 /** Advance one tick; returns the new output r[k+1]. Interrupt context, O(1). */
 float move_profile_step(move_profile_t *mp);
 
-/** True once the output is at rest (at the target unless stopping). Interrupt context, O(1). */
+/**
+ * True once the output last returned by move_profile_step() (or start) is at rest: the inner
+ * trapezoid at rest (at the target unless stopping) and the whole window holding it, so that
+ * output equals it exactly. Interrupt context, O(1).
+ */
 bool move_profile_done(const move_profile_t *mp);
 
 #ifdef __cplusplus

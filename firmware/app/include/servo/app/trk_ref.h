@@ -60,8 +60,7 @@ typedef struct {
 /** Phase of the reference. */
 typedef enum {
     TRK_REF_APPROACH = 0, /**< S-curve towards the entry point */
-    TRK_REF_PATH = 1,     /**< on the periodic path */
-    TRK_REF_LEGACY = 2    /**< trk_ref_start's Hermite blend (deprecated) */
+    TRK_REF_PATH = 1      /**< on the periodic path */
 } trk_ref_mode_t;
 
 /** State of the tracking reference (static allocation by the owner). */
@@ -70,16 +69,12 @@ typedef struct {
     float amp_mm;
     int32_t period_n;    /**< N >= 2 */
     int32_t quarter_q;   /**< base(j) = offset + A sin(2 pi (4 j + q) / (4 N)): q = N crest entry,
-                              3 N trough entry, 0 the legacy sine */
+                              3 N trough entry */
     int32_t phase;       /**< j in [0, N): phase of the present output */
     int32_t path_ticks;  /**< path samples output, present one included (saturating) */
     trk_ref_mode_t mode;
     float entry_mm;      /**< base(0): target of the approach */
     move_profile_t approach;
-    int32_t blend_len;   /**< legacy: ticks of the entry blend (>= 1) */
-    int32_t blend_k;     /**< legacy: ticks since entry, saturating at blend_len */
-    float blend_dp_mm;   /**< legacy: c[0] */
-    float blend_dv_mm;   /**< legacy: c[1] - c[0] target: velocity mismatch per tick */
     float out_mm;        /**< present r[k] */
 } trk_ref_t;
 
@@ -129,14 +124,6 @@ int32_t trk_ref_phase(const trk_ref_t *t);
  * trk_ref_enter. Any context, O(1).
  */
 float trk_ref_base(const trk_ref_t *t, int32_t phase);
-
-/**
- * Deprecated (kept until the caller moves to trk_ref_enter; ignores the move and soft limits):
- * r = offset + A sin(2 pi j / N) + a cubic Hermite blend from (p0, v0 in mm per tick) fading out
- * over blend_ticks. period_n < 2 is taken as 2, blend_ticks < 1 as 1. Interrupt context, O(1).
- */
-float trk_ref_start(trk_ref_t *t, float offset_mm, float amp_mm, int32_t period_n, float p0_mm,
-                    float v0_mm_per_tick, int32_t blend_ticks);
 
 #ifdef __cplusplus
 }
