@@ -623,8 +623,8 @@ void ref_peaks(const std::vector<servo_status_t> &t, double ts, double *v_max, d
 
 // 1. Entering TRACKING respects move_v_max_mm_s, move_a_max_mm_s2 and the soft limits, from
 // rest and while moving, over a grid of starts, amplitudes and frequencies (100 Hz, defaults
-// 100 mm/s, 200 mm/s^2). The S-curve's last inner step may exceed a_max by up to 2.4 %
-// (move_profile.h), hence 1.03; velocities are within float rounding of the limit (1.001).
+// 100 mm/s, 200 mm/s^2). The S-curve brakes at up to 1.001 a_max (move_profile.h) and the second
+// difference of float positions rounds: 0.5 %; velocities are within float rounding (1.001).
 TEST_F(ServoFake, EnteringTrackingNeverExceedsTheMoveLimitsNorTheSoftLimits)
 {
     struct Path {
@@ -661,7 +661,7 @@ TEST_F(ServoFake, EnteringTrackingNeverExceedsTheMoveLimitsNorTheSoftLimits)
                 worst_v = std::max(worst_v, v);
                 worst_a = std::max(worst_a, a);
                 EXPECT_LE(v, 100.0 * 1.001) << "from " << x0 << " moving to " << mv << ", A " << p.amp << " f " << p.f;
-                EXPECT_LE(a, 200.0 * 1.03) << "from " << x0 << " moving to " << mv << ", A " << p.amp << " f " << p.f;
+                EXPECT_LE(a, 200.0 * 1.005) << "from " << x0 << " moving to " << mv << ", A " << p.amp << " f " << p.f;
                 EXPECT_GE(lo, -200.0);
                 EXPECT_LE(hi, 200.0);
             }

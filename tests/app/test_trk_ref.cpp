@@ -24,9 +24,9 @@ constexpr float kAMax = 200.0f;
 constexpr float kJerkTime = 0.05f;
 constexpr float kPosMin = -200.0f;
 constexpr float kPosMax = 200.0f;
-// The S-curve's known overshoot of a_max on its last inner step (up to 2.4 % in the float-summing
-// profile; the compensated one documents 0.1 %).
-constexpr double kAccelTol = 1.03;
+// The S-curve brakes at up to 1.001 a_max when above its braking curve (move_profile.h); the
+// path's junction and float rounding of the second difference add a little: 0.5 % in all.
+constexpr double kAccelTol = 1.005;
 
 move_profile_limits_t limits(float rate_hz)
 {

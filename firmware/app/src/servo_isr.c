@@ -231,7 +231,9 @@ static uint16_t servo_isr_flags(const servo_isr_t *z)
     if (z->state == SERVO_STATE_TRACKING && z->trk.tick.lag > 1) {
         f |= SERVO_FLAG_SMRC;
     }
-    if ((z->state == SERVO_STATE_HOLD || z->state == SERVO_STATE_POSITIONING) && move_profile_done(&z->prof)) {
+    /* Done when the published r[k] rests on the target too, not only the planned r[k+1]. */
+    if ((z->state == SERVO_STATE_HOLD || z->state == SERVO_STATE_POSITIONING) && move_profile_done(&z->prof) &&
+        z->ref_k == z->ref_next) {
         f |= SERVO_FLAG_MOVE_DONE;
     }
     if (z->act.trk_req.ready != 0) {
