@@ -15,6 +15,13 @@ servo_add_library(servo_host
   LIBS m
   OPTIONS -Wall -Wextra -Wshadow -Werror)
 
+# SocketCAN raw sockets for the host programs (servo_sim drive --can, servoctl); Linux only.
+servo_add_library(servo_socketcan
+  SOURCES src/socketcan.c
+  INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}/include
+  DEPENDS servo_hal
+  OPTIONS -Wall -Wextra -Wshadow -Werror)
+
 servo_add_program(servo_sim
   SOURCES
     src/servo_sim/main.c
@@ -24,9 +31,16 @@ servo_add_program(servo_sim
     src/servo_sim/cmd_report.c
     src/servo_sim/cmd_identify.c
     src/servo_sim/cmd_drive.c
-  # drive runs the firmware application on the host board (boards/host), bound to a plant.
-  DEPENDS servo_host servo_app servo_board_host
+    src/servo_sim/drive_can.c
+  # drive runs the firmware application on the host board (boards/host), bound to a plant;
+  # drive --can moves the board's CAN queues to a SocketCAN socket.
+  DEPENDS servo_host servo_app servo_board_host servo_socketcan
   OPTIONS -Wall -Wextra -Wshadow -Werror)
+
+# servoctl, the PC's tool on SocketCAN (its own folder).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/servoctl/CMakeLists.txt)
+  add_subdirectory(src/servoctl)
+endif()
 
 # The sim workflow's build step: reproduce the paper's tables.
 add_custom_target(paper_tables

@@ -2,7 +2,10 @@
 // The DBC file against the codec, both ways: every codec message is in the DBC with the same
 // ID, name, length and direction; every DBC message is a codec message; and every signal
 // decodes with the same scaling (DBC-encoded frames through can_codec_decode, codec-encoded
-// frames through the DBC's signal definitions). The DBC is read by a small parser below.
+// frames through the DBC's signal definitions). The DBC is read by a small parser below, which
+// knows simple multiplexing (`SG_ type M : ...` is the multiplexor, `SG_ value_f32 m0 : ...`
+// applies only when the multiplexor's raw value is 0): every check takes only the signals that
+// apply to the frame at hand.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -56,7 +59,7 @@ std::map<uint32_t, Message> parse_dbc(const std::string &path)
     std::map<uint32_t, Message> msgs;
     const std::regex bo(R"(^BO_\s+(\d+)\s+(\w+)\s*:\s*(\d+)\s+(\w+))");
     const std::regex sg(
-        R"(^\s+SG_\s+(\w+)\s*(M|m\d+)?\s*:\s*(\d+)\|(\d+)@([01])([+-])\s*\(([^,]+),([^)]+)\)\s*\[([^|]+)\|([^\]]+)\]\s*"([^"]*)\")");
+        R"(^\s*SG_\s+(\w+)(?:\s+(M|m\d+))?\s*:\s*(\d+)\|(\d+)@([01])([+-])\s*\(([^,]+),([^)]+)\)\s*\[([^|]+)\|([^\]]+)\]\s*"([^"]*)\")");
     const std::regex vt(R"(^SIG_VALTYPE_\s+(\d+)\s+(\w+)\s*:\s*(\d))");
     std::string line;
     Message *cur = nullptr;
@@ -84,6 +87,10 @@ std::map<uint32_t, Message> parse_dbc(const std::string &path)
             s.max = std::stod(m[10]);
             s.unit = m[11];
             cur->sigs.push_back(s);
+        } else if (std::regex_search(line, std::regex(R"(^\s*SG_\s)"))) {
+            // Not understood (extended multiplexing such as m0M, a typo): never skip silently.
+            ADD_FAILURE() << path << ": signal line not understood"
+                          << (cur == nullptr ? " (outside a message)" : "") << ": " << line;
         } else if (std::regex_search(line, m, vt)) {
             auto it = msgs.find((uint32_t)std::stoul(m[1]));
             EXPECT_NE(it, msgs.end()) << line;
@@ -96,6 +103,26 @@ std::map<uint32_t, Message> parse_dbc(const std::string &path)
             }
         } else if (line.rfind("BO_", 0) != 0 && line.find("SG_") == std::string::npos) {
             cur = line.empty() ? nullptr : cur;
+        }
+    }
+    for (const auto &kv : msgs) {
+        const Message &msg = kv.second;
+        const Signal *muxer = nullptr;
+        for (const auto &s : msg.sigs) {
+            if (s.mux == -2) {
+                EXPECT_EQ(muxer, nullptr) << msg.name << ": more than one multiplexor";
+                EXPECT_FALSE(s.is_float) << msg.name << "." << s.name << ": a float multiplexor";
+                muxer = &s;
+            }
+        }
+        for (const auto &s : msg.sigs) {
+            if (s.mux >= 0) {
+                EXPECT_NE(muxer, nullptr) << msg.name << "." << s.name << ": m" << s.mux << " without a multiplexor";
+                if (muxer != nullptr) {
+                    EXPECT_TRUE(s.mux >= muxer->min && s.mux <= muxer->max)
+                        << msg.name << "." << s.name << ": m" << s.mux << " outside the multiplexor's range";
+                }
+            }
         }
     }
     return msgs;
@@ -156,6 +183,54 @@ const std::map<uint32_t, Message> &dbc()
 {
     static const std::map<uint32_t, Message> m = parse_dbc(std::getenv("SERVO_DBC") ? std::getenv("SERVO_DBC") : SERVO_DBC_PATH);
     return m;
+}
+
+const Signal *multiplexor(const Message &m)
+{
+    for (const auto &s : m.sigs) {
+        if (s.mux == -2) {
+            return &s;
+        }
+    }
+    return nullptr;
+}
+
+// The signals of m that apply to frame f: the plain ones, the multiplexor, and those of the
+// multiplexor's value.
+std::vector<const Signal *> active(const Message &m, const hal_can_frame_t &f)
+{
+    const Signal *mx = multiplexor(m);
+    const int64_t sel = (mx != nullptr) ? (int64_t)raw_get(f, *mx) : -1;
+    std::vector<const Signal *> out;
+    for (const auto &s : m.sigs) {
+        if (s.mux < 0 || s.mux == sel) {
+            out.push_back(&s);
+        }
+    }
+    return out;
+}
+
+// Frame f decoded through the DBC: every signal that applies, by name.
+std::map<std::string, double> dbc_decode_frame(const hal_can_frame_t &f)
+{
+    std::map<std::string, double> out;
+    auto it = dbc().find(f.id);
+    EXPECT_NE(it, dbc().end()) << "ID " << f.id;
+    if (it != dbc().end()) {
+        for (const Signal *s : active(it->second, f)) {
+            out[s->name] = dbc_decode(f, *s);
+        }
+    }
+    return out;
+}
+
+std::string names(const std::map<std::string, double> &m)
+{
+    std::string s;
+    for (const auto &kv : m) {
+        s += (s.empty() ? "" : " ") + kv.first;
+    }
+    return s;
 }
 
 TEST(Dbc, EveryCodecMessageIsInTheDbcWithItsIdNameLengthAndSender)
@@ -226,11 +301,28 @@ TEST(Dbc, CommandSignalsDecodeInTheFirmwareWithTheDbcScaling)
         hal_can_frame_t f{};
         f.id = m.id;
         f.dlc = 8;
+        const Signal *mx = multiplexor(m);
+        if (mx != nullptr) {
+            ASSERT_EQ(p.values.count(mx->name), 1u) << m.name << ": give the multiplexor " << mx->name;
+            dbc_encode(f, *mx, p.values.at(mx->name));
+        }
         for (const auto &kv : p.values) {
             const Signal *s = m.find(kv.first);
             ASSERT_NE(s, nullptr) << m.name << "." << kv.first;
+            if (s->mux >= 0) {
+                ASSERT_NE(mx, nullptr) << m.name << "." << s->name << ": m" << s->mux << " without a multiplexor";
+                ASSERT_EQ((double)s->mux, p.values.at(mx->name))
+                    << m.name << "." << s->name << " (m" << s->mux << ") does not apply when " << mx->name
+                    << " = " << p.values.at(mx->name);
+            }
             dbc_encode(f, *s, kv.second);
         }
+        // Both ways: the signals that apply to this frame are exactly the ones given.
+        std::map<std::string, double> applying;
+        for (const Signal *s : active(m, f)) {
+            applying[s->name] = 0;
+        }
+        EXPECT_EQ(names(applying), names(p.values)) << m.name;
         can_cmd_t c{};
         ASSERT_EQ(can_codec_decode(&f, &c), SERVO_OK) << m.name;
         p.check(c);
@@ -249,6 +341,7 @@ TEST(Dbc, DriveFramesDecodeThroughTheDbcToTheFirmwareValues)
     hal_can_frame_t f{};
     const can_heartbeat_t hb = {SERVO_STATE_TRACKING, 0xA5, 0x0102, 123456789u};
     can_codec_encode_heartbeat(1, &hb, &f);
+    EXPECT_EQ(names(dbc_decode_frame(f)), "faults flags state tick");
     const Message &h = dbc().at(f.id);
     EXPECT_EQ(dbc_decode(f, *h.find("state")), 3);
     EXPECT_EQ(dbc_decode(f, *h.find("flags")), 0xA5);
@@ -257,21 +350,31 @@ TEST(Dbc, DriveFramesDecodeThroughTheDbcToTheFirmwareValues)
 
     const can_reply_t r = {CAN_CMD_SET_TRACKING, SERVO_E_NOT_INTEGER_N, 9, SERVO_STATE_HOLD};
     can_codec_encode_reply(1, &r, &f);
+    EXPECT_EQ(names(dbc_decode_frame(f)), "cmd detail reason state");
     const Message &rp = dbc().at(f.id);
     EXPECT_EQ(dbc_decode(f, *rp.find("cmd")), CAN_CMD_SET_TRACKING);
     EXPECT_EQ(dbc_decode(f, *rp.find("reason")), SERVO_E_NOT_INTEGER_N);
     EXPECT_EQ(dbc_decode(f, *rp.find("detail")), 9);
     EXPECT_EQ(dbc_decode(f, *rp.find("state")), SERVO_STATE_HOLD);
 
+    // PARAM_VALUE is multiplexed on type: type 0 carries value_f32 only, type 1 value_i32 only.
     params_value_t v{PARAMS_FLOAT, 0.8f, 0};
     can_codec_encode_param_value(1, 2, &v, &f);
-    const Message &pv = dbc().at(f.id);
-    EXPECT_EQ(dbc_decode(f, *pv.find("index")), 2);
-    EXPECT_EQ(dbc_decode(f, *pv.find("type")), 0);
-    EXPECT_FLOAT_EQ((float)dbc_decode(f, *pv.find("value_f32")), 0.8f);
+    std::map<std::string, double> d = dbc_decode_frame(f);
+    EXPECT_EQ(names(d), "index type value_f32");
+    EXPECT_EQ(d["index"], 2);
+    EXPECT_EQ(d["type"], 0);
+    EXPECT_EQ((float)d["value_f32"], 0.8f);
     v = {PARAMS_INT, 0.0f, -7};
+    can_codec_encode_param_value(1, 0x0102, &v, &f);
+    d = dbc_decode_frame(f);
+    EXPECT_EQ(names(d), "index type value_i32");
+    EXPECT_EQ(d["index"], 0x0102);
+    EXPECT_EQ(d["type"], 1);
+    EXPECT_EQ(d["value_i32"], -7);
+    v = {PARAMS_INT, 0.0f, INT32_MIN};
     can_codec_encode_param_value(1, 0, &v, &f);
-    EXPECT_EQ(dbc_decode(f, *pv.find("value_i32")), -7);
+    EXPECT_EQ(dbc_decode_frame(f)["value_i32"], (double)INT32_MIN);
 
     const std::vector<std::pair<uint16_t, std::pair<const char *, const char *>>> pairs = {
         {CAN_CMD_TELEM_POS, {"pos_mm", "err_mm"}},
@@ -282,10 +385,50 @@ TEST(Dbc, DriveFramesDecodeThroughTheDbcToTheFirmwareValues)
     for (const auto &p : pairs) {
         can_codec_encode_f32_pair(1, p.first, 1.5f, -0.0625f, &f);
         const Message &m = dbc().at(f.id);
-        ASSERT_NE(m.find(p.second.first), nullptr) << m.name;
-        EXPECT_EQ(dbc_decode(f, *m.find(p.second.first)), 1.5) << m.name;
-        EXPECT_EQ(dbc_decode(f, *m.find(p.second.second)), -0.0625) << m.name;
+        std::map<std::string, double> t = dbc_decode_frame(f);
+        EXPECT_EQ(names(t), names({{p.second.first, 0}, {p.second.second, 0}})) << m.name;
+        EXPECT_EQ(t[p.second.first], 1.5) << m.name;
+        EXPECT_EQ(t[p.second.second], -0.0625) << m.name;
     }
+}
+
+// The multiplexor of SET_PARAM / PARAM_VALUE is the codec's type: one value group per
+// params_type_t, of the codec's representation, and a type with no group is refused.
+TEST(Dbc, ParamMessagesAreMultiplexedOnTheCodecsType)
+{
+    for (uint16_t cmd : {(uint16_t)CAN_CMD_SET_PARAM, (uint16_t)CAN_CMD_PARAM_VALUE}) {
+        const Message &m = dbc().at(can_codec_id(1, cmd));
+        const Signal *mx = multiplexor(m);
+        ASSERT_NE(mx, nullptr) << m.name;
+        EXPECT_EQ(mx->name, "type");
+        EXPECT_EQ(mx->start, 16);
+        EXPECT_EQ(mx->len, 8);
+        std::map<int, std::vector<std::string>> groups;
+        for (const auto &s : m.sigs) {
+            if (s.mux >= 0) {
+                groups[s.mux].push_back(s.name);
+            }
+        }
+        ASSERT_EQ(groups.size(), 2u) << m.name;
+        EXPECT_EQ(groups[PARAMS_FLOAT], std::vector<std::string>{"value_f32"}) << m.name;
+        EXPECT_EQ(groups[PARAMS_INT], std::vector<std::string>{"value_i32"}) << m.name;
+        EXPECT_TRUE(m.find("value_f32")->is_float);
+        EXPECT_FALSE(m.find("value_i32")->is_float);
+        EXPECT_TRUE(m.find("value_i32")->is_signed);
+        EXPECT_EQ(mx->min, 0);
+        EXPECT_EQ(mx->max, 1);
+    }
+    // A SET_PARAM whose type has no group in the DBC: nothing applies but index and type, and
+    // the drive refuses it.
+    const Message &sp = dbc().at(can_codec_id(1, CAN_CMD_SET_PARAM));
+    hal_can_frame_t f{};
+    f.id = sp.id;
+    f.dlc = 8;
+    dbc_encode(f, *sp.find("index"), 3);
+    dbc_encode(f, *sp.find("type"), 2);
+    EXPECT_EQ(names(dbc_decode_frame(f)), "index type");
+    can_cmd_t c{};
+    EXPECT_EQ(can_codec_decode(&f, &c), SERVO_E_TYPE);
 }
 
 TEST(Dbc, SignalsFitTheirFramesAndDoNotOverlap)

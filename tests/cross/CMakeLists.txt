@@ -75,3 +75,100 @@ elseif(SERVO_REQUIRE_ALL)
 else()
   message(WARNING "cppcheck missing: static analysis skipped")
 endif()
+
+# ---- The TMS320F28379D port (boards/tms320f28379d-launchpad): what can be checked without TI's
+# tools. HAL completeness over every board, the port's register offsets against the manual's
+# list, the firmware rules on the board's sources, the port compiled with TI's keywords shimmed,
+# the configure without cl2000, and the CAN codec / NVM block with one octet per 16-bit unit.
+set(F28_BOARD ${PROJECT_SOURCE_DIR}/boards/tms320f28379d-launchpad)
+file(GLOB board_dirs LIST_DIRECTORIES true ${PROJECT_SOURCE_DIR}/boards/*)
+foreach(b IN LISTS board_dirs)
+  get_filename_component(bname ${b} NAME)
+  if(IS_DIRECTORY ${b} AND NOT bname STREQUAL "toolchain")
+    string(REPLACE "-" "_" tname ${bname})
+    add_test(NAME cross.hal_complete_${tname}
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_hal_complete.py
+              ${PROJECT_SOURCE_DIR}/hal/include ${b})
+    set_tests_properties(cross.hal_complete_${tname} PROPERTIES LABELS "cross")
+  endif()
+endforeach()
+add_test(NAME cross.hal_complete_rejects_incomplete_board
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_hal_complete.py
+          ${PROJECT_SOURCE_DIR}/hal/include ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/hal_incomplete)
+set_tests_properties(cross.hal_complete_rejects_incomplete_board PROPERTIES LABELS "cross" WILL_FAIL TRUE)
+add_test(NAME cross.hal_complete_names_the_missing_function
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_hal_complete.py
+          ${PROJECT_SOURCE_DIR}/hal/include ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/hal_incomplete
+          --expect-missing hal_timer_stop)
+set_tests_properties(cross.hal_complete_names_the_missing_function PROPERTIES LABELS "cross")
+
+add_test(NAME cross.c2000_register_offsets
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_reg_offsets.py
+          ${F28_BOARD}/include/board_f28379d/f28379d_regs.h ${CMAKE_CURRENT_SOURCE_DIR}/data/f28379d_offsets.txt)
+set_tests_properties(cross.c2000_register_offsets PROPERTIES LABELS "cross")
+add_test(NAME cross.c2000_offsets_reject_typo
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_reg_offsets.py
+          ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/regs_typo.h ${CMAKE_CURRENT_SOURCE_DIR}/data/f28379d_offsets.txt --partial)
+set_tests_properties(cross.c2000_offsets_reject_typo PROPERTIES LABELS "cross" WILL_FAIL TRUE)
+
+add_test(NAME cross.c2000_board_rules
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_board_rules.py ${F28_BOARD})
+set_tests_properties(cross.c2000_board_rules PROPERTIES LABELS "cross")
+
+if(CLANG_EXE AND NEWLIB_INCLUDE)
+  add_test(NAME cross.c2000_port_compile
+    COMMAND ${CMAKE_COMMAND} -DCLANG=${CLANG_EXE} -DCC=${CMAKE_C_COMPILER} -DNEWLIB=${NEWLIB_INCLUDE}
+            -DINCLUDES=${F28_BOARD}/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/firmware/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/firmware/app/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/hal/include
+            -DSOURCES=${F28_BOARD}/src -DOBJ=${CMAKE_CURRENT_BINARY_DIR}/c2000_obj
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/c2000_port_compile.cmake)
+  set_tests_properties(cross.c2000_port_compile PROPERTIES LABELS "cross")
+endif()
+
+add_test(NAME cross.c2000_configure_without_cgt
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DBIN=${CMAKE_CURRENT_BINARY_DIR}/c2000_nocgt
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/c2000_configure_check.cmake)
+set_tests_properties(cross.c2000_configure_without_cgt PROPERTIES LABELS "cross" TIMEOUT 120)
+
+add_executable(test_octet_units test_octet_units.c)
+target_link_libraries(test_octet_units PRIVATE servo_app servo_core)
+target_compile_options(test_octet_units PRIVATE ${SERVO_STRICT_C_FLAGS})
+add_test(NAME cross.octet_units_codec_nvm COMMAND test_octet_units)
+set_tests_properties(cross.octet_units_codec_nvm PROPERTIES LABELS "cross")
+if(CLANG_EXE AND NEWLIB_INCLUDE)
+  add_test(NAME cross.c2000_port_compile_rejects_narrowing
+    COMMAND ${CMAKE_COMMAND} -DCLANG=${CLANG_EXE} -DCC=${CMAKE_C_COMPILER} -DNEWLIB=${NEWLIB_INCLUDE}
+            -DINCLUDES=${F28_BOARD}/include -DSOURCES=${CMAKE_CURRENT_SOURCE_DIR}/fixtures/c2000_bad
+            -DOBJ=${CMAKE_CURRENT_BINARY_DIR}/c2000_bad_obj -P ${CMAKE_CURRENT_SOURCE_DIR}/c2000_port_compile.cmake)
+  set_tests_properties(cross.c2000_port_compile_rejects_narrowing PROPERTIES LABELS "cross" WILL_FAIL TRUE)
+endif()
+
+# The whole drive linked against the port (arm-none-eabi stands in for the TI linker): no
+# undefined symbol. The same link with the fixture board (no hal_timer_stop, no main) must fail.
+if(ARM_GCC)
+  add_test(NAME cross.c2000_port_link
+    COMMAND ${CMAKE_COMMAND} -DARM_GCC=${ARM_GCC}
+            -DINCLUDES=${F28_BOARD}/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/firmware/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/firmware/app/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/hal/include
+            -DDIRS=${PROJECT_SOURCE_DIR}/firmware$<SEMICOLON>${F28_BOARD}/src
+            -DOUT=${CMAKE_CURRENT_BINARY_DIR}/c2000_link.elf -P ${CMAKE_CURRENT_SOURCE_DIR}/c2000_port_link.cmake)
+  set_tests_properties(cross.c2000_port_link PROPERTIES LABELS "cross" TIMEOUT 300)
+  add_test(NAME cross.c2000_port_link_rejects_incomplete_board
+    COMMAND ${CMAKE_COMMAND} -DARM_GCC=${ARM_GCC}
+            -DINCLUDES=${PROJECT_SOURCE_DIR}/firmware/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/firmware/app/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/hal/include
+            -DDIRS=${PROJECT_SOURCE_DIR}/firmware$<SEMICOLON>${CMAKE_CURRENT_SOURCE_DIR}/fixtures/hal_incomplete
+            -DOUT=${CMAKE_CURRENT_BINARY_DIR}/c2000_link_bad.elf -P ${CMAKE_CURRENT_SOURCE_DIR}/c2000_port_link.cmake)
+  set_tests_properties(cross.c2000_port_link_rejects_incomplete_board PROPERTIES LABELS "cross" WILL_FAIL TRUE TIMEOUT 300)
+endif()
+
+# The port's logic on the host: its sources with F28_HOST_REGS (registers in an array), checked
+# against the field values of the manual; the firmware's parameter block saved on its NVM.
+set(F28_HOST_SOURCES board gpio timer encoder drive can nvm)
+list(TRANSFORM F28_HOST_SOURCES PREPEND ${F28_BOARD}/src/)
+list(TRANSFORM F28_HOST_SOURCES APPEND .c)
+add_executable(test_c2000_port_host test_c2000_port_host.c ${F28_HOST_SOURCES})
+target_include_directories(test_c2000_port_host PRIVATE ${F28_BOARD}/include)
+target_compile_definitions(test_c2000_port_host PRIVATE F28_HOST_REGS)
+target_compile_options(test_c2000_port_host PRIVATE ${SERVO_STRICT_C_FLAGS} -fno-strict-aliasing)
+target_link_libraries(test_c2000_port_host PRIVATE servo_app servo_core)
+target_link_options(test_c2000_port_host PRIVATE -Wl,--defsym=RamfuncsLoadEnd=RamfuncsLoadStart)
+add_test(NAME cross.c2000_port_on_host_registers COMMAND test_c2000_port_host)
+set_tests_properties(cross.c2000_port_on_host_registers PROPERTIES LABELS "cross")

@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* servo_sim drive: the complete firmware (servo_init, servo_isr, servo_poll) on the host
- * board and a simulated plant, in simulated time, fed by a candump log. */
+ * board and a simulated plant, in simulated time fed by a candump log, or (--can) in wall-clock
+ * time on a SocketCAN interface (drive_can.c). */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -10,6 +11,7 @@
 #include "board_host/host_hal.h"
 #include "cli.h"
 #include "commands.h"
+#include "drive_can.h"
 #include "servo/app/can_codec.h"
 #include "servo/app/params.h"
 #include "servo/app/servo.h"
@@ -267,12 +269,43 @@ static void drive_model_frames(const char *path, drive_log_t *log)
     *log = out;
 }
 
+/* What one control tick does in either mode; the trace has the same columns in both. */
+typedef struct {
+    FILE *csv;
+    int32_t nominal_hz;
+    const char *plant_name;
+    int warned;
+} drive_tick_t;
+
+static void drive_tick(int64_t k, double t_s, void *ctx)
+{
+    drive_tick_t *d = ctx;
+    const int32_t rate = host_hal_rate_hz() > 0 ? host_hal_rate_hz() : d->nominal_hz;
+    if (rate != d->nominal_hz && !d->warned) {
+        fprintf(stderr, "servo_sim drive: the firmware runs at %d Hz but the %s plant steps at %d Hz\n", (int)rate,
+                d->plant_name, (int)d->nominal_hz);
+        d->warned = 1;
+    }
+    servo_isr();
+    servo_status_t st;
+    servo_get_status(&st);
+    if (d->csv != NULL) {
+        fprintf(d->csv, "%lld,%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%d,%u,%u\n", (long long)k, t_s, st.ref_mm, st.pos_mm,
+                st.err_mm, st.s_mm, (double)host_hal_command_v(), st.state, (int)st.lag, st.faults, st.flags);
+    }
+    host_hal_step_plant();
+    servo_poll();
+}
+
 static void drive_usage(FILE *f)
 {
     fprintf(f,
             "usage: servo_sim drive [--plant paper|pmslm] [--log FILE|-] [--csv FILE] [--tail SECONDS]\n"
             "                       [--disturbance none|paper|csv:FILE] [--mm-per-count MM]\n"
             "                       [--model FILE] [--max-gap S] [--axis NAME=VALUE ...]\n"
+            "       servo_sim drive --can IFACE [--duration S] [--plant paper|pmslm] [--csv FILE]\n"
+            "                       [--disturbance none|paper|csv:FILE] [--mm-per-count MM]\n"
+            "                       [--model FILE] [--axis NAME=VALUE ...]\n"
             "Runs the drive firmware on the simulated plant. Reads candump -l lines\n"
             "'(SECONDS) IFACE ID#DATA' (stdin by default), delivers each frame at its time\n"
             "relative to the first frame (the drive boots then; epoch stamps work as they are),\n"
@@ -281,7 +314,75 @@ static void drive_usage(FILE *f)
             "are reported on stderr with their line number and skipped; a stamp going backwards\n"
             "or more than --max-gap seconds (default 3600, at most 86400) after the previous\n"
             "frame refuses the log (status 2). --model FILE (as identify --out writes it) is\n"
-            "sent to node 1 as SET_PARAM frames of a1, a2, b1, b2 at t = 0.\n");
+            "sent to node 1 as SET_PARAM frames of a1, a2, b1, b2 at t = 0.\n"
+            "--can IFACE runs the drive on a SocketCAN interface instead (not with --log,\n"
+            "--tail or --max-gap): the control tick paced in wall-clock time, a kernel\n"
+            "acceptance filter for the drive's node, error frames reported on stderr (bus-off\n"
+            "sets the heartbeat's BUS_OFF flag). It stops after --duration S seconds, or at\n"
+            "SIGINT/SIGTERM, and prints one summary line on stderr:\n"
+            "  drive: ticks=N overruns=N late_max_us=X late_rms_us=X rx=N tx=N tx_dropped=N\n"
+            "         bus_off=0|1 rx_dropped=N err_frames=N stop=duration|sigint|sigterm|error\n"
+            "(one line; 'drive: ready iface=IFACE node=N rate_hz=N period_us=X' before the first\n"
+            "tick). Status 0 when stopped by --duration or a signal, 1 when the socket fails,\n"
+            "2 for bad options, a missing interface or a kernel without SocketCAN.\n");
+}
+
+static FILE *drive_csv_open(const char *csv_path)
+{
+    if (csv_path == NULL) {
+        return NULL;
+    }
+    FILE *csv = fopen(csv_path, "w");
+    if (csv == NULL) {
+        cli_fail("drive", "--csv: cannot write '%s'", csv_path);
+    }
+    fprintf(csv, "k,t_s,r_mm,y_mm,e_mm,s,u,state,lag,faults,flags\n");
+    return csv;
+}
+
+/* --can: the socket is opened first, so a missing interface is refused before any file is made. */
+static int drive_on_can(const char *iface, double duration_s, plant_t *plant, const char *plant_name,
+                        disturbance_t *dist, const char *model_path, const char *csv_path, double mm_per_count)
+{
+    const int32_t nominal = (int32_t)lround(1.0 / plant->ts_s);
+    if (duration_s * (double)nominal > (double)(INT32_MAX - 1)) {
+        cli_fail("drive", "--duration: %.0f s is more than the %.0f s the tick counter holds", duration_s,
+                 (double)(INT32_MAX - 1) / (double)nominal);
+    }
+    drive_log_t boot = {NULL, 0, 0, 0.0};
+    if (model_path != NULL) {
+        drive_model_frames(model_path, &boot);
+    }
+    drive_can_open(iface);
+    drive_tick_t d = {drive_csv_open(csv_path), nominal, plant_name, 0};
+
+    host_hal_reset(plant, 0.0, mm_per_count, nominal);
+    g_drive_dist = dist;
+    host_hal_set_disturbance(drive_dist, NULL);
+    servo_init();
+    hal_can_frame_t boot_frames[8];
+    size_t n_boot = 0;
+    for (size_t i = 0; i < boot.n && n_boot < sizeof boot_frames / sizeof boot_frames[0]; ++i) {
+        boot_frames[n_boot++] = boot.v[i].f;
+    }
+    drive_can_opts_t o;
+    memset(&o, 0, sizeof o);
+    o.rate_hz = nominal;
+    o.ticks = duration_s > 0.0 ? (int64_t)llround(duration_s * (double)nominal) : 0;
+    if (duration_s > 0.0 && o.ticks < 1) {
+        o.ticks = 1; /* a positive duration shorter than one period still runs one tick */
+    }
+    o.boot_frames = boot_frames;
+    o.n_boot = n_boot;
+    o.tick = drive_tick;
+    o.ctx = &d;
+    const int status = drive_can_run(&o);
+    if (d.csv != NULL) {
+        fclose(d.csv);
+    }
+    free(boot.v);
+    dist_free(dist);
+    return status;
 }
 
 int cmd_drive(int argc, char **argv)
@@ -294,12 +395,24 @@ int cmd_drive(int argc, char **argv)
     double tail_s = 1.0;
     double max_gap_s = DRIVE_MAX_GAP_S;
     double mm_per_count = 0.005;
+    const char *can_iface = NULL;
+    double duration_s = 0.0; /* 0: until a signal */
+    int log_given = 0, tail_given = 0, max_gap_given = 0, duration_given = 0;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         if (strcmp(a, "--plant") == 0) {
             plant_name = cli_value("drive", argc, argv, &i);
         } else if (strcmp(a, "--log") == 0) {
             log_path = cli_value("drive", argc, argv, &i);
+            log_given = 1;
+        } else if (strcmp(a, "--can") == 0) {
+            can_iface = cli_value("drive", argc, argv, &i);
+        } else if (strcmp(a, "--duration") == 0) {
+            duration_s = cli_double("drive", a, cli_value("drive", argc, argv, &i));
+            if (!(duration_s > 0.0)) {
+                cli_fail("drive", "--duration must be > 0 s");
+            }
+            duration_given = 1;
         } else if (strcmp(a, "--csv") == 0) {
             csv_path = cli_value("drive", argc, argv, &i);
         } else if (strcmp(a, "--disturbance") == 0) {
@@ -313,11 +426,13 @@ int cmd_drive(int argc, char **argv)
             if (tail_s < 0.0 || tail_s > 3600.0) {
                 cli_fail("drive", "--tail must be within 0..3600 s");
             }
+            tail_given = 1;
         } else if (strcmp(a, "--max-gap") == 0) {
             max_gap_s = cli_double("drive", a, cli_value("drive", argc, argv, &i));
             if (!(max_gap_s > 0.0 && max_gap_s <= DRIVE_MAX_GAP_LIMIT_S)) {
                 cli_fail("drive", "--max-gap must be within (0, %g] s", DRIVE_MAX_GAP_LIMIT_S);
             }
+            max_gap_given = 1;
         } else if (strcmp(a, "--mm-per-count") == 0) {
             mm_per_count = cli_double("drive", a, cli_value("drive", argc, argv, &i));
             if (!(mm_per_count > 0.0)) {
@@ -331,6 +446,12 @@ int cmd_drive(int argc, char **argv)
             cli_fail("drive", "unknown option '%s'", a);
         }
     }
+    if (can_iface != NULL && (log_given || tail_given || max_gap_given)) {
+        cli_fail("drive", "--can replaces --log (and its --tail, --max-gap): give one of them");
+    }
+    if (can_iface == NULL && duration_given) {
+        cli_fail("drive", "--duration applies to --can (a log ends --tail seconds after its last frame)");
+    }
     static plant_t plant;
     if (sim_plant_open(plant_name, &plant) != 0) {
         cli_fail("drive", "--plant: unknown plant '%s' (known: %s)", plant_name, sim_plant_names());
@@ -339,6 +460,9 @@ int cmd_drive(int argc, char **argv)
     char err[256];
     if (dist_parse(dist_spec, 400, &dist, err, sizeof err) != 0) {
         cli_fail("drive", "--disturbance: %s", err);
+    }
+    if (can_iface != NULL) {
+        return drive_on_can(can_iface, duration_s, &plant, plant_name, &dist, model_path, csv_path, mm_per_count);
     }
     FILE *in = stdin;
     if (strcmp(log_path, "-") != 0) {
@@ -362,28 +486,15 @@ int cmd_drive(int argc, char **argv)
         cli_fail("drive", "--log: spans %.0f s, more than the %.0f s the tick counter holds", t_end,
                  (double)(INT32_MAX - 1) / (double)nominal);
     }
-    FILE *csv = NULL;
-    if (csv_path != NULL) {
-        csv = fopen(csv_path, "w");
-        if (csv == NULL) {
-            cli_fail("drive", "--csv: cannot write '%s'", csv_path);
-        }
-        fprintf(csv, "k,t_s,r_mm,y_mm,e_mm,s,u,state,lag,faults,flags\n");
-    }
+    drive_tick_t d = {drive_csv_open(csv_path), nominal, plant_name, 0};
+    FILE *csv = d.csv;
 
     host_hal_reset(&plant, 0.0, mm_per_count, nominal);
     g_drive_dist = &dist;
     host_hal_set_disturbance(drive_dist, NULL);
     servo_init();
     size_t next = 0;
-    int warned = 0;
     for (int64_t k = 0;; ++k) {
-        const int32_t rate = host_hal_rate_hz() > 0 ? host_hal_rate_hz() : nominal;
-        if (rate != nominal && !warned) {
-            fprintf(stderr, "servo_sim drive: the firmware runs at %d Hz but the %s plant steps at %d Hz\n", (int)rate,
-                    plant_name, (int)nominal);
-            warned = 1;
-        }
         const double t = (double)k / (double)nominal;
         if (t > t_end + 1e-9 || k > INT32_MAX - 1) {
             break;
@@ -392,15 +503,7 @@ int cmd_drive(int argc, char **argv)
             (void)host_hal_can_inject(&log.v[next].f); /* the acceptance filter applies */
             ++next;
         }
-        servo_isr();
-        servo_status_t st;
-        servo_get_status(&st);
-        if (csv != NULL) {
-            fprintf(csv, "%lld,%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%d,%u,%u\n", (long long)k, t, st.ref_mm, st.pos_mm,
-                    st.err_mm, st.s_mm, (double)host_hal_command_v(), st.state, (int)st.lag, st.faults, st.flags);
-        }
-        host_hal_step_plant();
-        servo_poll();
+        drive_tick(k, t, &d);
         hal_can_frame_t f;
         while (host_hal_can_take(&f)) {
             drive_print_frame(stdout, t + log.t0_s, iface, &f);

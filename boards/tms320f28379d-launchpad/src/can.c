@@ -1,0 +1,208 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * hal_can.h on DCAN A, classic CAN 2.0A at 500 kbit/s (CAN bit clock = SYSCLK 200 MHz).
+ * Message object 1 transmits; a software queue keeps the order of queued frames (the DCAN sends
+ * the lowest-numbered pending object first, so more than one TX object could reorder replies).
+ * Objects 2..17 form the receive FIFO (EOB on 17), all with the same acceptance filter:
+ * ID & mask == match & mask, standard data frames only (MXTD = MDIR = 1).
+ * IF1 writes message objects, IF2 reads them; both only from the background context.
+ * Payload bytes are one per uint16_t (0..255), packed into IFxDATA/IFxDATB with shifts.
+ */
+#include "hal/hal_can.h"
+
+#include "board_f28379d/board.h"
+#include "board_f28379d/f28379d_regs.h"
+#include "board_f28379d/ti_shim.h"
+
+#define CAN_REG(ofs) F28_REG32(CANA_BASE + (ofs))
+#define CAN_TX_OBJ 1u
+#define CAN_RX_FIRST 2u
+#define CAN_RX_LAST 17u
+#define CAN_QUEUE 16u
+#define CAN_BUSY_SPINS INT32_C(10000)
+/* 200 MHz / (20 x 20 TQ) = 500 kbit/s: BRP = 20, TSEG1 = 15 TQ, TSEG2 = 4 TQ, SJW = 4 TQ
+ * (sample point 80 %). Fields hold value - 1. */
+#define CAN_BTR_VALUE ((UINT32_C(20) - UINT32_C(1)) | ((UINT32_C(4) - UINT32_C(1)) << 6) | ((UINT32_C(15) - UINT32_C(1)) << 8) | ((UINT32_C(4) - UINT32_C(1)) << 12))
+#define CAN_ABO_CYCLES UINT32_C(200000) /* auto bus-on 1 ms after bus-off */
+
+typedef struct {
+    hal_can_frame_t slot[CAN_QUEUE];
+    uint16_t head;
+    uint16_t count;
+} can_queue_t;
+
+static can_queue_t g_tx;
+static can_queue_t g_rx;
+
+static bool q_push(can_queue_t *q, const hal_can_frame_t *f)
+{
+    if (q->count >= CAN_QUEUE) {
+        return false;
+    }
+    q->slot[(uint16_t)((q->head + q->count) % CAN_QUEUE)] = *f;
+    q->count = (uint16_t)(q->count + 1u);
+    return true;
+}
+
+static bool q_pop(can_queue_t *q, hal_can_frame_t *f)
+{
+    if (q->count == 0u) {
+        return false;
+    }
+    *f = q->slot[q->head];
+    q->head = (uint16_t)((q->head + 1u) % CAN_QUEUE);
+    q->count = (uint16_t)(q->count - 1u);
+    return true;
+}
+
+static bool can_wait(uint16_t cmd_ofs)
+{
+    for (int32_t i = 0; i < CAN_BUSY_SPINS; ++i) {
+        if ((CAN_REG(cmd_ofs) & CAN_IFCMD_BUSY) == 0u) {
+            return true;
+        }
+    }
+    return false;
+}
+
+static uint32_t can_pack(const uint16_t *d)
+{
+    return ((uint32_t)d[0] & 0xFFu) | (((uint32_t)d[1] & 0xFFu) << 8) |
+           (((uint32_t)d[2] & 0xFFu) << 16) | (((uint32_t)d[3] & 0xFFu) << 24);
+}
+
+static void can_unpack(uint32_t w, uint16_t *d)
+{
+    for (uint16_t i = 0u; i < 4u; ++i) {
+        d[i] = (uint16_t)((w >> (8u * i)) & 0xFFu);
+    }
+}
+
+/* Write receive object obj with the filter (IF1). */
+static void can_rx_object(uint16_t obj, uint32_t match, uint32_t mask)
+{
+    (void)can_wait(CAN_IF1CMD_OFS);
+    CAN_REG(CAN_IF1MSK_OFS) = CAN_IFMSK_MXTD | CAN_IFMSK_MDIR | ((mask & UINT32_C(0x7FF)) << CAN_IFARB_STD_SHIFT);
+    CAN_REG(CAN_IF1ARB_OFS) = CAN_IFARB_MSGVAL | ((match & UINT32_C(0x7FF)) << CAN_IFARB_STD_SHIFT);
+    CAN_REG(CAN_IF1MCTL_OFS) = (uint32_t)(CAN_IFMCTL_UMASK | 8u | ((obj == CAN_RX_LAST) ? CAN_IFMCTL_EOB : 0u));
+    CAN_REG(CAN_IF1CMD_OFS) = CAN_IFCMD_DIR | CAN_IFCMD_MASK | CAN_IFCMD_ARB | CAN_IFCMD_CONTROL | obj;
+    (void)can_wait(CAN_IF1CMD_OFS);
+}
+
+static bool can_tx_free(void)
+{
+    return (CAN_REG(CAN_TXRQ_21_OFS) & (UINT32_C(1) << (CAN_TX_OBJ - 1u))) == 0u;
+}
+
+static bool can_tx_load(const hal_can_frame_t *f)
+{
+    const uint16_t dlc = (f->dlc > 8u) ? 8u : f->dlc;
+    if (!can_wait(CAN_IF1CMD_OFS)) {
+        return false;
+    }
+    CAN_REG(CAN_IF1ARB_OFS) = CAN_IFARB_MSGVAL | CAN_IFARB_DIR | ((f->id & UINT32_C(0x7FF)) << CAN_IFARB_STD_SHIFT);
+    CAN_REG(CAN_IF1MCTL_OFS) = (uint32_t)(CAN_IFMCTL_EOB | CAN_IFMCTL_TXRQST | dlc);
+    CAN_REG(CAN_IF1DATA_OFS) = can_pack(&f->data[0]);
+    CAN_REG(CAN_IF1DATB_OFS) = can_pack(&f->data[4]);
+    CAN_REG(CAN_IF1CMD_OFS) = CAN_IFCMD_DIR | CAN_IFCMD_ARB | CAN_IFCMD_CONTROL | CAN_IFCMD_DATA_A |
+                              CAN_IFCMD_DATA_B | CAN_IFCMD_TXRQST | CAN_TX_OBJ;
+    return can_wait(CAN_IF1CMD_OFS);
+}
+
+/* Move queued frames to the TX object as it frees up; background context. */
+static void can_tx_pump(void)
+{
+    hal_can_frame_t f;
+    while (g_tx.count > 0u && can_tx_free()) {
+        (void)q_pop(&g_tx, &f);
+        if (!can_tx_load(&f)) {
+            return;
+        }
+    }
+}
+
+/* Read every receive object holding new data, lowest first (the FIFO's order), into g_rx. */
+static void can_rx_drain(void)
+{
+    const uint32_t nd = CAN_REG(CAN_NDAT_21_OFS);
+    for (uint16_t obj = CAN_RX_FIRST; obj <= CAN_RX_LAST; ++obj) {
+        if ((nd & (UINT32_C(1) << (obj - 1u))) == 0u || g_rx.count >= CAN_QUEUE) {
+            continue;
+        }
+        if (!can_wait(CAN_IF2CMD_OFS)) {
+            return;
+        }
+        /* DIR = 0 (read); TXRQST on a read clears NewDat */
+        CAN_REG(CAN_IF2CMD_OFS) = CAN_IFCMD_ARB | CAN_IFCMD_CONTROL | CAN_IFCMD_DATA_A | CAN_IFCMD_DATA_B |
+                                  CAN_IFCMD_TXRQST | CAN_IFCMD_CLRINTPND | obj;
+        if (!can_wait(CAN_IF2CMD_OFS)) {
+            return;
+        }
+        hal_can_frame_t f;
+        f.id = (CAN_REG(CAN_IF2ARB_OFS) >> CAN_IFARB_STD_SHIFT) & UINT32_C(0x7FF);
+        const uint16_t dlc = (uint16_t)(CAN_REG(CAN_IF2MCTL_OFS) & CAN_IFMCTL_DLC_MASK);
+        f.dlc = (dlc > 8u) ? 8u : dlc;
+        can_unpack(CAN_REG(CAN_IF2DATA_OFS), &f.data[0]);
+        can_unpack(CAN_REG(CAN_IF2DATB_OFS), &f.data[4]);
+        (void)q_push(&g_rx, &f);
+    }
+}
+
+void board_can_init(void)
+{
+    F28_EALLOW;
+    F28_REG32(CPUSYS_BASE + CPUSYS_PCLKCR10_OFS) |= UINT32_C(0x00000001); /* CAN_A */
+    F28_EDIS;
+    board_gpio_mux(F28_PIN_CANRXA, 1u);
+    board_gpio_qual_async(F28_PIN_CANRXA);
+    board_gpio_mux(F28_PIN_CANTXA, 1u);
+    CAN_REG(CAN_CTL_OFS) = CAN_CTL_INIT | CAN_CTL_PMD_OFF;
+    CAN_REG(CAN_CTL_OFS) = CAN_CTL_INIT | CAN_CTL_CCE | CAN_CTL_PMD_OFF | CAN_CTL_SWR;
+    for (int32_t i = 0; i < CAN_BUSY_SPINS && (CAN_REG(CAN_CTL_OFS) & CAN_CTL_SWR) != 0u; ++i) {
+    }
+    CAN_REG(CAN_RAM_INIT_OFS) = CAN_RAM_INIT_KEY | CAN_RAM_INIT_START;
+    for (int32_t i = 0; i < CAN_BUSY_SPINS && (CAN_REG(CAN_RAM_INIT_OFS) & CAN_RAM_INIT_DONE) == 0u; ++i) {
+    }
+    CAN_REG(CAN_CTL_OFS) = CAN_CTL_INIT | CAN_CTL_CCE | CAN_CTL_PMD_OFF | CAN_CTL_ABO;
+    CAN_REG(CAN_BTR_OFS) = CAN_BTR_VALUE;
+    CAN_REG(CAN_ABOTR_OFS) = CAN_ABO_CYCLES;
+    for (uint16_t obj = CAN_RX_FIRST; obj <= CAN_RX_LAST; ++obj) {
+        can_rx_object(obj, 0u, 0u); /* accept all until servo_init sets the node's filter */
+    }
+    CAN_REG(CAN_CTL_OFS) = CAN_CTL_PMD_OFF | CAN_CTL_ABO; /* INIT = CCE = 0: join the bus */
+    g_tx.head = 0u;
+    g_tx.count = 0u;
+    g_rx.head = 0u;
+    g_rx.count = 0u;
+}
+
+bool hal_can_send(const hal_can_frame_t *frame)
+{
+    can_tx_pump();
+    if (g_tx.count == 0u && can_tx_free()) {
+        return can_tx_load(frame);
+    }
+    return q_push(&g_tx, frame);
+}
+
+bool hal_can_receive(hal_can_frame_t *frame)
+{
+    can_tx_pump();
+    if (g_rx.count == 0u) {
+        can_rx_drain();
+    }
+    return q_pop(&g_rx, frame);
+}
+
+void hal_can_set_filter(uint32_t match, uint32_t mask)
+{
+    for (uint16_t obj = CAN_RX_FIRST; obj <= CAN_RX_LAST; ++obj) {
+        can_rx_object(obj, match, mask);
+    }
+}
+
+bool hal_can_bus_off(void)
+{
+    can_tx_pump();
+    return (CAN_REG(CAN_ES_OFS) & CAN_ES_BOFF) != 0u;
+}

@@ -1,0 +1,15 @@
+# SPDX-License-Identifier: MIT
+# servoctl, the PC's tool for the drive on SocketCAN: a core testable in-process against the host
+# board (argument parsing, scripts, commands over an abstract transport) and the program on a socket.
+# The core uses only the firmware's codec, parameter table and fault names (no HAL function).
+servo_add_library(servoctl_core
+  SOURCES servoctl.c
+  INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}
+  DEPENDS servo_app servo_hal
+  LIBS m
+  OPTIONS -Wall -Wextra -Wshadow -Werror)
+
+servo_add_program(servoctl
+  SOURCES main.c
+  DEPENDS servoctl_core servo_socketcan servo_app servo_hal
+  OPTIONS -Wall -Wextra -Wshadow -Werror)
