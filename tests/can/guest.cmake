@@ -12,8 +12,8 @@ foreach(tool qemu-system-x86_64 busybox cpio cansend candump cangen apt-get dpkg
     list(APPEND _guest_missing ${tool})
   endif()
 endforeach()
-if(NOT TARGET servo_sim OR NOT TARGET servoctl)
-  list(APPEND _guest_missing "the servo_sim and servoctl targets")
+if(NOT TARGET servo_sim OR NOT TARGET servoctl OR NOT TARGET test_can_socketcan)
+  list(APPEND _guest_missing "the servo_sim, servoctl and test_can_socketcan targets")
 endif()
 
 if(_guest_missing)
@@ -31,6 +31,7 @@ else()
             --kernel-dir ${CMAKE_BINARY_DIR}/guest-kernel
             --servo-sim $<TARGET_FILE:servo_sim>
             --servoctl $<TARGET_FILE:servoctl>
+            --socket-tests $<TARGET_FILE:test_can_socketcan>
             --timeout 200)
   # QEMU's emulated CPU is one host thread, its I/O another: the guest's pacing is measured, so
   # nothing else runs beside it under the preset's two jobs.

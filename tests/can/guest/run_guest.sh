@@ -18,7 +18,7 @@
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 
-work="" kdir="" servo_sim="" servoctl="" limit=150
+work="" kdir="" servo_sim="" servoctl="" socket_tests="" limit=150
 icount=${SERVO_GUEST_ICOUNT:-shift=2,sleep=off}
 clock_args="-icount $icount"
 [ "$icount" = off ] && clock_args=""
@@ -28,6 +28,7 @@ while [ $# -gt 0 ]; do
     --kernel-dir) kdir=$2; shift 2 ;;
     --servo-sim) servo_sim=$2; shift 2 ;;
     --servoctl) servoctl=$2; shift 2 ;;
+    --socket-tests) socket_tests=$2; shift 2 ;;
     --timeout) limit=$2; shift 2 ;;
     *) echo "run_guest.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
@@ -53,7 +54,7 @@ echo "guest: kernel $(cat "$kdir/package" 2>/dev/null || echo '?') ($kernel), cl
 initrd="$work/initrd.cpio"
 "$here/make_initramfs.sh" "$initrd" "$kdir" "$here" \
   "$(command -v cansend)" "$(command -v candump)" "$(command -v cangen)" \
-  "$servo_sim" "$servoctl" >/dev/null
+  "$servo_sim" "$servoctl" ${socket_tests:+"$socket_tests"} >/dev/null
 echo "guest: initramfs $initrd ($(( $(wc -c < "$initrd") / 1024 )) KiB)"
 
 serial="$work/serial.log"

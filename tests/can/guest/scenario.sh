@@ -341,6 +341,18 @@ if [ -f "$T/quiet.summary" ] && [ -f "$T/flood.summary" ]; then
   fi
 fi
 
+# 4 the socket gtests that skip on a kernel without CAN (test_can_socketcan: the filter and
+#   loopback on vcan0, the drive on vcan0, SIGTERM): here they must run, none skipped.
+if command -v test_can_socketcan >/dev/null 2>&1; then
+  test_can_socketcan --gtest_filter='SocketcanVcan.*:DriveCan.RunsOnVcan0*:DriveCan.Sigterm*' > "$T/gtest" 2>&1
+  grc=$?
+  if [ "$grc" -eq 0 ] && grep -q '^\[  PASSED  \] 3 tests' "$T/gtest" && ! grep -q 'SKIPPED' "$T/gtest"; then
+    ok "socket gtests on $IF: 3 passed, none skipped"
+  else
+    fail "socket gtests on $IF: exit $grc: $(grep -E 'FAILED|SKIPPED|Failure' "$T/gtest" | head -n 3 | tr '\n' ' ')"
+  fi
+fi
+
 echo "GUEST NUMBERS scenario_guest_s=$(awk -v a="$T0" -v b="$(cut -d' ' -f1 /proc/uptime 2>/dev/null || echo 0)" 'BEGIN { printf "%.1f", b - a }') checks_failed=$NFAIL"
 if [ "$NFAIL" -eq 0 ]; then
   echo "GUEST RESULT PASS"
