@@ -18,7 +18,7 @@ if(NOT Eigen3_FOUND)
   message(WARNING "Eigen3 not found: the Eigen reference tests are skipped (apt-get install libeigen3-dev)")
 endif()
 
-foreach(suite unit paper sim app can bench cross)
+foreach(suite unit paper sim app can fault fuzz pil bench cross)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)
     add_subdirectory(${suite})
   endif()

@@ -172,3 +172,10 @@ target_link_libraries(test_c2000_port_host PRIVATE servo_app servo_core)
 target_link_options(test_c2000_port_host PRIVATE -Wl,--defsym=RamfuncsLoadEnd=RamfuncsLoadStart)
 add_test(NAME cross.c2000_port_on_host_registers COMMAND test_c2000_port_host)
 set_tests_properties(cross.c2000_port_on_host_registers PROPERTIES LABELS "cross")
+
+# Further checks, one file each (the STM32G474 port's build, MISRA C:2012, clang-tidy).
+foreach(part stm32g474 misra tidy)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake)
+    include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake)
+  endif()
+endforeach()
