@@ -32,7 +32,8 @@ void delay_line_reset(delay_line_t *dl)
 
 void delay_line_push(delay_line_t *dl, const float *sample)
 {
-    float *dst = &dl->buf[dl->head * dl->width];
+    const int32_t offset = dl->head * dl->width;
+    float *dst = &dl->buf[offset];
     for (int32_t i = 0; i < dl->width; ++i) {
         dst[i] = sample[i];
     }

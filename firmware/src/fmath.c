@@ -29,6 +29,8 @@ static float fmath_wrap_half(float turns)
         frac -= 1.0f;
     } else if (frac < -0.5f) {
         frac += 1.0f;
+    } else {
+        /* already in [-1/2, 1/2] */
     }
     return frac;
 }
@@ -44,6 +46,8 @@ float fmath_sin_turns(float turns)
         t = 0.5f - t;
     } else if (t < -0.25f) {
         t = -0.5f - t;
+    } else {
+        /* already in [-1/4, 1/4] */
     }
     const float x = FMATH_TWO_PI * t;
     const float x2 = x * x;

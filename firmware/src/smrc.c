@@ -2,6 +2,7 @@
 #include "servo/smrc.h"
 
 #include <math.h>
+#include <stdbool.h>
 #include <stddef.h>
 
 #include "servo/fmath.h"
@@ -130,7 +131,7 @@ servo_err_t smrc_configure(smrc_t *st, const smrc_config_t *cfg)
     if (err != SERVO_OK) {
         return err;
     }
-    const int shape_changed = (cfg->n != st->n) || (cfg->gains.period_n != st->gains.period_n);
+    const bool shape_changed = (cfg->n != st->n) || (cfg->gains.period_n != st->gains.period_n);
     if (shape_changed) {
         /* Cannot fail: capacity was checked by smrc_derive through max_period. */
         (void)delay_line_init(&st->hist, st->hist.buf, st->hist.capacity, cfg->n + 1,

@@ -2,6 +2,7 @@
 #include "servo/smrc_arx.h"
 
 #include <math.h>
+#include <stdbool.h>
 #include <stddef.h>
 
 #include "servo/fmath.h"
@@ -36,6 +37,18 @@ int32_t smrc_arx_max_period(int32_t storage_floats)
     return (n < SERVO_N_MAX) ? n : SERVO_N_MAX;
 }
 
+/* The per-configuration constants of the step; cfg already accepted. */
+static void smrc_arx_derive(smrc_arx_t *st, const smrc_arx_config_t *cfg)
+{
+    st->cfg = *cfg;
+    st->inv_b1 = 1.0f / cfg->b1;
+    st->inv_c2b1 = 1.0f / (cfg->c2 * cfg->b1);
+    st->one_minus_rho = 1.0f - cfg->gains.law.rho;
+    st->dstar_lag1 = (cfg->gains.period_n == 1) ? cfg->gains.dstar : 0.0f;
+    /* fresh saturates at N + 1: with N = 1 the threshold N + 2 is never met (lag stays 1). */
+    st->fresh_lag_n = (cfg->gains.period_n > 1) ? (cfg->gains.period_n + 1) : 3;
+}
+
 servo_err_t smrc_arx_init(smrc_arx_t *st, const smrc_arx_config_t *cfg, float *storage,
                           int32_t storage_floats)
 {
@@ -52,9 +65,7 @@ servo_err_t smrc_arx_init(smrc_arx_t *st, const smrc_arx_config_t *cfg, float *s
         return err;
     }
     st->hist = hist;
-    st->cfg = *cfg;
-    st->inv_b1 = 1.0f / cfg->b1;
-    st->inv_c2b1 = 1.0f / (cfg->c2 * cfg->b1);
+    smrc_arx_derive(st, cfg);
     smrc_arx_reset(st);
     return SERVO_OK;
 }
@@ -68,10 +79,8 @@ servo_err_t smrc_arx_configure(smrc_arx_t *st, const smrc_arx_config_t *cfg)
     if (err != SERVO_OK) {
         return err;
     }
-    const int period_changed = (cfg->gains.period_n != st->cfg.gains.period_n);
-    st->cfg = *cfg;
-    st->inv_b1 = 1.0f / cfg->b1;
-    st->inv_c2b1 = 1.0f / (cfg->c2 * cfg->b1);
+    const bool period_changed = (cfg->gains.period_n != st->cfg.gains.period_n);
+    smrc_arx_derive(st, cfg);
     if (period_changed) {
         /* Cannot fail: capacity was checked through max_period. */
         (void)delay_line_init(&st->hist, st->hist.buf, st->hist.capacity, 2,
@@ -95,46 +104,96 @@ void smrc_arx_mark(smrc_arx_t *st)
     st->fresh = 0;
 }
 
-/* y and u recorded `delay` ticks ago; before the first sample: at rest at y_now, u = 0. */
-static void smrc_arx_past(const smrc_arx_t *st, int32_t delay, float y_now, float *y, float *u)
+/* What one step reads of the history (and the d* of its lag). */
+typedef struct {
+    int32_t lag;
+    float dstar;
+    float y1, u1;   /* y[k-1], u[k-1] */
+    float yl, ul;   /* y[k-L], u[k-L] */
+    float yl1, ul1; /* y[k-1-L], u[k-1-L] */
+    float yl_next;  /* y[k+1-L] (y[k] for L = 1) */
+    float r1;       /* r[k-1] */
+} smrc_arx_past_t;
+
+/*
+ * The history the step reads, straight from the ring (2 floats per sample, slot i at buf[2 i]):
+ * lag N (N >= 2) runs only with the ring full (fresh == N + 1 implies count == N + 1), so the
+ * samples of delays N + 1, N, N - 1 sit at head, head + 1, head + 2 (mod N + 1) and delay 1 at
+ * head - 1.
+ * Lag 1 with fewer than two samples applies the rest-before-start rule: a missing y is the
+ * latest one known (y[k] itself when the ring is empty), a missing u is 0.
+ */
+static inline void smrc_arx_read(const smrc_arx_t *st, float y, float r, smrc_arx_past_t *p)
 {
-    const int32_t count = delay_line_count(&st->hist);
-    const int32_t d = (delay <= count) ? delay : count;
-    const float *p = (d >= 1) ? delay_line_at(&st->hist, d) : NULL;
-    *y = (p != NULL) ? p[0] : y_now;
-    *u = (p != NULL && d == delay) ? p[1] : 0.0f;
+    const float *buf = st->hist.buf;
+    const int32_t len = st->hist.length;
+    const int32_t head = st->hist.head;
+    const int32_t o1 = 2 * ((head > 0) ? (head - 1) : (len - 1)); /* delay 1 */
+    if (st->fresh >= st->fresh_lag_n) {
+        /* Lag N >= 2: the ring is full. */
+        const int32_t il = (head + 1 < len) ? (head + 1) : 0; /* delay N */
+        const int32_t ol = 2 * il;
+        const int32_t ol_next = 2 * ((il + 1 < len) ? (il + 1) : 0); /* delay N - 1 */
+        const int32_t ol1 = 2 * head;                                /* delay N + 1 */
+        p->lag = len - 1;
+        p->dstar = st->cfg.gains.dstar;
+        p->y1 = buf[o1];
+        p->u1 = buf[o1 + 1];
+        p->yl = buf[ol];
+        p->ul = buf[ol + 1];
+        p->yl1 = buf[ol1];
+        p->ul1 = buf[ol1 + 1];
+        p->yl_next = buf[ol_next];
+        p->r1 = st->r_prev;
+    } else {
+        /* Lag 1: the start-up SMC, or the SMC (16) itself when N = 1. */
+        const int32_t count = st->hist.count;
+        p->lag = 1;
+        p->dstar = st->dstar_lag1;
+        if (count >= 1) {
+            p->y1 = buf[o1];
+            p->u1 = buf[o1 + 1];
+            p->r1 = st->r_prev;
+        } else {
+            p->y1 = y;
+            p->u1 = 0.0f;
+            p->r1 = r;
+        }
+        if (count >= 2) {
+            const int32_t o2 = (o1 > 0) ? (o1 - 2) : (2 * len - 2); /* delay 2 */
+            p->yl1 = buf[o2];
+            p->ul1 = buf[o2 + 1];
+        } else {
+            p->yl1 = p->y1;
+            p->ul1 = 0.0f;
+        }
+        p->yl = p->y1;
+        p->ul = p->u1;
+        p->yl_next = y;
+    }
 }
 
 servo_err_t smrc_arx_compute(smrc_arx_t *st, float y, float r, float r_next, float *u_req)
 {
-    if (!fmath_is_finite(y) || !fmath_is_finite(r) || !fmath_is_finite(r_next)) {
-        return SERVO_E_NOT_FINITE;
-    }
     const smrc_arx_config_t *c = &st->cfg;
-    const int32_t count = delay_line_count(&st->hist);
-    const int32_t big_n = c->gains.period_n;
-    const int32_t lag = (st->fresh >= big_n + 1) ? big_n : 1; /* fresh <= count */
-
-    float y1, u1, yl, ul, yl1, ul1, yl_next, u_unused;
-    smrc_arx_past(st, 1, y, &y1, &u1);           /* y[k-1], u[k-1] */
-    smrc_arx_past(st, lag, y, &yl, &ul);         /* y[k-L], u[k-L] */
-    smrc_arx_past(st, lag + 1, y, &yl1, &ul1);   /* y[k-1-L], u[k-1-L] */
-    if (lag > 1) {
-        smrc_arx_past(st, lag - 1, y, &yl_next, &u_unused); /* y[k+1-L] */
-    } else {
-        yl_next = y;
-    }
-    const float r1 = (count >= 1) ? st->r_prev : r;
-    const float e1 = y1 - r1;
+    smrc_arx_past_t h;
+    smrc_arx_read(st, y, r, &h);
+    const float e1 = h.y1 - h.r1;
     const float e2 = y - r;
     const float s = c->c1 * e1 + c->c2 * e2;
-    const float target = smrc_gains_target(&c->gains, s, lag);
-    const float ff = r_next - yl_next + c->a1 * (y - yl) + c->a2 * (y1 - yl1) - c->b2 * (u1 - ul1);
-    const float u = ul + st->inv_c2b1 * (target - c->c1 * e2) + st->inv_b1 * ff;
-    if (!fmath_is_finite(u)) {
+    /* Law (2) inline, the operations of reaching_law_next; then - d* (smrc_gains_target). */
+    const float den = fabsf(s) + c->gains.law.delta;
+    const float sw = (den > 0.0f) ? (c->gains.law.eps * (s / den)) : 0.0f;
+    const float target = (st->one_minus_rho * s - sw) - h.dstar;
+    const float ff =
+        r_next - h.yl_next + c->a1 * (y - h.yl) + c->a2 * (h.y1 - h.yl1) - c->b2 * (h.u1 - h.ul1);
+    const float u = h.ul + st->inv_c2b1 * (target - c->c1 * e2) + st->inv_b1 * ff;
+    /* The one finiteness check: a NaN or Inf in y, r or r_next cannot give a finite u (see the
+     * header), nor can a history or gains that overflow. Refused: nothing has been written. */
+    if (!(fabsf(u) <= FMATH_FLT_MAX)) { /* fmath_is_finite(u), one comparison (NaN fails) */
         return SERVO_E_NOT_FINITE;
     }
-    smrc_tick_computed(&st->tick, s, lag, target, u);
+    smrc_tick_computed(&st->tick, s, h.lag, target, u);
     st->e = e2;
     *u_req = u;
     return SERVO_OK;
@@ -142,8 +201,7 @@ servo_err_t smrc_arx_compute(smrc_arx_t *st, float y, float r, float r_next, flo
 
 void smrc_arx_record(smrc_arx_t *st, float y, float r, float u_applied)
 {
-    const float sample[2] = {y, u_applied};
-    delay_line_push(&st->hist, sample);
+    delay_line_push2(&st->hist, y, u_applied);
     st->fresh = (st->fresh < st->hist.length) ? (st->fresh + 1) : st->hist.length;
     st->r_prev = r;
     smrc_tick_recorded(&st->tick, u_applied);

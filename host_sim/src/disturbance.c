@@ -45,8 +45,18 @@ static int dist_load_csv(const char *path, disturbance_t *d, char *err, size_t e
     char line[512];
     long lineno = 0;
     int rc = 0;
-    while (v != NULL && fgets(line, sizeof line, f) != NULL) {
+    /* fgets writes a NUL at the buffer's end only when the line fills it (not strlen: the line
+     * may hold a NUL byte). */
+    while (v != NULL && (line[sizeof line - 1] = 'x', fgets(line, sizeof line, f)) != NULL) {
         lineno++;
+        if (line[sizeof line - 1] == '\0' && line[sizeof line - 2] != '\n') {
+            const int c = fgetc(f);
+            if (c != EOF) { /* longer than the buffer: its rest would read as another value */
+                snprintf(err, err_len, "%s:%ld: line longer than %d characters", path, lineno, (int)sizeof line - 2);
+                rc = -1;
+                break;
+            }
+        }
         char *p = line;
         while (*p == ' ' || *p == '\t') {
             p++;

@@ -223,12 +223,17 @@ static int ident_number(const char *text, double *v)
 /* One line into buf; -1 at EOF, -2 when longer than the buffer. */
 static int ident_getline(FILE *f, char *buf, size_t len)
 {
+    /* fgets writes a NUL at buf[len - 1] only when the line fills the buffer (strlen cannot tell:
+     * the line may hold a NUL byte, and its rest would then read as another line). */
+    buf[len - 1] = 'x';
     if (fgets(buf, (int)len, f) == NULL) {
         return -1;
     }
-    const size_t n = strlen(buf);
-    if (n == len - 1 && buf[n - 1] != '\n' && !feof(f)) {
-        return -2;
+    if (buf[len - 1] == '\0' && buf[len - 2] != '\n') {
+        const int c = fgetc(f);
+        if (c != EOF) {
+            return -2;
+        }
     }
     buf[strcspn(buf, "\r\n")] = '\0';
     return 0;

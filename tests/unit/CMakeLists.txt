@@ -9,3 +9,7 @@ servo_add_gtest(test_smrc_arx SOURCES test_smrc_arx.cpp DEPENDS servo_core LABEL
 if(Eigen3_FOUND)
   servo_add_gtest(test_smrc_eigen SOURCES test_smrc_eigen.cpp DEPENDS servo_core LIBS Eigen3::Eigen LABELS unit)
 endif()
+# Lockstep against the frozen reference of law (18) (smrc_arx_ref.c, the firmware's strict flags).
+servo_add_gtest(test_smrc_arx_lockstep SOURCES test_smrc_arx_lockstep.cpp smrc_arx_ref.c
+                DEPENDS servo_core LABELS unit)
+set_source_files_properties(smrc_arx_ref.c PROPERTIES COMPILE_OPTIONS "${SERVO_STRICT_C_FLAGS}")

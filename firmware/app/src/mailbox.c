@@ -41,5 +41,6 @@ bool mailbox_take(mailbox_t *mb, mailbox_msg_t *out)
 
 int32_t mailbox_count(const mailbox_t *mb)
 {
-    return (int32_t)((uint16_t)(mb->head - mb->tail) & MAILBOX_MASK);
+    const uint16_t used = (uint16_t)((uint16_t)(mb->head - mb->tail) & MAILBOX_MASK);
+    return (int32_t)used;
 }

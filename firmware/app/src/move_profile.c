@@ -204,7 +204,8 @@ float move_profile_step(move_profile_t *mp)
      * monotonic, so the output never leaves the range of the window's values (a float x with
      * |x| >= 2^-7 mm is a whole number of 2^-30 mm, and so q(x) = x 2^30 exactly): no overshoot
      * of the target or of a soft limit by rounding. */
-    mp->out_mm = (float)(mp->sum_q / (int64_t)m) * MOVE_PROFILE_Q_MM;
+    const int64_t mean_q = mp->sum_q / (int64_t)m; /* integer division: truncation intended */
+    mp->out_mm = (float)mean_q * MOVE_PROFILE_Q_MM;
     if (mp->run_len >= m && mp->v_raw_mm_s == 0.0f) {
         mp->out_mm = p; /* exact rest: the fixed-point mean of equal floats can round */
     }

@@ -24,7 +24,7 @@ uint32_t nvm_block_crc32(const uint16_t *words, int32_t n)
     uint32_t crc = 0xFFFFFFFFu;
     for (int32_t i = 0; i < n; ++i) {
         for (int32_t half = 0; half < 2; ++half) {
-            crc ^= ((uint32_t)words[i] >> (8 * half)) & 0xFFu;
+            crc ^= ((uint32_t)words[i] >> (8u * (uint32_t)half)) & 0xFFu;
             for (int32_t bit = 0; bit < 8; ++bit) {
                 const uint32_t mask = (uint32_t)0u - (crc & 1u);
                 crc = (crc >> 1) ^ (0xEDB88320u & mask);

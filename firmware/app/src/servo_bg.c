@@ -83,8 +83,7 @@ static servo_frame_t servo_bg_to_isr(const can_cmd_t *c)
         return SERVO_FRAME_DEFER;
     }
     g_servo_bg.in_flight += 1;
-    servo_link_feed();
-    return SERVO_FRAME_DONE;
+    return SERVO_FRAME_DONE; /* not fed here: the interrupt feeds its watchdog when it accepts the command */
 }
 
 /* Configuration commands wait until the interrupt has answered every earlier command, so the
@@ -167,6 +166,8 @@ static void servo_bg_rx(void)
             f = g->deferred;
         } else if (!hal_can_receive(&f)) {
             return;
+        } else {
+            /* f holds the frame just received */
         }
         if (servo_bg_frame(&f) == SERVO_FRAME_DEFER) {
             g->deferred = f;

@@ -119,6 +119,8 @@ static servo_err_t servo_cfg_offset(const can_cmd_t *c, const servo_status_t *st
         }
     } else if (!(c->f0 >= g_servo_bg.master.pos_min_mm && c->f0 <= g_servo_bg.master.pos_max_mm)) {
         return SERVO_E_RANGE;
+    } else {
+        /* no tracking request yet: the offset alone is checked */
     }
     req.offset_mm = c->f0;
     g_servo_bg.trk = req;

@@ -50,12 +50,16 @@ static int32_t servo_derive_count_at(float mm, float res, int32_t low)
                 c += 1;
             } else if ((float)(c - 1) * res >= mm) {
                 c -= 1;
+            } else {
+                /* c is the answer */
             }
         } else {
             if ((float)c * res > mm) {
                 c -= 1;
             } else if ((float)(c + 1) * res <= mm) {
                 c += 1;
+            } else {
+                /* c is the answer */
             }
         }
     }

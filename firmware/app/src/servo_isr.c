@@ -105,6 +105,8 @@ static void servo_isr_watchdog(servo_isr_t *z)
         z->host_silent = 0;
     } else if (z->host_silent < SERVO_SILENT_SAT) {
         z->host_silent += 1;
+    } else {
+        /* saturated: stays at SERVO_SILENT_SAT */
     }
     if (z->act.host_timeout_ticks > 0 && z->host_silent > z->act.host_timeout_ticks &&
         z->state != SERVO_STATE_STOPPING) {
@@ -144,6 +146,9 @@ static void servo_isr_commands(servo_isr_t *z)
     mailbox_msg_t m;
     for (int32_t i = 0; i < MAILBOX_DEPTH && servo_link_cmd_take(&m); ++i) {
         m.result = servo_isr_command(z, &m);
+        if (m.result == SERVO_OK) {
+            z->host_silent = 0; /* an accepted command feeds the watchdog; a refused one does not */
+        }
         servo_link_result_post(&m);
     }
 }
@@ -327,5 +332,38 @@ void servo_get_active_gains(smrc_gains_t *out)
 void servo_inject_nan_once(void)
 {
     g_isr.inject_nan = 1;
+}
+
+/* FNV-1a over the n chars of p (char: the type that may alias any object; 16 bits on C28x). */
+static uint32_t servo_test_fnv(uint32_t h, const void *p, size_t n)
+{
+    const char *b = (const char *)p;
+    for (size_t i = 0; i < n; ++i) {
+        h = (h ^ ((uint32_t)(int32_t)b[i] & 0xFFFFu)) * 16777619u;
+    }
+    return h;
+}
+
+/* FNV-1a over the bit patterns of n floats, a word at a time (the rings are large). */
+static uint32_t servo_test_fnv_f32(uint32_t h, const float *v, size_t n)
+{
+    for (size_t i = 0; i < n; ++i) {
+        union {
+            float f;
+            uint32_t u;
+        } w;
+        w.f = v[i];
+        h = (h ^ w.u) * 16777619u;
+    }
+    return h;
+}
+
+uint32_t servo_test_state_hash(void)
+{
+    uint32_t h = 2166136261u;
+    h = servo_test_fnv(h, &g_isr, sizeof g_isr);
+    h = servo_test_fnv_f32(h, g_smc_store, (size_t)SERVO_SMC_FLOATS);
+    h = servo_test_fnv_f32(h, g_trk_store, (size_t)SERVO_TRK_FLOATS);
+    return h;
 }
 #endif

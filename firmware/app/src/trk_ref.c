@@ -2,6 +2,7 @@
 #include "servo/app/trk_ref.h"
 
 #include <math.h>
+#include <stddef.h>
 
 #include "servo/fmath.h"
 
@@ -34,7 +35,7 @@ float trk_ref_base(const trk_ref_t *t, int32_t phase)
 servo_err_t trk_ref_path_fits(const trk_path_t *path, float ts_s, float v_max_mm_s,
                               float a_max_mm_s2, float pos_min_mm, float pos_max_mm)
 {
-    if (path == 0) {
+    if (path == NULL) {
         return SERVO_E_NULL;
     }
     const float a = path->amp_mm;

@@ -24,7 +24,7 @@ float wire_bits_f32(uint32_t bits)
 void wire_put_uint(uint16_t *b, int32_t at, int32_t bytes, uint32_t v)
 {
     for (int32_t i = 0; i < bytes && i < 4; ++i) {
-        b[at + i] = (uint16_t)((v >> (8 * i)) & 0xFFu);
+        b[at + i] = (uint16_t)((v >> (8u * (uint32_t)i)) & 0xFFu);
     }
 }
 
@@ -32,7 +32,7 @@ uint32_t wire_get_uint(const uint16_t *b, int32_t at, int32_t bytes)
 {
     uint32_t v = 0u;
     for (int32_t i = 0; i < bytes && i < 4; ++i) {
-        v |= ((uint32_t)b[at + i] & 0xFFu) << (8 * i);
+        v |= ((uint32_t)b[at + i] & 0xFFu) << (8u * (uint32_t)i);
     }
     return v;
 }

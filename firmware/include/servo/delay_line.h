@@ -45,6 +45,23 @@ void delay_line_reset(delay_line_t *dl);
 /** Append one sample of width floats, overwriting the oldest when full. Interrupt context. */
 void delay_line_push(delay_line_t *dl, const float *sample);
 
+/**
+ * delay_line_push for a ring of width 2, without the generic width loop: the sample (a, b).
+ * Only for rings initialised with width 2 (the law (18) ring of (y, u)). Interrupt context;
+ * inline: it sits on the control path.
+ */
+static inline void delay_line_push2(delay_line_t *dl, float a, float b)
+{
+    const int32_t offset = 2 * dl->head;
+    float *dst = &dl->buf[offset];
+    dst[0] = a;
+    dst[1] = b;
+    dl->head = (dl->head + 1 < dl->length) ? (dl->head + 1) : 0;
+    if (dl->count < dl->length) {
+        dl->count++;
+    }
+}
+
 /** Samples held (0..length). Interrupt context; inline: it sits on the control path. */
 static inline int32_t delay_line_count(const delay_line_t *dl)
 {
@@ -64,7 +81,8 @@ static inline const float *delay_line_at(const delay_line_t *dl, int32_t delay)
     if (idx < 0) {
         idx += dl->length;
     }
-    return &dl->buf[idx * dl->width];
+    const int32_t offset = idx * dl->width;
+    return &dl->buf[offset];
 }
 
 #ifdef __cplusplus

@@ -22,6 +22,18 @@
  * First period and the rest-before-start rule: as for smrc.h (lag 1 until N + 1 samples exist,
  * counted from the last smrc_arx_mark;
  * before the first sample y[k-1] = y[k-2] = y[k], u = 0, r[k-1] = r[k]).
+ *
+ * The step (issue 9): compute reads y[k-1], u[k-1] and, at lag N (ring full), y[k+1-N], y[k-N],
+ * u[k-N], y[k-1-N], u[k-1-N] straight from the ring head, runs the reaching law inline with
+ * 1 - rho and the lag-1 d* taken from the configuration, and checks only u for finiteness: y and
+ * r reach u through e2 = y - r and s (c2 != 0 since |c2 b1| > 0), r[k+1] through the
+ * feed-forward, each by + - and products with finite gains (0 x Inf is NaN too), and the
+ * reaching law maps a non-finite s to NaN (Inf/Inf in s/(|s| + delta), and NaN stays NaN), so a
+ * NaN or Inf input always makes u NaN or Inf and is refused with nothing changed, as is a finite
+ * input that overflows.
+ * Record pushes (y, u) with a width-2 store. Every float operation is the one the term-by-term
+ * form performs, in the same order, so the results are bit-identical to it
+ * (tests/unit/test_smrc_arx_lockstep.cpp runs both in lockstep).
  */
 #ifndef SMRC_ARX_H
 #define SMRC_ARX_H
@@ -50,6 +62,11 @@ typedef struct {
     smrc_arx_config_t cfg;  /**< accepted configuration */
     float inv_c2b1;         /**< 1/(c2 b1), once per accepted configuration */
     float inv_b1;           /**< 1/b1, once per accepted configuration */
+    float one_minus_rho;    /**< 1 - rho, once per accepted configuration (the same float as
+                                 computing it per tick) */
+    float dstar_lag1;       /**< d* used with lag 1: d* when N = 1 (the SMC's own d1*), 0 when
+                                 N > 1 (the start-up SMC, d1* = 0) */
+    int32_t fresh_lag_n;    /**< lag N once fresh reaches this: N + 1 when N > 1, never for N = 1 */
     delay_line_t hist;      /**< per sample: y, u applied */
     int32_t fresh;          /**< samples recorded since the last smrc_arx_mark (saturating at N + 1) */
     float r_prev;           /**< r[k-1] of the sample last recorded */

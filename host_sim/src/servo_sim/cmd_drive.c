@@ -161,10 +161,11 @@ static int drive_read_log(FILE *in, drive_log_t *log, char *iface, size_t iface_
     long lineno_last = 0;
     int bad = 0;
     double t_last = 0.0;
-    while (fgets(line, sizeof line, in) != NULL) {
+    /* fgets writes a NUL at the buffer's end only when a line fills it. Not strlen: a NUL byte in
+     * a long line would hide its length, and its rest would be read as the next line. */
+    while ((line[sizeof line - 1] = 'x', fgets(line, sizeof line, in)) != NULL) {
         ++lineno;
-        const size_t len = strlen(line);
-        if (len + 1 == sizeof line && line[len - 1] != '\n') {
+        if (line[sizeof line - 1] == '\0' && line[sizeof line - 2] != '\n') {
             fprintf(stderr, "servo_sim drive: line %ld: longer than %d characters, skipped\n", lineno, DRIVE_LINE_MAX - 2);
             int c;
             while ((c = fgetc(in)) != EOF && c != '\n') {

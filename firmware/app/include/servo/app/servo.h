@@ -91,6 +91,11 @@ void servo_get_active_gains(smrc_gains_t *out);
  *  test build servo_app_inject; a production image that calls it fails to link. */
 void servo_inject_nan_once(void);
 
+/** A hash of the interrupt's whole state (its variables and both laws' rings), for the fuzz
+ *  tests' "a refused frame changes nothing". Defined only in the test build servo_app_inject;
+ *  a production image that calls it fails to link. */
+uint32_t servo_test_state_hash(void);
+
 #ifdef __cplusplus
 }
 #endif

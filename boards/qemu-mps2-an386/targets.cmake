@@ -1,0 +1,57 @@
+# SPDX-License-Identifier: MIT
+# mps2-an386 (QEMU's Cortex-M4 with FPU): the drive firmware with the host_sim plant compiled
+# into the image, for processor-in-the-loop runs (tests/pil). Built only in a Cortex-M4F cross
+# tree (boards/toolchain/arm_gcc.cmake); two images, one per plant: pil_paper.elf, pil_pmslm.elf.
+if(NOT CMAKE_CROSSCOMPILING OR NOT SERVO_CPU STREQUAL "cortex-m4f")
+  return()
+endif()
+
+set(QEMU_BOARD_DIR ${CMAKE_CURRENT_LIST_DIR})
+set(HOST_SIM ${PROJECT_SOURCE_DIR}/host_sim)
+set(QEMU_BOARD_STRICT -Wall -Wextra -Wconversion -Wdouble-promotion -Wshadow -Werror)
+
+# The plant code exactly as host_sim compiles it (its own warning set; double is fine here:
+# soft double on the M4F, the same IEEE-754 results as the host's SSE2).
+add_library(qemu_plant STATIC ${HOST_SIM}/src/plant_paper.c ${HOST_SIM}/src/plant_pmslm.c)
+target_include_directories(qemu_plant PUBLIC ${HOST_SIM}/include)
+target_link_libraries(qemu_plant PUBLIC servo_core)
+target_compile_options(qemu_plant PRIVATE -Wall -Wextra -Wshadow -Werror)
+
+foreach(plant paper pmslm)
+  add_executable(pil_${plant}
+    ${QEMU_BOARD_DIR}/src/startup.c ${QEMU_BOARD_DIR}/src/main.c ${QEMU_BOARD_DIR}/src/qemu_hal.c
+    ${QEMU_BOARD_DIR}/src/pil_script.c ${QEMU_BOARD_DIR}/src/law_bench.c)
+  set_target_properties(pil_${plant} PROPERTIES SUFFIX ".elf")
+  target_include_directories(pil_${plant} PRIVATE ${QEMU_BOARD_DIR}/include)
+  target_compile_options(pil_${plant} PRIVATE ${QEMU_BOARD_STRICT})
+  if(plant STREQUAL "pmslm")
+    target_compile_definitions(pil_${plant} PRIVATE PIL_PLANT_PMSLM)
+  endif()
+  target_link_libraries(pil_${plant} PRIVATE servo_app servo_core servo_hal qemu_plant m)
+  target_link_options(pil_${plant} PRIVATE -T${QEMU_BOARD_DIR}/mps2_an386.ld
+                      -Wl,-Map=${CMAKE_BINARY_DIR}/pil_${plant}.map)
+  set_target_properties(pil_${plant} PROPERTIES LINK_DEPENDS ${QEMU_BOARD_DIR}/mps2_an386.ld)
+  if(CMAKE_SIZE)
+    add_custom_command(TARGET pil_${plant} POST_BUILD COMMAND ${CMAKE_SIZE} $<TARGET_FILE:pil_${plant}>)
+  endif()
+endforeach()
+add_custom_target(pil_images DEPENDS pil_paper pil_pmslm)
+
+# In this cross tree (the cortex-m4-qemu test preset): each image under QEMU, its exit status
+# the session's verdict. The comparison with the host's trace and the instruction counts need
+# a host build: tests/pil in the test workflow.
+find_program(QEMU_SYSTEM_ARM qemu-system-arm)
+if(NOT QEMU_SYSTEM_ARM)
+  if(SERVO_REQUIRE_ALL)
+    message(FATAL_ERROR "qemu-system-arm missing: the PIL images cannot run (apt-get install qemu-system-arm)")
+  endif()
+  message(WARNING "qemu-system-arm missing: the PIL images are built, not run (apt-get install qemu-system-arm)")
+  return()
+endif()
+enable_testing()
+foreach(plant paper pmslm)
+  add_test(NAME pil.image_${plant}
+    COMMAND ${QEMU_SYSTEM_ARM} -M mps2-an386 -nographic -semihosting-config enable=on,target=native
+            -icount shift=0,sleep=off -kernel $<TARGET_FILE:pil_${plant}>)
+  set_tests_properties(pil.image_${plant} PROPERTIES LABELS "pil" TIMEOUT 600)
+endforeach()

@@ -1,0 +1,161 @@
+#!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
+"""Exact instruction counts of the drive on mps2-an386, from QEMU's execution log.
+
+Usage: pil_counts.py --qemu "QEMU ARGS" --image ELF --nm NM --count PIL_COUNT --expected counts.txt
+                     --out DIR [--update]
+
+Runs the PIL image with `-singlestep -d exec,nochain -D /dev/stdout` (one log line per executed
+instruction) piped into pil_count, which counts servo_isr, smrc_arx_compute and smrc_arx_record
+from entry to return, callees included (entry addresses from the ELF's symbol table). The i-th
+servo_isr call is the i-th line of the image's trace (UART to a file), which gives its state
+and flags. Reported per control interrupt in HOLD, POSITIONING and TRACKING with SMRC engaged
+(median and max over the session's ticks in that state) and for the law (18) step alone (the
+image's law bench at lag N: compute, record, compute + record; max over the measured steps).
+Fails when a count exceeds the value in counts.txt by more than 5 %; --update rewrites it.
+--profile (not run by ctest) prints instead, per state, where servo_isr's instructions go:
+the instructions executed in each function itself, per tick (QEMU names the function on each
+log line).
+"""
+import argparse
+import os
+import shlex
+import subprocess
+import sys
+
+WATCH = ("servo_isr", "smrc_arx_compute", "smrc_arx_record")
+LAW_STEPS = 16  # PIL_LAW_STEPS in boards/qemu-mps2-an386/src/law_bench.c
+STATES = (("hold", "HOLD", lambda st, fl: st == 1),
+          ("positioning", "POSITIONING", lambda st, fl: st == 2),
+          ("tracking_smrc", "TRACKING, SMRC engaged (lag N)", lambda st, fl: st == 3 and fl & 0x02))
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--qemu", required=True)
+    ap.add_argument("--image", required=True)
+    ap.add_argument("--nm", required=True)
+    ap.add_argument("--count", required=True)
+    ap.add_argument("--expected", required=True)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--update", action="store_true")
+    ap.add_argument("--profile", action="store_true")
+    a = ap.parse_args()
+    os.makedirs(a.out, exist_ok=True)
+
+    syms = {}
+    for line in subprocess.run([a.nm, a.image], check=True, capture_output=True, text=True).stdout.splitlines():
+        f = line.split()
+        if len(f) == 3 and f[2] in WATCH:
+            syms[f[2]] = f[0]
+    missing = [w for w in WATCH if w not in syms]
+    if missing:
+        sys.exit("pil_counts: no symbol %s in %s" % (", ".join(missing), a.image))
+
+    trace = os.path.join(a.out, "count.trace")
+    qemu = shlex.split(a.qemu) + ["-display", "none", "-monitor", "none", "-serial", "file:" + trace,
+                                  "-singlestep", "-d", "exec,nochain", "-D", "/dev/stdout", "-kernel", a.image]
+    if a.profile:
+        return profile(qemu, int(syms["servo_isr"], 16), trace)
+    q = subprocess.Popen(qemu, stdout=subprocess.PIPE)
+    c = subprocess.run([a.count] + ["%s=%s" % (w, syms[w]) for w in WATCH], stdin=q.stdout,
+                       capture_output=True, text=True, timeout=800)
+    q.stdout.close()
+    rc = q.wait(timeout=60)
+    sys.stderr.write(c.stderr)
+    if rc != 0 or c.returncode != 0:
+        sys.exit("pil_counts: image exit status %d, pil_count %d" % (rc, c.returncode))
+
+    ticks = [l.split() for l in open(trace, encoding="ascii") if not l.startswith("pil:")]
+    calls = [l.split() for l in c.stdout.splitlines()]
+    isr = [int(x[1]) for x in calls if x[0] == "servo_isr"]
+    if len(isr) != len(ticks):
+        sys.exit("pil_counts: %d servo_isr calls but %d trace lines" % (len(isr), len(ticks)))
+    top = [x for x in calls if x[2] == "0" and x[0] != "servo_isr"]
+    comp = [int(x[1]) for x in top if x[0] == "smrc_arx_compute"][-LAW_STEPS:]
+    rec = [int(x[1]) for x in top if x[0] == "smrc_arx_record"][-LAW_STEPS:]
+    if len(comp) != LAW_STEPS or len(rec) != LAW_STEPS:
+        sys.exit("pil_counts: the law bench's steps are missing from the log")
+
+    got = {}
+    rows = []
+    for key, label, sel in STATES:
+        v = sorted(n for n, t in zip(isr, ticks) if sel(int(t[1], 16), int(t[2], 16)))
+        if not v:
+            sys.exit("pil_counts: no tick in %s" % label)
+        got["isr_%s_median" % key] = v[len(v) // 2]
+        got["isr_%s_max" % key] = v[-1]
+        rows.append("| servo_isr, %s (%d ticks) | %d | %d |" % (label, len(v), v[len(v) // 2], v[-1]))
+    got["law_compute_lagN"] = max(comp)
+    got["law_record"] = max(rec)
+    got["law_step_lagN"] = max(x + y for x, y in zip(comp, rec))
+    rows.append("| law (18) step alone at lag N = 100: smrc_arx_compute | %d | %d |" % (sorted(comp)[LAW_STEPS // 2], max(comp)))
+    rows.append("| law (18) step alone: smrc_arx_record | %d | %d |" % (sorted(rec)[LAW_STEPS // 2], max(rec)))
+    rows.append("| law (18) step alone: compute + record | %d | %d |" %
+                (sorted(x + y for x, y in zip(comp, rec))[LAW_STEPS // 2], got["law_step_lagN"]))
+    table = "| Cortex-M4F (QEMU mps2-an386, -O2) | median | max |\n|---|---|---|\n" + "\n".join(rows) + "\n"
+    print(table)
+    with open(os.path.join(a.out, "counts.md"), "w", encoding="ascii") as f:
+        f.write(table)
+
+    if a.update:
+        with open(a.expected, "w", encoding="ascii") as f:
+            f.write("# Instructions executed on QEMU mps2-an386 (tests/pil/pil_counts.py; --update rewrites).\n"
+                    "# pil.instruction_counts fails when a measurement exceeds its value here by more than 5 %.\n")
+            for k, v in got.items():
+                f.write("%s %d\n" % (k, v))
+        print("pil_counts: %s updated" % a.expected)
+        return 0
+    expected = {}
+    for line in open(a.expected, encoding="ascii"):
+        f = line.split()
+        if f and not f[0].startswith("#"):
+            expected[f[0]] = int(f[1])
+    bad = []
+    for k, v in got.items():
+        if k not in expected:
+            bad.append("%s: %d measured, no stored value" % (k, v))
+        elif v * 100 > expected[k] * 105:
+            bad.append("%s: %d > %d + 5 %%" % (k, v, expected[k]))
+    for b in bad:
+        print("pil_counts: " + b)
+    return 1 if bad else 0
+
+
+def profile(qemu, isr, trace):
+    """Self instructions per function inside servo_isr, per tick, for each state of STATES."""
+    import collections
+    q = subprocess.Popen(qemu, stdout=subprocess.PIPE, text=True)
+    calls = []  # one Counter per servo_isr call
+    inside, ret, prev = False, (), 0
+    for line in q.stdout:
+        if not line.startswith("Trace "):
+            continue
+        b = line.index("[")
+        pc = int(line[b + 1:].split("/")[1], 16)
+        sym = line[line.index("]") + 1:].strip()
+        if inside and pc in ret:
+            inside = False
+        if not inside and pc == isr:
+            inside, ret = True, (prev + 2, prev + 4)
+            calls.append(collections.Counter())
+        if inside:
+            calls[-1][sym] += 1
+        prev = pc
+    if q.wait() != 0:
+        sys.exit("pil_counts: image exit status %d" % q.returncode)
+    ticks = [l.split() for l in open(trace, encoding="ascii") if not l.startswith("pil:")]
+    for key, label, sel in STATES:
+        sel_calls = [c for c, t in zip(calls, ticks) if sel(int(t[1], 16), int(t[2], 16))]
+        total = collections.Counter()
+        for c in sel_calls:
+            total.update(c)
+        n = max(len(sel_calls), 1)
+        print("%s: %d ticks, %.1f instructions per tick" % (label, len(sel_calls), sum(total.values()) / n))
+        for sym, v in total.most_common(20):
+            print("  %-32s %8.1f" % (sym, v / n))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
