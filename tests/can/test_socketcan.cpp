@@ -5,6 +5,8 @@
 // and the drive run for real; elsewhere those tests check what this kernel allows, then skip.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
@@ -109,7 +111,10 @@ Child spawn_drive(const std::vector<std::string> &args)
     Child c;
     c.out_path = temp_path("out.txt");
     c.err_path = temp_path("err.txt");
-    std::vector<std::string> argv_s = {SERVO_SIM_EXE, "drive"};
+    // The build's servo_sim, unless the environment names another (the guest kernel's image holds
+    // it at /bin/servo_sim, and its /tmp hides a build tree that lives under /tmp).
+    const char *exe = std::getenv("SERVO_SIM_EXE");
+    std::vector<std::string> argv_s = {(exe != nullptr && exe[0] != '\0') ? exe : SERVO_SIM_EXE, "drive"};
     argv_s.insert(argv_s.end(), args.begin(), args.end());
     c.pid = fork();
     if (c.pid == 0) {

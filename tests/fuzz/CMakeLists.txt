@@ -76,9 +76,10 @@ function(servo_fuzz_target name runs max_len)
     USES_TERMINAL)
 endfunction()
 
-# The drive runs tens of control ticks per frame (~1000 inputs/s sanitized, against 20 000-50 000 for
-# the readers): 20 000 inputs keep its ctest near 30 s; the long campaign runs the full count.
-servo_fuzz_target(can_drive 20000 640 ${_core} ${_app} ${_board} ${_host} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_can_drive.c)
+# The drive runs tens of control ticks per frame (~400 inputs/s sanitized on the committed corpus,
+# against 30 000-60 000 for the readers): 10 000 inputs keep its ctest near 30 s (100 000 would take
+# about 4 minutes); the long campaign runs the full count.
+servo_fuzz_target(can_drive 10000 640 ${_core} ${_app} ${_board} ${_host} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_can_drive.c)
 servo_fuzz_target(candump 100000 4096 ${_core} ${_app} ${_board} ${_host} ${_sim_cli}
                   ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_candump.c)
 servo_fuzz_target(nvm 100000 600 ${_core} ${_src}/firmware/app/src/nvm_block.c ${_src}/firmware/app/src/params.c

@@ -48,9 +48,6 @@ for p in "$@"; do
   name=$(basename "$p")
   rm -f "$root/bin/$name"          # a program wins over a busybox applet of the same name
   cp -L "$p" "$root/bin/$name"
-  # Also at its host path: a test program that runs another by its absolute path finds it there.
-  mkdir -p "$root$(dirname "$p")"
-  ln -sf "/bin/$name" "$root$p"
   if ldd "$p" >/dev/null 2>&1; then
     for lib in $(ldd "$p" | sed -n 's/.*=> \(\/[^ ]*\) .*/\1/p; s/^[[:space:]]*\(\/[^ ]*\) (.*/\1/p'); do
       copy_lib "$lib"

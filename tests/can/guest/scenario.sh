@@ -344,7 +344,7 @@ fi
 # 4 the socket gtests that skip on a kernel without CAN (test_can_socketcan: the filter and
 #   loopback on vcan0, the drive on vcan0, SIGTERM): here they must run, none skipped.
 if command -v test_can_socketcan >/dev/null 2>&1; then
-  test_can_socketcan --gtest_filter='SocketcanVcan.*:DriveCan.RunsOnVcan0*:DriveCan.Sigterm*' > "$T/gtest" 2>&1
+  SERVO_SIM_EXE=$(command -v servo_sim) test_can_socketcan --gtest_filter='SocketcanVcan.*:DriveCan.RunsOnVcan0*:DriveCan.Sigterm*' > "$T/gtest" 2>&1
   grc=$?
   if [ "$grc" -eq 0 ] && grep -q '^\[  PASSED  \] 3 tests' "$T/gtest" && ! grep -q 'SKIPPED' "$T/gtest"; then
     ok "socket gtests on $IF: 3 passed, none skipped"
