@@ -8,6 +8,7 @@ set(SERVO_CORE_SOURCES
   src/delay_line.c
   src/smrc.c
   src/smrc_arx.c
+  src/smrc_period.c
   src/pid.c
 )
 servo_add_library(servo_core

@@ -23,7 +23,14 @@ servo_err_t smrc_gains_validate(const smrc_gains_t *g, int32_t max_period)
     if (!fmath_is_finite(g->dstar)) {
         return SERVO_E_NOT_FINITE;
     }
-    if (g->period_n < 1 || g->period_n > max_period || g->period_n > SERVO_N_MAX) {
+    smrc_period_t per;
+    const servo_err_t perr = smrc_period_make(g->q_filter, g->period_frac, &per);
+    if (perr != SERVO_OK) {
+        return perr;
+    }
+    /* Subtraction form: max_period - extra cannot overflow (extra <= SMRC_PERIOD_EXTRA_MAX). */
+    if (g->period_n < smrc_period_min_n(&per) || g->period_n > max_period - per.extra ||
+        g->period_n > SERVO_N_MAX) {
         return SERVO_E_N_RANGE;
     }
     return SERVO_OK;
@@ -106,13 +113,17 @@ servo_err_t smrc_init(smrc_t *st, const smrc_config_t *cfg, float *storage,
     if (err != SERVO_OK) {
         return err;
     }
+    smrc_period_t per;
+    (void)smrc_period_make(cfg->gains.q_filter, cfg->gains.period_frac, &per); /* checked */
     delay_line_t hist;
-    err = delay_line_init(&hist, storage, storage_floats, cfg->n + 1, cfg->gains.period_n);
+    err = delay_line_init(&hist, storage, storage_floats, cfg->n + 1,
+                          cfg->gains.period_n + per.extra);
     if (err != SERVO_OK) {
         return err;
     }
     st->hist = hist;
     smrc_apply(st, cfg, ca, inv_cb);
+    st->per = per;
     smrc_reset(st);
     return SERVO_OK;
 }
@@ -131,13 +142,20 @@ servo_err_t smrc_configure(smrc_t *st, const smrc_config_t *cfg)
     if (err != SERVO_OK) {
         return err;
     }
-    const bool shape_changed = (cfg->n != st->n) || (cfg->gains.period_n != st->gains.period_n);
+    smrc_period_t per;
+    (void)smrc_period_make(cfg->gains.q_filter, cfg->gains.period_frac, &per); /* checked */
+    /* The history is the plant's own past only while its meaning is unchanged: same n, N and
+     * read (a new Q or fraction re-weighs the period, so it is learned again). */
+    const bool shape_changed = (cfg->n != st->n) || (cfg->gains.period_n != st->gains.period_n) ||
+                               (cfg->gains.q_filter != st->gains.q_filter) ||
+                               (cfg->gains.period_frac != st->gains.period_frac);
     if (shape_changed) {
         /* Cannot fail: capacity was checked by smrc_derive through max_period. */
         (void)delay_line_init(&st->hist, st->hist.buf, st->hist.capacity, cfg->n + 1,
-                              cfg->gains.period_n);
+                              cfg->gains.period_n + per.extra);
     }
     smrc_apply(st, cfg, ca, inv_cb);
+    st->per = per;
     if (shape_changed) {
         smrc_reset(st);
     }
@@ -159,6 +177,47 @@ static float smrc_dot(const float *a, const float *b, int32_t n)
     return acc;
 }
 
+/*
+ * Lag N with the period read P of smrc_period.h (the ring is full: N + extra samples):
+ *   u[k] = (P u)[k-N] + (c^T b)^-1 [ T(s[k]) - c^T (P x)[k+1-N] - c^T A (x[k] - (P x)[k-N]) ],
+ * tap j of (P v)[k-N] at delay N - M + j, and of (P v)[k+1-N] one tick nearer.
+ */
+static servo_err_t smrc_compute_filtered(smrc_t *st, const float *x, float s, float *u_req)
+{
+    const int32_t n = st->n;
+    const smrc_period_t *p = &st->per;
+    const int32_t d0 = st->gains.period_n - p->half; /* delay of tap 0 of (P v)[k-N] */
+    float px[SMRC_NX_MAX];
+    float pu = 0.0f;
+    float s_next_old = 0.0f;
+    for (int32_t i = 0; i < n; ++i) {
+        px[i] = 0.0f;
+    }
+    for (int32_t j = 0; j < p->taps; ++j) {
+        const float h = p->h[j];
+        const float *v = delay_line_at(&st->hist, d0 + j);      /* within 1..length: full ring */
+        const float *vn = delay_line_at(&st->hist, d0 + j - 1); /* d0 - 1 >= 1: N >= M + 2 */
+        for (int32_t i = 0; i < n; ++i) {
+            px[i] += h * v[i];
+        }
+        pu += h * v[n];
+        s_next_old += h * smrc_dot(st->c, vn, n);
+    }
+    float ca_dx = 0.0f;
+    for (int32_t i = 0; i < n; ++i) {
+        ca_dx += st->ca[i] * (x[i] - px[i]);
+    }
+    const int32_t lag = st->gains.period_n;
+    const float target = smrc_gains_target(&st->gains, s, lag);
+    const float u = pu + st->inv_cb * (target - s_next_old - ca_dx);
+    if (!fmath_is_finite(u)) {
+        return SERVO_E_NOT_FINITE;
+    }
+    smrc_tick_computed(&st->tick, s, lag, target, u);
+    *u_req = u;
+    return SERVO_OK;
+}
+
 servo_err_t smrc_compute(smrc_t *st, const float *x, float *u_req)
 {
     const int32_t n = st->n;
@@ -170,7 +229,11 @@ servo_err_t smrc_compute(smrc_t *st, const float *x, float *u_req)
     const float s = smrc_dot(st->c, x, n);
     const int32_t count = delay_line_count(&st->hist);
     const int32_t big_n = st->gains.period_n;
-    const int32_t lag = (count >= big_n) ? big_n : 1;
+    if (st->per.identity == 0 && count >= st->hist.length) {
+        return smrc_compute_filtered(st, x, s, u_req);
+    }
+    /* A filtered read runs only on the full ring (above); until then the start-up SMC. */
+    const int32_t lag = (st->per.identity != 0 && count >= big_n) ? big_n : 1;
 
     /* x[k-L], u[k-L] and s[k+1-L]; before any history the axis was at rest. */
     const float *old = delay_line_at(&st->hist, lag);

@@ -33,8 +33,19 @@ servo_err_t smrc_arx_validate(const smrc_arx_config_t *cfg, int32_t max_period)
 
 int32_t smrc_arx_max_period(int32_t storage_floats)
 {
+    /* Room beyond SERVO_N_MAX is for a filtered period read (smrc_gains_validate keeps N itself
+     * within SERVO_N_MAX). */
     const int32_t n = storage_floats / 2 - 1;
-    return (n < SERVO_N_MAX) ? n : SERVO_N_MAX;
+    return (n < SERVO_N_MAX + SMRC_PERIOD_EXTRA_MAX) ? n : (SERVO_N_MAX + SMRC_PERIOD_EXTRA_MAX);
+}
+
+/* Samples the ring holds for an accepted cfg: N + 1 for the paper's read, + the extra samples
+ * a filtered read needs beyond delay N + 1. */
+static int32_t smrc_arx_ring_length(const smrc_arx_config_t *cfg)
+{
+    smrc_period_t per;
+    (void)smrc_period_make(cfg->gains.q_filter, cfg->gains.period_frac, &per); /* checked */
+    return cfg->gains.period_n + 1 + per.extra;
 }
 
 /* The per-configuration constants of the step; cfg already accepted. */
@@ -45,8 +56,14 @@ static void smrc_arx_derive(smrc_arx_t *st, const smrc_arx_config_t *cfg)
     st->inv_c2b1 = 1.0f / (cfg->c2 * cfg->b1);
     st->one_minus_rho = 1.0f - cfg->gains.law.rho;
     st->dstar_lag1 = (cfg->gains.period_n == 1) ? cfg->gains.dstar : 0.0f;
-    /* fresh saturates at N + 1: with N = 1 the threshold N + 2 is never met (lag stays 1). */
-    st->fresh_lag_n = (cfg->gains.period_n > 1) ? (cfg->gains.period_n + 1) : 3;
+    (void)smrc_period_make(cfg->gains.q_filter, cfg->gains.period_frac, &st->per); /* checked */
+    /* fresh saturates at the ring length N + 1 + extra: with N = 1 (extra 0: smrc_period_min_n)
+     * the threshold 3 is never met (lag stays 1). */
+    const int32_t full = (cfg->gains.period_n > 1) ? smrc_arx_ring_length(cfg) : 3;
+    /* One threshold per read, the other never met (fresh <= ring length < INT32_MAX): the paper's
+     * read keeps its single comparison on the step. */
+    st->fresh_lag_n = (st->per.identity != 0) ? full : INT32_MAX;
+    st->fresh_lag_filtered = (st->per.identity != 0) ? INT32_MAX : full;
 }
 
 servo_err_t smrc_arx_init(smrc_arx_t *st, const smrc_arx_config_t *cfg, float *storage,
@@ -60,7 +77,7 @@ servo_err_t smrc_arx_init(smrc_arx_t *st, const smrc_arx_config_t *cfg, float *s
         return err;
     }
     delay_line_t hist;
-    err = delay_line_init(&hist, storage, storage_floats, 2, cfg->gains.period_n + 1);
+    err = delay_line_init(&hist, storage, storage_floats, 2, smrc_arx_ring_length(cfg));
     if (err != SERVO_OK) {
         return err;
     }
@@ -79,12 +96,16 @@ servo_err_t smrc_arx_configure(smrc_arx_t *st, const smrc_arx_config_t *cfg)
     if (err != SERVO_OK) {
         return err;
     }
-    const bool period_changed = (cfg->gains.period_n != st->cfg.gains.period_n);
+    /* The history keeps its meaning only under the same N and period read (a new Q or fraction
+     * re-weighs the period, so it is learned again). */
+    const bool period_changed = (cfg->gains.period_n != st->cfg.gains.period_n) ||
+                                (cfg->gains.q_filter != st->cfg.gains.q_filter) ||
+                                (cfg->gains.period_frac != st->cfg.gains.period_frac);
     smrc_arx_derive(st, cfg);
     if (period_changed) {
         /* Cannot fail: capacity was checked through max_period. */
         (void)delay_line_init(&st->hist, st->hist.buf, st->hist.capacity, 2,
-                              cfg->gains.period_n + 1);
+                              smrc_arx_ring_length(cfg));
         smrc_arx_reset(st);
     }
     return SERVO_OK;
@@ -116,6 +137,50 @@ typedef struct {
 } smrc_arx_past_t;
 
 /*
+ * Lag N with the period read P of smrc_period.h, on the full ring (N + 1 + extra samples): every
+ * period term of the step, y[k+1-N], y[k-N], y[k-1-N], u[k-N], u[k-1-N], becomes (P v) at the same
+ * place, tap j of (P v)[k-N] at delay N - M + j. The taps + 2 samples from delay N - 1 - M on are
+ * gathered once (oldest last); the three y windows and two u windows are shifts of it.
+ */
+static void smrc_arx_read_filtered(const smrc_arx_t *st, smrc_arx_past_t *p)
+{
+    const float *buf = st->hist.buf;
+    const int32_t len = st->hist.length;
+    const float *hz = st->per.hz;
+    /* Delay d sits at slot head - d (mod len); start at d = N - 1 - M >= 1 (N >= M + 2). Sample i
+     * of the walk (delay N - 1 - M + i) weighs h_i in y[k+1-N], h_{i-1} in y[k-N] and u[k-N],
+     * h_{i-2} in y[k-1-N] and u[k-1-N]: hz[i + 2], hz[i + 1], hz[i] (zero outside the kernel). */
+    int32_t idx = st->hist.head - (st->cfg.gains.period_n - 1 - st->per.half);
+    if (idx < 0) {
+        idx += len;
+    }
+    float y_next = 0.0f;
+    float y_l = 0.0f;
+    float y_l1 = 0.0f;
+    float u_l = 0.0f;
+    float u_l1 = 0.0f;
+    const int32_t walk = st->per.taps + 2;
+    for (int32_t i = 0; i < walk; ++i) {
+        const float y = buf[2 * idx];
+        const float u = buf[(2 * idx) + 1];
+        y_next += hz[i + 2] * y;
+        y_l += hz[i + 1] * y;
+        y_l1 += hz[i] * y;
+        u_l += hz[i + 1] * u;
+        u_l1 += hz[i] * u;
+        idx = (idx > 0) ? (idx - 1) : (len - 1); /* one tick further back */
+    }
+    p->lag = st->cfg.gains.period_n;
+    p->dstar = st->cfg.gains.dstar;
+    p->yl_next = y_next;
+    p->yl = y_l;
+    p->yl1 = y_l1;
+    p->ul = u_l;
+    p->ul1 = u_l1;
+    p->r1 = st->r_prev;
+}
+
+/*
  * The history the step reads, straight from the ring (2 floats per sample, slot i at buf[2 i]):
  * lag N (N >= 2) runs only with the ring full (fresh == N + 1 implies count == N + 1), so the
  * samples of delays N + 1, N, N - 1 sit at head, head + 1, head + 2 (mod N + 1) and delay 1 at
@@ -145,6 +210,11 @@ static inline void smrc_arx_read(const smrc_arx_t *st, float y, float r, smrc_ar
         p->ul1 = buf[ol1 + 1];
         p->yl_next = buf[ol_next];
         p->r1 = st->r_prev;
+    } else if (st->fresh >= st->fresh_lag_filtered) {
+        /* Lag N through the Q filter / interpolation (the ring is full). */
+        smrc_arx_read_filtered(st, p);
+        p->y1 = buf[o1];
+        p->u1 = buf[o1 + 1];
     } else {
         /* Lag 1: the start-up SMC, or the SMC (16) itself when N = 1. */
         const int32_t count = st->hist.count;

@@ -12,7 +12,7 @@
 #include "sim/plants.h"
 
 /* Host history storage for the largest N the core supports. */
-static float g_hist[SMRC_ARX_HIST_FLOATS(SERVO_N_MAX)];
+static float g_hist[SMRC_ARX_HIST_FLOATS(SERVO_N_MAX + SMRC_PERIOD_EXTRA_MAX)];
 
 sim_model_t sim_model_paper(void)
 {
@@ -164,6 +164,9 @@ int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *er
     lc.gains.law.delta = (float)cfg->delta;
     lc.gains.dstar = (float)cfg->dstar;
     lc.gains.period_n = (cfg->law == SIM_LAW_SMRC) ? cfg->n_period : 1;
+    /* The period read (Q filter, fractional period) belongs to the SMRC; the SMC has no memory. */
+    lc.gains.period_frac = (cfg->law == SIM_LAW_SMRC) ? (float)cfg->n_frac : 0.0f;
+    lc.gains.q_filter = (cfg->law == SIM_LAW_SMRC) ? cfg->q_filter : (int32_t)SMRC_Q_OFF;
     smrc_arx_t law;
     const servo_err_t le = smrc_arx_init(&law, &lc, g_hist, (int32_t)(sizeof g_hist / sizeof g_hist[0]));
     if (le != SERVO_OK) {

@@ -29,8 +29,16 @@ servo_cli_test(cli.run_refuses_disturbance_file_naming_the_line LABELS sim
   STDERR "bad_disturbance.csv:4: not a finite number: 'abc'")
 servo_cli_test(cli.run_refuses_missing_disturbance_file LABELS sim
   ARGS run --scenario paper-case3 --disturbance csv:${D}/no_such_file.csv RC 2 STDERR "cannot open")
-servo_cli_test(cli.run_refuses_sine_without_whole_period LABELS sim
-  ARGS run --reference sine:20:0.3 RC 2 STDERR "not a whole number of samples")
+# 0.3 Hz at 100 Hz is N = 333.33: run with the interpolated period read (issue 12); below 2
+# samples a fractional period is refused, and so is a non-numeric or unknown Q filter.
+servo_cli_test(cli.run_accepts_sine_with_fractional_period LABELS sim
+  ARGS run --reference sine:20:0.3 --periods 3 RC 0 STDOUT "\"N\": 333\\.333333")
+servo_cli_test(cli.run_refuses_fractional_period_below_two LABELS sim
+  ARGS run --N 1.5 RC 2 STDERR "at least 2 samples")
+servo_cli_test(cli.run_refuses_unknown_q_filter LABELS sim
+  ARGS run --q-filter fir4 RC 2 STDERR "is not off, fir3 or fir5")
+servo_cli_test(cli.run_reports_the_q_filter LABELS sim
+  ARGS run --q-filter fir5 --periods 3 RC 0 STDOUT "\"q_filter\": \"fir5\"")
 servo_cli_test(cli.run_refuses_unstable_gains_before_running LABELS sim
   ARGS run --rho 1.5 RC 2 STDERR "rho_range")
 # A purely periodic disturbance file (d = 0): SMRC drives |s| to float32 rounding of y, whose

@@ -124,6 +124,8 @@ static void servo_derive_law(const servo_params_t *p, int32_t for_trk, int32_t n
     c->gains.law.delta = p->delta_mm;
     c->gains.dstar = (for_trk != 0) ? p->dstar_mm : p->d1star_mm;
     c->gains.period_n = n;
+    c->gains.period_frac = 0.0f;
+    c->gains.q_filter = (int32_t)SMRC_Q_OFF;
 }
 
 void servo_derive(const servo_params_t *p, const servo_trk_req_t *trk, int32_t rate_hz, servo_rt_t *rt)

@@ -27,6 +27,7 @@
 #include "servo/reaching_law.h"
 #include "servo/servo_config.h"
 #include "servo/servo_err.h"
+#include "servo/smrc_period.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -35,16 +36,22 @@ extern "C" {
 /** Floats of history storage the general law needs for period n_period and n states. */
 #define SMRC_HIST_FLOATS(n_period, nx) ((int32_t)(n_period) * ((int32_t)(nx) + 1))
 
-/** Gains shared by every form of the law: the reaching law, d*, and the period N. */
+/** Gains shared by every form of the law: the reaching law, d*, the period N and how the
+ *  period is read back (smrc_period.h). Zero period_frac and q_filter are the paper's law. */
 typedef struct {
     reaching_law_t law; /**< rho, eps, delta of (2) */
     float dstar;        /**< d*, midpoint of d[k] for lag N (0 for a symmetric disturbance) */
-    int32_t period_n;   /**< N in samples; 1 = SMC (16) */
+    int32_t period_n;   /**< N in samples (whole part); 1 = SMC (16) */
+    float period_frac;  /**< fractional part f of the period N + f, [0, 1); 0 = whole period */
+    int32_t q_filter;   /**< smrc_q_t on the period memory; SMRC_Q_OFF = the paper's law */
 } smrc_gains_t;
 
 /**
- * SERVO_OK or why the gains are not admissible: law invalid, d* not finite, or N outside
- * 1..min(max_period, SERVO_N_MAX). Any context.
+ * SERVO_OK or why the gains are not admissible: law invalid, d* or the fraction not finite, an
+ * unknown Q filter or a fraction outside [0, 1) (SERVO_E_RANGE), or N outside
+ * smrc_period_min_n..SERVO_N_MAX, or N plus the samples the period read needs beyond N
+ * (smrc_period_t extra) more than max_period, the longest N the storage holds with the paper's
+ * read (SERVO_E_N_RANGE). Any context.
  */
 servo_err_t smrc_gains_validate(const smrc_gains_t *g, int32_t max_period);
 
@@ -128,6 +135,7 @@ typedef struct {
     float c[SMRC_NX_MAX];
     float ca[SMRC_NX_MAX];   /**< c^T A, computed once per accepted configuration */
     float inv_cb;            /**< 1 / (c^T b), computed once per accepted configuration */
+    smrc_period_t per;       /**< the period read of gains (identity: the paper's code) */
     delay_line_t hist;       /**< per sample: x[0..n-1], u applied */
     smrc_tick_t tick;        /**< what the last compute produced, and the measured d */
 } smrc_t;

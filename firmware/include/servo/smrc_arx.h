@@ -66,12 +66,16 @@ typedef struct {
                                  computing it per tick) */
     float dstar_lag1;       /**< d* used with lag 1: d* when N = 1 (the SMC's own d1*), 0 when
                                  N > 1 (the start-up SMC, d1* = 0) */
-    int32_t fresh_lag_n;    /**< lag N once fresh reaches this: N + 1 when N > 1, never for N = 1 */
+    int32_t fresh_lag_n;    /**< lag N with the paper's read once fresh reaches this: N + 1
+                                 when N > 1; never (INT32_MAX) for N = 1 or a filtered read */
+    int32_t fresh_lag_filtered; /**< lag N with the filtered read once fresh reaches this: the
+                                 ring length N + 1 + extra; never for the paper's read */
     delay_line_t hist;      /**< per sample: y, u applied */
     int32_t fresh;          /**< samples recorded since the last smrc_arx_mark (saturating at N + 1) */
     float r_prev;           /**< r[k-1] of the sample last recorded */
     float e;                /**< e2[k] = y[k] - r[k] of the last compute */
     smrc_tick_t tick;       /**< s, lag, target, u_req of the last compute; the measured d */
+    smrc_period_t per;      /**< the period read of gains (identity: the paper's code) */
 } smrc_arx_t;
 
 /** SERVO_OK or why cfg is not admissible with room for max_period samples. Any context. */

@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "servo/servo_config.h"
 #include "servo/smc_bounds.h"
+#include "servo/smrc_period.h"
 #include "sim/identify.h"
 #include "sim/plants.h"
 #include "sim/scenario.h"
@@ -55,7 +56,9 @@ static void run_print_json(FILE *f, const sim_run_cfg_t *cfg, const sim_run_resu
     json_kv(f, &first, "Delta", cfg->big_delta);
     const double c[2] = {cfg->c1, cfg->c2};
     json_karr(f, &first, "c", c, 2);
-    json_kv(f, &first, "N", (double)cfg->n_period);
+    json_kv(f, &first, "N", (double)cfg->n_period + cfg->n_frac);
+    const char *qn = smrc_q_name(cfg->q_filter);
+    json_ks(f, &first, "q_filter", (qn != NULL) ? qn : "?");
     json_kv(f, &first, "periods", (double)cfg->periods);
     json_kv(f, &first, "AL", have_b ? (double)b.al : NAN);
     json_kv(f, &first, "QSM", have_b ? (double)b.qsm : NAN);
@@ -134,6 +137,29 @@ static int run_compare(const char *cmd, const sim_run_cfg_t *base, const char *l
     return 0;
 }
 
+/* The law's period from N samples (a whole number, or not: then N = n_period + n_frac, read by
+ * interpolation); refused outside 1..SERVO_N_MAX, or below 2 when not whole. */
+static void run_set_period(const char *cmd, double n, sim_run_cfg_t *cfg)
+{
+    if (!(n >= 1.0) || !(n <= (double)SERVO_N_MAX)) {
+        cli_fail(cmd, "--N: %g samples per period is outside 1..%d", n, SERVO_N_MAX);
+    }
+    const double whole = floor(n);
+    /* Within 1e-9 of a whole number it is one (a decimal 1/(f Ts) carries rounding). */
+    if (n - whole < 1e-9 * n) {
+        cfg->n_period = (int32_t)whole;
+        cfg->n_frac = 0.0;
+    } else if (whole + 1.0 - n < 1e-9 * n) {
+        cfg->n_period = (int32_t)whole + 1;
+        cfg->n_frac = 0.0;
+    } else if (n < 2.0) {
+        cli_fail(cmd, "--N: a period that is not whole must be at least 2 samples (got %g)", n);
+    } else {
+        cfg->n_period = (int32_t)whole;
+        cfg->n_frac = n - whole;
+    }
+}
+
 int cmd_run(int argc, char **argv)
 {
     const char *cmd = "run";
@@ -182,8 +208,13 @@ int cmd_run(int argc, char **argv)
         } else if (strcmp(o, "--c") == 0) {
             parse_c(cmd, cli_value(cmd, argc, argv, &i), &cfg);
         } else if (strcmp(o, "--N") == 0) {
-            cfg.n_period = cli_int(cmd, o, cli_value(cmd, argc, argv, &i), 1, SERVO_N_MAX);
+            run_set_period(cmd, cli_double(cmd, o, cli_value(cmd, argc, argv, &i)), &cfg);
             n_given = 1;
+        } else if (strcmp(o, "--q-filter") == 0) {
+            const char *v = cli_value(cmd, argc, argv, &i);
+            if (smrc_q_parse(v, &cfg.q_filter) != SERVO_OK) {
+                cli_fail(cmd, "--q-filter: '%s' is not off, fir3 or fir5", v);
+            }
         } else if (strcmp(o, "--periods") == 0) {
             cfg.periods = cli_int(cmd, o, cli_value(cmd, argc, argv, &i), 1, 100000);
         } else if (strcmp(o, "--umax") == 0) {
@@ -223,12 +254,13 @@ int cmd_run(int argc, char **argv)
             cli_fail(cmd, "--plant: '%s' is not one of %s", cfg.plant, sim_plant_names());
         }
         const int32_t n = ref_period_samples(&cfg.ref, plant.ts_s);
-        if (n == 0 || n > SERVO_N_MAX) {
-            cli_fail(cmd, "--reference: 1/(f Ts) = %g is not a whole number of samples in 1..%d "
-                          "(Ts = %g s); give --N explicitly to run anyway",
-                     1.0 / (cfg.ref.freq_hz * plant.ts_s), SERVO_N_MAX, plant.ts_s);
+        if (n > 0) {
+            cfg.n_period = n;
+            cfg.n_frac = 0.0;
+        } else {
+            /* Not a whole number of ticks: the law reads the period by interpolation. */
+            run_set_period(cmd, 1.0 / (cfg.ref.freq_hz * plant.ts_s), &cfg);
         }
-        cfg.n_period = n;
     }
     if (compare != NULL) {
         return run_compare(cmd, &cfg, compare, csv_path);
