@@ -23,13 +23,14 @@ servo_err_t smrc_gains_validate(const smrc_gains_t *g, int32_t max_period)
     if (!fmath_is_finite(g->dstar)) {
         return SERVO_E_NOT_FINITE;
     }
-    smrc_period_t per;
-    const servo_err_t perr = smrc_period_make(g->q_filter, g->period_frac, &per);
+    int32_t min_n = 1;
+    int32_t extra = 0;
+    const servo_err_t perr = smrc_period_check(g->q_filter, g->period_frac, &min_n, &extra);
     if (perr != SERVO_OK) {
         return perr;
     }
     /* Subtraction form: max_period - extra cannot overflow (extra <= SMRC_PERIOD_EXTRA_MAX). */
-    if (g->period_n < smrc_period_min_n(&per) || g->period_n > max_period - per.extra ||
+    if (g->period_n < min_n || g->period_n > max_period - extra ||
         g->period_n > SERVO_N_MAX) {
         return SERVO_E_N_RANGE;
     }

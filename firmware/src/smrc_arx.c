@@ -43,9 +43,10 @@ int32_t smrc_arx_max_period(int32_t storage_floats)
  * a filtered read needs beyond delay N + 1. */
 static int32_t smrc_arx_ring_length(const smrc_arx_config_t *cfg)
 {
-    smrc_period_t per;
-    (void)smrc_period_make(cfg->gains.q_filter, cfg->gains.period_frac, &per); /* checked */
-    return cfg->gains.period_n + 1 + per.extra;
+    int32_t min_n = 1;
+    int32_t extra = 0;
+    (void)smrc_period_check(cfg->gains.q_filter, cfg->gains.period_frac, &min_n, &extra); /* checked */
+    return cfg->gains.period_n + 1 + extra;
 }
 
 /* The per-configuration constants of the step; cfg already accepted. */
@@ -161,8 +162,9 @@ static void smrc_arx_read_filtered(const smrc_arx_t *st, smrc_arx_past_t *p)
     float u_l1 = 0.0f;
     const int32_t walk = st->per.taps + 2;
     for (int32_t i = 0; i < walk; ++i) {
-        const float y = buf[2 * idx];
-        const float u = buf[(2 * idx) + 1];
+        const int32_t o = 2 * idx;
+        const float y = buf[o];
+        const float u = buf[o + 1];
         y_next += hz[i + 2] * y;
         y_l += hz[i + 1] * y;
         y_l1 += hz[i] * y;

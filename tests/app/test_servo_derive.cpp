@@ -99,7 +99,19 @@ TEST(ServoDerive, TrackingRequestNeedsAnIntegerPeriodAndAPathWithinTheLimits)
     EXPECT_EQ(servo_derive_tracking(&p, 100, 1.0f, 0.25f, 0.0f, &q), SERVO_OK);
     EXPECT_EQ(q.n, 400);
     EXPECT_EQ(q.ready, 1);
-    EXPECT_EQ(servo_derive_tracking(&p, 100, 1.0f, 0.3f, 0.0f, &q), SERVO_E_NOT_INTEGER_N);
+    EXPECT_EQ(q.frac_q8, 0);
+    // 0.3 Hz: N = 333.33 to 1/256 tick, 333 + 85/256 (the nearest: 85.33).
+    EXPECT_EQ(servo_derive_tracking(&p, 100, 1.0f, 0.3f, 0.0f, &q), SERVO_OK);
+    EXPECT_EQ(q.n, 333);
+    EXPECT_EQ(q.frac_q8, 85);
+    // 1/(f Ts) = 1.5: a fractional period needs N >= 2 (the law's read of s[k+1-N]).
+    EXPECT_EQ(servo_derive_tracking(&p, 100, 0.1f, 100.0f / 1.5f, 0.0f, &q), SERVO_E_N_RANGE);
+    // fir9 reads N - 1 - 4 ticks back: N = 5 is too short, 6 fits (A small enough for the limits).
+    servo_params_t pq = p;
+    pq.q_filter = SMRC_Q_FIR9;
+    EXPECT_EQ(servo_derive_tracking(&pq, 100, 0.01f, 20.0f, 0.0f, &q), SERVO_E_N_RANGE);
+    EXPECT_EQ(servo_derive_tracking(&pq, 100, 0.01f, 100.0f / 6.0f, 0.0f, &q), SERVO_OK);
+    EXPECT_EQ(q.n, 6);
     EXPECT_EQ(servo_derive_tracking(&p, 100, 1.0f, 100.0f, 0.0f, &q), SERVO_E_N_RANGE);
     EXPECT_EQ(servo_derive_tracking(&p, 100, 1.0f, 100.0f / (float)(SERVO_N_MAX + 1), 0.0f, &q), SERVO_E_N_RANGE);
     EXPECT_EQ(servo_derive_tracking(&p, 100, -1.0f, 0.25f, 0.0f, &q), SERVO_E_RANGE);

@@ -190,7 +190,7 @@ TEST_F(ServoFake, EachRefusedTransitionAnswersItsReasonAndChangesNothing)
         {"mode in DISABLED", set_mode(SERVO_STATE_HOLD), SERVO_E_STATE},
         {"move in DISABLED", move_to(1.0f), SERVO_E_STATE},
         {"tracking not configured", set_mode(SERVO_STATE_TRACKING), SERVO_E_STATE},
-        {"N not integer", set_tracking(1.0f, 0.3f), SERVO_E_NOT_INTEGER_N},
+        {"fractional N below 2 ticks", set_tracking(0.1f, 100.0f / 1.5f), SERVO_E_N_RANGE},
         {"N above capacity", set_tracking(1.0f, 0.001f), SERVO_E_N_RANGE},
         {"N = 1 (f = 1/Ts)", set_tracking(0.1f, 100.0f), SERVO_E_N_RANGE},
         {"tracking faster than the axis", set_tracking(100.0f, 0.25f), SERVO_E_RANGE},

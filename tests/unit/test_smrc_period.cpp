@@ -29,8 +29,21 @@ std::vector<double> kernel(int32_t q, double f)
         qt = {1.0};
     } else if (q == SMRC_Q_FIR3) {
         qt = {0.25, 0.5, 0.25};
-    } else {
+    } else if (q == SMRC_Q_FIR5) {
         qt = {1.0 / 16, 4.0 / 16, 6.0 / 16, 4.0 / 16, 1.0 / 16};
+    } else {
+        // Hamming-windowed sinc, fc = 0.22, normalised (the firmware's taps are these in float).
+        const int m = 4;
+        double sum = 0.0;
+        for (int k = -m; k <= m; ++k) {
+            const double x = 2.0 * kPi * 0.22 * k;
+            const double w = 0.54 - 0.46 * std::cos(2.0 * kPi * (k + m) / (2 * m));
+            qt.push_back(((k == 0) ? 1.0 : std::sin(x) / x) * w);
+            sum += qt.back();
+        }
+        for (double &v : qt) {
+            v /= sum;
+        }
     }
     if (f == 0.0) {
         return qt;
@@ -82,6 +95,7 @@ TEST(SmrcPeriod, NamesParseBothWaysAndRefuseOthers)
     }
     int32_t q = 7;
     EXPECT_EQ(smrc_q_parse("fir", &q), SERVO_E_UNKNOWN);
+    EXPECT_EQ(smrc_q_parse("fir7", &q), SERVO_E_UNKNOWN);
     EXPECT_EQ(smrc_q_parse("fir33", &q), SERVO_E_UNKNOWN);
     EXPECT_EQ(smrc_q_parse("", &q), SERVO_E_UNKNOWN);
     EXPECT_EQ(q, 7);
@@ -196,7 +210,7 @@ TEST_P(ArxPeriodIdentity, SwitchingDynamicsCarryXiMinusItsFilteredPeriod)
 }
 
 INSTANTIATE_TEST_SUITE_P(QAndFraction, ArxPeriodIdentity,
-                         ::testing::Combine(::testing::Values(0, 1, 2),
+                         ::testing::Combine(::testing::Values(0, 1, 2, 3),
                                             ::testing::Values(0.0f, 0.25f, 1.0f / 3.0f, 0.75f)));
 
 TEST(SmrcArxPeriod, PaperReadIsTheOriginalLaw)
@@ -223,6 +237,9 @@ TEST(SmrcArxPeriod, RefusesPeriodsTheReadCannotUse)
     const int32_t cap = static_cast<int32_t>(sizeof store / sizeof store[0]);
     const auto init = [&](const smrc_arx_config_t &c) { return smrc_arx_init(&st, &c, store, cap); };
     EXPECT_EQ(init(arx_cfg(17, 0.5f, SMRC_Q_FIR5)), SERVO_OK);
+    EXPECT_EQ(init(arx_cfg(15, 0.5f, SMRC_Q_FIR9)), SERVO_OK);
+    EXPECT_EQ(init(arx_cfg(16, 0.0f, SMRC_Q_FIR9)), SERVO_OK);
+    EXPECT_EQ(init(arx_cfg(16, 0.5f, SMRC_Q_FIR9)), SERVO_E_N_RANGE);
     EXPECT_EQ(init(arx_cfg(18, 0.5f, SMRC_Q_FIR5)), SERVO_E_N_RANGE);
     EXPECT_EQ(init(arx_cfg(18, 0.0f, SMRC_Q_FIR5)), SERVO_OK);
     EXPECT_EQ(init(arx_cfg(20, 0.0f, SMRC_Q_OFF)), SERVO_OK);
@@ -231,7 +248,7 @@ TEST(SmrcArxPeriod, RefusesPeriodsTheReadCannotUse)
     EXPECT_EQ(init(arx_cfg(4, 0.0f, SMRC_Q_FIR5)), SERVO_OK);
     EXPECT_EQ(init(arx_cfg(1, 0.5f, SMRC_Q_OFF)), SERVO_E_N_RANGE);
     EXPECT_EQ(init(arx_cfg(2, 0.5f, SMRC_Q_OFF)), SERVO_OK);
-    EXPECT_EQ(init(arx_cfg(10, 0.0f, 3)), SERVO_E_RANGE);
+    EXPECT_EQ(init(arx_cfg(10, 0.0f, SMRC_Q_COUNT)), SERVO_E_RANGE);
     EXPECT_EQ(init(arx_cfg(10, 1.0f, 0)), SERVO_E_RANGE);
     EXPECT_EQ(init(arx_cfg(10, NAN, 0)), SERVO_E_NOT_FINITE);
 }
@@ -340,7 +357,7 @@ TEST_P(GeneralPeriodIdentity, SwitchingDynamicsCarryWMinusItsFilteredPeriod)
 }
 
 INSTANTIATE_TEST_SUITE_P(QAndFraction, GeneralPeriodIdentity,
-                         ::testing::Combine(::testing::Values(0, 1, 2),
+                         ::testing::Combine(::testing::Values(0, 1, 2, 3),
                                             ::testing::Values(0.0f, 0.5f, 0.2f)));
 
 TEST(SmrcPeriod, GeneralLawRefusesPeriodsTheReadCannotUse)

@@ -49,7 +49,7 @@ static servo_err_t servo_cfg_recheck_trk(const servo_params_t *cand, const servo
                                          servo_trk_req_t *trk)
 {
     const servo_trk_req_t old = g_servo_bg.trk;
-    const servo_trk_req_t none = {0, 0.0f, old.offset_mm, 0.0f, 0};
+    const servo_trk_req_t none = {0, 0.0f, old.offset_mm, 0.0f, 0, 0};
     if (old.ready == 0) {
         *trk = old;
         return SERVO_OK;
@@ -58,7 +58,7 @@ static servo_err_t servo_cfg_recheck_trk(const servo_params_t *cand, const servo
     const int32_t rate = servo_derive_rate_hz(cand, g_servo_bg.nominal_rate_hz);
     const bool fits = rate == g_servo_bg.rt.rate_hz &&
                       servo_derive_tracking(cand, rate, old.amp_mm, old.freq_hz, old.offset_mm, &again) == SERVO_OK &&
-                      again.n == old.n;
+                      again.n == old.n && again.frac_q8 == old.frac_q8;
     if (fits) {
         *trk = old;
         return SERVO_OK;
@@ -76,6 +76,9 @@ static servo_err_t servo_cfg_take(const servo_params_t *cand, const servo_status
     servo_err_t err = servo_derive_check(cand, servo_derive_rate_hz(cand, g_servo_bg.nominal_rate_hz));
     if (err != SERVO_OK) {
         return err;
+    }
+    if (st->state == (uint16_t)SERVO_STATE_TRACKING && cand->q_filter != g_servo_bg.master.q_filter) {
+        return SERVO_E_STATE; /* a new Q re-weighs the running period memory: not while it runs */
     }
     servo_trk_req_t trk;
     err = servo_cfg_recheck_trk(cand, st, &trk);

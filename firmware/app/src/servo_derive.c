@@ -79,6 +79,26 @@ servo_err_t servo_derive_check(const servo_params_t *p, int32_t rate_hz)
     return (m <= MOVE_PROFILE_MA_MAX) ? SERVO_OK : SERVO_E_RANGE;
 }
 
+/* The law for parameters p: the SMC (for_trk 0: N = 1, d1*, no period memory) or the tracking
+ * law (N + frac_q8 / 256 with p's Q filter; N = 1 without a path: the Q filter waits for one). */
+static void servo_derive_law(const servo_params_t *p, int32_t for_trk, int32_t n, int32_t frac_q8,
+                             smrc_arx_config_t *c)
+{
+    c->a1 = p->a1;
+    c->a2 = p->a2;
+    c->b1 = p->b1;
+    c->b2 = p->b2;
+    c->c1 = p->c1;
+    c->c2 = 1.0f;
+    c->gains.law.rho = p->rho;
+    c->gains.law.eps = p->eps_mm;
+    c->gains.law.delta = p->delta_mm;
+    c->gains.dstar = (for_trk != 0) ? p->dstar_mm : p->d1star_mm;
+    c->gains.period_n = n;
+    c->gains.period_frac = (float)frac_q8 / (float)TRK_REF_SUB; /* exact: k / 2^8 */
+    c->gains.q_filter = (for_trk != 0 && n > 1) ? p->q_filter : (int32_t)SMRC_Q_OFF;
+}
+
 servo_err_t servo_derive_tracking(const servo_params_t *p, int32_t rate_hz, float amp_mm, float f_hz,
                                   float offset_mm, servo_trk_req_t *out)
 {
@@ -93,11 +113,21 @@ servo_err_t servo_derive_tracking(const servo_params_t *p, int32_t rate_hz, floa
     if (!fmath_is_finite(nf) || nf > (float)SERVO_N_MAX + 0.5f || nf < 1.5f) {
         return SERVO_E_N_RANGE;
     }
-    const int32_t n = (int32_t)(nf + 0.5f);
+    int32_t n = (int32_t)(nf + 0.5f);
+    int32_t frac_q8 = 0;
     if (fabsf(nf - (float)n) > SERVO_DERIVE_N_TOL_REL * nf) {
-        return SERVO_E_NOT_INTEGER_N;
+        /* Not a whole number of ticks: N to 1/256 tick (256 N <= 2^22 is exact in float). */
+        const float n_sub_f = (nf * (float)TRK_REF_SUB) + 0.5f;
+        const int32_t n_sub = (int32_t)n_sub_f;
+        n = n_sub / TRK_REF_SUB;
+        frac_q8 = n_sub - (n * TRK_REF_SUB);
     }
-    const trk_path_t path = {offset_mm, amp_mm, n};
+    smrc_arx_config_t law;
+    servo_derive_law(p, 1, n, frac_q8, &law);
+    if (smrc_arx_validate(&law, SERVO_N_MAX + SMRC_PERIOD_EXTRA_MAX) != SERVO_OK) {
+        return SERVO_E_N_RANGE; /* N too short for the Q filter's window */
+    }
+    const trk_path_t path = {offset_mm, amp_mm, n, frac_q8};
     const servo_err_t err = trk_ref_path_fits(&path, ts, p->move_v_max_mm_s, p->move_a_max_mm_s2,
                                               p->pos_min_mm, p->pos_max_mm);
     if (err != SERVO_OK) {
@@ -108,32 +138,17 @@ servo_err_t servo_derive_tracking(const servo_params_t *p, int32_t rate_hz, floa
     out->offset_mm = offset_mm;
     out->freq_hz = f_hz;
     out->n = n;
+    out->frac_q8 = frac_q8;
     return SERVO_OK;
-}
-
-static void servo_derive_law(const servo_params_t *p, int32_t for_trk, int32_t n, smrc_arx_config_t *c)
-{
-    c->a1 = p->a1;
-    c->a2 = p->a2;
-    c->b1 = p->b1;
-    c->b2 = p->b2;
-    c->c1 = p->c1;
-    c->c2 = 1.0f;
-    c->gains.law.rho = p->rho;
-    c->gains.law.eps = p->eps_mm;
-    c->gains.law.delta = p->delta_mm;
-    c->gains.dstar = (for_trk != 0) ? p->dstar_mm : p->d1star_mm;
-    c->gains.period_n = n;
-    c->gains.period_frac = 0.0f;
-    c->gains.q_filter = (int32_t)SMRC_Q_OFF;
 }
 
 void servo_derive(const servo_params_t *p, const servo_trk_req_t *trk, int32_t rate_hz, servo_rt_t *rt)
 {
     rt->rate_hz = rate_hz;
     rt->ts_s = 1.0f / (float)rate_hz;
-    servo_derive_law(p, 0, 1, &rt->smc);
-    servo_derive_law(p, 1, (trk->ready != 0) ? trk->n : 1, &rt->trk);
+    servo_derive_law(p, 0, 1, 0, &rt->smc);
+    servo_derive_law(p, 1, (trk->ready != 0) ? trk->n : 1, (trk->ready != 0) ? trk->frac_q8 : 0,
+                     &rt->trk);
     rt->cmd_limit_v = p->cmd_limit_v;
     rt->mm_per_count = p->enc_mm_per_count;
     servo_derive_limit_counts(p, &rt->pos_min_counts, &rt->pos_max_counts);

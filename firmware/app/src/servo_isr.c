@@ -19,7 +19,8 @@
 #include "servo/fmath.h"
 #include "servo/servo_config.h"
 
-#define SERVO_TRK_FLOATS SMRC_ARX_HIST_FLOATS(SERVO_N_MAX)
+/* Period N up to SERVO_N_MAX and the extra samples a filtered period read needs beyond it. */
+#define SERVO_TRK_FLOATS (SMRC_ARX_HIST_FLOATS(SERVO_N_MAX) + (2 * SMRC_PERIOD_EXTRA_MAX))
 #define SERVO_SMC_FLOATS SMRC_ARX_HIST_FLOATS(1)
 #define SERVO_STOP_SETTLE_TICKS 10 /* ticks at rest before a quick stop ends */
 #define SERVO_SILENT_SAT 2000000000
@@ -35,8 +36,13 @@ static void servo_isr_apply_laws(servo_isr_t *z)
 {
     smrc_arx_config_t trk = z->act.trk;
     int32_t deferred = 0;
-    if (z->state == SERVO_STATE_TRACKING && trk.gains.period_n != z->trk.cfg.gains.period_n) {
-        trk.gains.period_n = z->trk.cfg.gains.period_n;
+    const smrc_gains_t *run = &z->trk.cfg.gains;
+    if (z->state == SERVO_STATE_TRACKING &&
+        (trk.gains.period_n != run->period_n || trk.gains.period_frac != run->period_frac ||
+         trk.gains.q_filter != run->q_filter)) {
+        trk.gains.period_n = run->period_n;
+        trk.gains.period_frac = run->period_frac;
+        trk.gains.q_filter = run->q_filter;
         deferred = 1;
     }
     (void)smrc_arx_configure(&z->smc, &z->act.smc);

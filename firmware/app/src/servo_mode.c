@@ -144,10 +144,11 @@ static servo_err_t act_track(servo_isr_t *z, uint16_t bits, float target_mm)
     (void)bits;
     (void)target_mm;
     const servo_trk_req_t *q = &z->act.trk_req;
-    if (q->ready == 0 || q->n != z->trk.cfg.gains.period_n) {
+    const float frac = (float)q->frac_q8 / (float)TRK_REF_SUB; /* exact, as servo_derive makes it */
+    if (q->ready == 0 || q->n != z->trk.cfg.gains.period_n || frac != z->trk.cfg.gains.period_frac) {
         return SERVO_E_STATE;
     }
-    const trk_path_t path = {q->offset_mm, q->amp_mm, q->n};
+    const trk_path_t path = {q->offset_mm, q->amp_mm, q->n, q->frac_q8};
     const float v0 = servo_mode_ref_velocity(z);
     z->ref_k = trk_ref_enter(&z->tref, &path, &z->act.prof, z->ref_k, v0);
     z->ref_k_on_path = trk_ref_on_path(&z->tref) ? 1 : 0; /* at rest on the entry point: at once */

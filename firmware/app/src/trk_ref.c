@@ -29,7 +29,20 @@ static float trk_ref_base_q(float offset_mm, float amp_mm, int32_t n, int32_t q,
 
 float trk_ref_base(const trk_ref_t *t, int32_t phase)
 {
-    return trk_ref_base_q(t->offset_mm, t->amp_mm, t->period_n, t->quarter_q, phase);
+    return trk_ref_base_q(t->offset_mm, t->amp_mm, t->period_sub, t->quarter_q, phase);
+}
+
+/* The period in phase units and the units per tick (a whole period: ticks, exactly as before). */
+static void trk_ref_units(const trk_path_t *path, int32_t n, int32_t *period_sub, int32_t *step)
+{
+    const int32_t fq = path->frac_q8;
+    if (fq > 0 && fq < TRK_REF_SUB && n <= TRK_REF_N_FRAC_MAX) {
+        *period_sub = TRK_REF_SUB * n + fq;
+        *step = TRK_REF_SUB;
+    } else {
+        *period_sub = n;
+        *step = 1;
+    }
 }
 
 servo_err_t trk_ref_path_fits(const trk_path_t *path, float ts_s, float v_max_mm_s,
@@ -45,14 +58,17 @@ servo_err_t trk_ref_path_fits(const trk_path_t *path, float ts_s, float v_max_mm
         !fmath_is_finite(pos_min_mm) || !fmath_is_finite(pos_max_mm)) {
         return SERVO_E_NOT_FINITE;
     }
-    if (path->period_n < 2 || path->period_n > TRK_REF_N_MAX) {
+    if (path->period_n < 2 || path->period_n > TRK_REF_N_MAX || path->frac_q8 < 0 ||
+        path->frac_q8 >= TRK_REF_SUB || (path->frac_q8 > 0 && path->period_n > TRK_REF_N_FRAC_MAX)) {
         return SERVO_E_N_RANGE;
     }
     if (!(a >= 0.0f) || !(ts_s > 0.0f) || !(v_max_mm_s > 0.0f) || !(a_max_mm_s2 > 0.0f)) {
         return SERVO_E_RANGE;
     }
     /* Sampled sine: |r[k+1]-r[k]| <= 2 A sin(pi/N), |second difference| <= 4 A sin^2(pi/N). */
-    const float s = fmath_sin_turns(0.5f / (float)path->period_n);
+    /* N as a float: exact (N <= 2^24 whole; 256 N + frac <= 2^22 with a fraction). */
+    const float n_f = (float)path->period_n + ((float)path->frac_q8 / (float)TRK_REF_SUB);
+    const float s = fmath_sin_turns(0.5f / n_f);
     const float dv_mm = 2.0f * a * s;
     const float d2_mm = 2.0f * dv_mm * s;
     if (dv_mm > v_max_mm_s * ts_s || d2_mm > a_max_mm_s2 * ts_s * ts_s) {
@@ -68,9 +84,14 @@ float trk_ref_enter(trk_ref_t *t, const trk_path_t *path, const move_profile_lim
                     float p0_mm, float v0_mm_s)
 {
     const int32_t n = trk_ref_clamp_n(path->period_n);
+    int32_t p_sub = n;
+    int32_t step = 1;
+    trk_ref_units(path, n, &p_sub, &step);
     t->offset_mm = path->offset_mm;
     t->amp_mm = path->amp_mm;
     t->period_n = n;
+    t->period_sub = p_sub;
+    t->sub_step = step;
     t->phase = 0;
     t->path_ticks = 0;
     /* Where braking from v0 at a_max would stop: the S-curve's inner trapezoid leads the output
@@ -81,10 +102,10 @@ float trk_ref_enter(trk_ref_t *t, const trk_path_t *path, const move_profile_lim
                         : ((lim->ma_len > MOVE_PROFILE_MA_MAX) ? MOVE_PROFILE_MA_MAX : lim->ma_len);
         p_stop += v0_mm_s * (lim->ts_s * 0.5f * (float)(m - 1) + fabsf(v0_mm_s) / (2.0f * lim->a_max_mm_s2));
     }
-    const float crest = trk_ref_base_q(t->offset_mm, t->amp_mm, n, n, 0);
-    const float trough = trk_ref_base_q(t->offset_mm, t->amp_mm, n, 3 * n, 0);
+    const float crest = trk_ref_base_q(t->offset_mm, t->amp_mm, p_sub, p_sub, 0);
+    const float trough = trk_ref_base_q(t->offset_mm, t->amp_mm, p_sub, 3 * p_sub, 0);
     const bool use_trough = fabsf(p_stop - trough) < fabsf(p_stop - crest); /* ties: crest */
-    t->quarter_q = use_trough ? 3 * n : n;
+    t->quarter_q = use_trough ? 3 * p_sub : p_sub;
     t->entry_mm = use_trough ? trough : crest;
     if (p0_mm == t->entry_mm && v0_mm_s == 0.0f) {
         t->mode = TRK_REF_PATH; /* already there at rest: the present output is base(0) */
@@ -129,7 +150,9 @@ float trk_ref_step(trk_ref_t *t)
         t->out_mm = trk_ref_base(t, 0);
         return t->out_mm;
     }
-    t->phase = (t->phase + 1 >= t->period_n) ? 0 : t->phase + 1;
+    /* One tick on: sub_step units, wrapping at the period (step <= P, so one wrap). */
+    const int32_t next = t->phase + t->sub_step;
+    t->phase = (next >= t->period_sub) ? (next - t->period_sub) : next;
     t->path_ticks = (t->path_ticks < INT32_MAX) ? t->path_ticks + 1 : INT32_MAX;
     t->out_mm = trk_ref_base(t, t->phase);
     return t->out_mm;

@@ -45,11 +45,13 @@ typedef enum {
     SMRC_Q_OFF = 0,   /**< q = 1: the paper's law */
     SMRC_Q_FIR3 = 1,  /**< q = (z^-1 + 2 + z)/4: gain cos^2(pi f Ts), zero at Nyquist */
     SMRC_Q_FIR5 = 2,  /**< q = (z^-2 + 4 z^-1 + 6 + 4 z + z^2)/16: fir3 twice, gain cos^4(pi f Ts) */
+    SMRC_Q_FIR9 = 3,  /**< 9 taps, Hamming-windowed sinc with cutoff 0.22 / Ts: flat to 0.1 / Ts
+                           (gain > 0.95), below 0.02 from 0.35 / Ts to Nyquist */
     SMRC_Q_COUNT
 } smrc_q_t;
 
 /** Half-width M of the widest Q filter. */
-#define SMRC_Q_HALF_MAX 2
+#define SMRC_Q_HALF_MAX 4
 /** Most taps of a kernel: 2 M + 1 of Q, one more for the interpolation. */
 #define SMRC_PERIOD_TAPS_MAX (2 * SMRC_Q_HALF_MAX + 2)
 /** Most samples a law needs beyond N: M on the far side, one more for the interpolation. */
@@ -74,6 +76,13 @@ const char *smrc_q_name(int32_t q);
 
 /** Parse a Q filter name; SERVO_E_UNKNOWN (q untouched) when it is not one. */
 servo_err_t smrc_q_parse(const char *name, int32_t *q);
+
+/**
+ * Whether Q filter q and period fraction frac make a read, and its shape without the kernel (for
+ * validation on a shallow stack): SERVO_OK with *min_n (smrc_period_min_n) and *extra, or the
+ * reason smrc_period_make gives (outputs untouched).
+ */
+servo_err_t smrc_period_check(int32_t q, float frac, int32_t *min_n, int32_t *extra);
 
 /**
  * The kernel for Q filter q and period fraction frac: SERVO_OK, or SERVO_E_RANGE (q unknown),

@@ -27,7 +27,8 @@ typedef struct {
     float amp_mm;     /**< A */
     float offset_mm;  /**< centre of the path */
     float freq_hz;    /**< f as requested */
-    int32_t n;        /**< N = 1/(f Ts), an integer */
+    int32_t n;        /**< N = 1/(f Ts): whole part */
+    int32_t frac_q8;  /**< fractional part of N in 1/256 tick (0: a whole number of ticks) */
 } servo_trk_req_t;
 
 /** Everything the control interrupt needs, derived from the parameters by the background. */
@@ -75,10 +76,13 @@ void servo_derive_limit_counts(const servo_params_t *p, int32_t *min_counts, int
 servo_err_t servo_derive_check(const servo_params_t *p, int32_t rate_hz);
 
 /**
- * Accept a tracking path A sin at f_hz about offset_mm at rate_hz: N = 1/(f Ts) must be an
- * integer (within 20 ppm) in 2..SERVO_N_MAX, and the sampled path must keep move_v_max_mm_s,
- * move_a_max_mm_s2 and the soft limits (trk_ref_path_fits). *out filled only on SERVO_OK;
- * otherwise SERVO_E_RANGE, SERVO_E_NOT_FINITE, SERVO_E_N_RANGE or SERVO_E_NOT_INTEGER_N.
+ * Accept a tracking path A sin at f_hz about offset_mm at rate_hz: N = 1/(f Ts) in 2..SERVO_N_MAX;
+ * within 20 ppm of a whole number it is one (the paper's law), otherwise it is rounded to 1/256
+ * tick (frac_q8; the path and the law's interpolated period read both use that N, so they stay in
+ * step). The tracking law with p's q_filter must accept N (smrc_arx_validate: N >= M + 2), and the
+ * sampled path must keep move_v_max_mm_s, move_a_max_mm_s2 and the soft limits
+ * (trk_ref_path_fits). *out filled only on SERVO_OK; otherwise SERVO_E_RANGE, SERVO_E_NOT_FINITE
+ * or SERVO_E_N_RANGE.
  */
 servo_err_t servo_derive_tracking(const servo_params_t *p, int32_t rate_hz, float amp_mm, float f_hz,
                                   float offset_mm, servo_trk_req_t *out);

@@ -50,11 +50,18 @@ extern "C" {
 /** Largest period: 4 N must be an exact float (2^24) for the integer phase in quarter turns. */
 #define TRK_REF_N_MAX 4194304
 
+/** Sub-ticks per tick of a fractional period (N = period_n + frac_q8 / 256). */
+#define TRK_REF_SUB 256
+/** Largest whole N of a fractional period: 4 * 256 * N must be an exact float (2^24). */
+#define TRK_REF_N_FRAC_MAX 16383
+
 /** A periodic path: offset + A cos(2 pi j / N) about the entry extreme. */
 typedef struct {
     float offset_mm;  /**< centre of the path */
     float amp_mm;     /**< A >= 0 */
-    int32_t period_n; /**< N: ticks per period, 2..TRK_REF_N_MAX */
+    int32_t period_n; /**< N: ticks per period (whole part), 2..TRK_REF_N_MAX */
+    int32_t frac_q8;  /**< fractional part of N in 1/256 tick, 0..255 (0: a whole period; else
+                           period_n <= TRK_REF_N_FRAC_MAX) */
 } trk_path_t;
 
 /** Phase of the reference. */
@@ -67,10 +74,12 @@ typedef enum {
 typedef struct {
     float offset_mm;
     float amp_mm;
-    int32_t period_n;    /**< N >= 2 */
-    int32_t quarter_q;   /**< base(j) = offset + A sin(2 pi (4 j + q) / (4 N)): q = N crest entry,
-                              3 N trough entry */
-    int32_t phase;       /**< j in [0, N): phase of the present output */
+    int32_t period_n;    /**< N >= 2 (whole part) */
+    int32_t period_sub;  /**< the period in phase units: N for a whole period, 256 N + frac_q8 */
+    int32_t sub_step;    /**< phase units per tick: 1 for a whole period, 256 */
+    int32_t quarter_q;   /**< base(j) = offset + A sin(2 pi (4 j + q) / (4 P)), P = period_sub,
+                              j the phase in units: q = P crest entry, 3 P trough entry */
+    int32_t phase;       /**< j in [0, P): phase of the present output, in phase units */
     int32_t path_ticks;  /**< path samples output, present one included (saturating) */
     trk_ref_mode_t mode;
     float entry_mm;      /**< base(0): target of the approach */
@@ -80,7 +89,8 @@ typedef struct {
 
 /**
  * Whether a path may be run with these limits (pure; background, before accepting a path).
- * SERVO_OK when 2 <= N <= TRK_REF_N_MAX, A >= 0, the path's discrete velocity 2 A sin(pi/N)/Ts
+ * SERVO_OK when 2 <= N <= TRK_REF_N_MAX (TRK_REF_N_FRAC_MAX with a fraction, frac_q8 in
+ * 0..255), A >= 0, the path's discrete velocity 2 A sin(pi/N)/Ts
  * <= v_max, its discrete acceleration 4 A sin^2(pi/N)/Ts^2 <= a_max and offset - A >= pos_min,
  * offset + A <= pos_max. Otherwise SERVO_E_NULL (path NULL), SERVO_E_NOT_FINITE (a NaN or Inf),
  * SERVO_E_N_RANGE (N) or SERVO_E_RANGE (A < 0, ts, v_max or a_max <= 0, a limit exceeded).
@@ -115,13 +125,14 @@ bool trk_ref_on_path(const trk_ref_t *t);
  *  INT32_MAX. r[k] and r[k-N] are both on the path once this exceeds N. Any context, O(1). */
 int32_t trk_ref_path_ticks(const trk_ref_t *t);
 
-/** Phase j in [0, N) of the present output (meaningful on the path). Any context, O(1). */
+/** Phase j in [0, P) of the present output in phase units (ticks for a whole period, 1/256 tick
+ *  for a fractional one; meaningful on the path). Any context, O(1). */
 int32_t trk_ref_phase(const trk_ref_t *t);
 
 /**
- * The periodic part at any integer phase (reduced mod N first, so base(j + N) has the same bits as
- * base(j)): offset + A sin(2 pi (4 j + q) / (4 N)), i.e. offset + sigma A cos(2 pi j / N) after
- * trk_ref_enter. Any context, O(1).
+ * The periodic part at any integer phase in phase units (reduced mod P first, so base(j + P) has
+ * the same bits as base(j)): offset + A sin(2 pi (4 j + q) / (4 P)), i.e. offset + sigma A
+ * cos(2 pi j / P) after trk_ref_enter. Any context, O(1).
  */
 float trk_ref_base(const trk_ref_t *t, int32_t phase);
 
