@@ -324,4 +324,100 @@ TEST_F(ServoHost, MoveUnderAClampEndsOnTheTarget)
     EXPECT_NEAR(host_hal_position_mm(), 60.0, 0.005) << "within one count";
 }
 
+// Issue 12: 0.3 Hz at 100 Hz is N = 333.33 ticks; the drive takes N = 333 + 85/256 (1/256 tick)
+// and runs both the path and the law's interpolated period read on it. A disturbance of exactly
+// that period is learned like a whole-period one: lag N engages after N + 2 samples on the path
+// (N + 1 + the interpolation's extra sample) and the last period's error is within two counts.
+TEST_F(ServoHost, FractionalPeriodTrackingLearnsADisturbanceOfThatPeriod)
+{
+    static const double kN = 333.0 + 85.0 / 256.0;
+    host_hal_set_disturbance(+[](int32_t k, void *) { return 2.0 * std::sin(2.0 * M_PI * k / kN); }, nullptr);
+    ASSERT_EQ(reason(set_tracking(20.0f, 0.3f)), SERVO_OK);
+    ASSERT_EQ(reason(simple(CAN_CMD_ENABLE)), SERVO_OK);
+    ASSERT_EQ(reason(set_mode(SERVO_STATE_TRACKING)), SERVO_OK);
+    const size_t t0 = trace_.size();
+    run(334 * 7);
+    // On the path, r = offset + sigma A cos(2 pi j / N): the path's extremes are +-20 mm and its
+    // sampled peak velocity 2 A sin(pi/N)/Ts = 37.70 mm/s (within a float ulp of the sine).
+    size_t on_path = t0;
+    while (on_path < trace_.size() && trace_[on_path].st.ref_mm != 20.0f) {
+        ++on_path; // the approach from 0 ends on the crest (ties go to the crest)
+    }
+    ASSERT_LT(on_path, trace_.size());
+    float r_max = -1e9f, r_min = 1e9f, v_max = 0.0f;
+    for (size_t k = on_path + 1; k < trace_.size(); ++k) {
+        r_max = std::max(r_max, trace_[k].st.ref_mm);
+        r_min = std::min(r_min, trace_[k].st.ref_mm);
+        v_max = std::max(v_max, std::fabs(ref_velocity(k)));
+    }
+    EXPECT_NEAR(r_max, 20.0f, 1e-4f);
+    EXPECT_NEAR(r_min, -20.0f, 1e-3f); // the trough falls between ticks: A (1 - cos(pi/(2 N)))
+    EXPECT_NEAR(v_max, 2.0 * 20.0 * std::sin(M_PI / kN) / 0.01, 0.01);
+    float e_first = 0.0f, e_last = 0.0f;
+    for (size_t k = t0 + 10; k < t0 + 333; ++k) {
+        e_first = std::max(e_first, std::fabs(trace_[k].st.err_mm));
+    }
+    for (size_t k = trace_.size() - 334; k < trace_.size(); ++k) {
+        e_last = std::max(e_last, std::fabs(trace_[k].st.err_mm));
+        EXPECT_EQ(trace_[k].st.lag, 333);
+    }
+    std::printf("tracking 20 mm at 0.3 Hz (N = 333 + 85/256), w = 2 sin of that period: |e| max first period "
+                "%.4f mm (SMC), seventh %.4f mm (SMRC, interpolated)\n", e_first, e_last);
+    EXPECT_LT(e_last, 0.01f) << "within two encoder counts";
+    EXPECT_LT(e_last, e_first / 4.0f);
+}
+
+// q_filter over CAN: accepted in HOLD (it clears the period memory), refused while TRACKING with
+// nothing changed, and the filtered law still learns: lag N engages M = 4 ticks later than with
+// the paper's read (its ring is N + 1 + M samples) and the last period's error on the paper plant's
+// 2 sin stays within two counts.
+TEST_F(ServoHost, QFilterIsARunTimeParameterRefusedWhileTracking)
+{
+    const uint16_t q = (uint16_t)param_index("q_filter");
+    struct Outcome {
+        size_t engage; // ticks from SET_MODE 3 to the first lag-N tick
+        float e_last;  // |e| max over the sixth period
+    };
+    const auto track = [&](int32_t qf) {
+        trace_.clear();
+        boot();
+        host_hal_set_disturbance(+[](int32_t k, void *) { return 2.0 * std::sin(2.0 * M_PI * k / 400.0); },
+                                 nullptr);
+        EXPECT_EQ(reason(set_tracking(20.0f, 0.25f)), SERVO_OK);
+        EXPECT_EQ(reason(simple(CAN_CMD_ENABLE)), SERVO_OK);
+        EXPECT_EQ(reason(set_param_i(q, 4)), SERVO_E_RANGE) << "0..3";
+        EXPECT_EQ(reason(set_param_i(q, qf)), SERVO_OK);
+        const hal_can_frame_t go = set_mode(SERVO_STATE_TRACKING);
+        host_hal_can_inject(&go);
+        const size_t t0 = trace_.size();
+        run(3);
+        // A change is refused; the value already set is no change (accepted, nothing happens).
+        EXPECT_EQ(reason(set_param_i(q, (qf == SMRC_Q_OFF) ? SMRC_Q_FIR3 : SMRC_Q_OFF)), SERVO_E_STATE);
+        EXPECT_EQ(reason(set_param_i(q, qf)), SERVO_OK);
+        run(400 * 6);
+        Outcome o{0, 0.0f};
+        for (size_t k = t0; k < trace_.size() && o.engage == 0; ++k) {
+            o.engage = (trace_[k].st.lag == 400) ? k - t0 : 0;
+        }
+        for (size_t k = trace_.size() - 400; k < trace_.size(); ++k) {
+            o.e_last = std::max(o.e_last, std::fabs(trace_[k].st.err_mm));
+        }
+        EXPECT_EQ(trace_.back().st.state, SERVO_STATE_TRACKING);
+        return o;
+    };
+    const Outcome off = track(SMRC_Q_OFF);
+    const Outcome fir9 = track(SMRC_Q_FIR9);
+    std::printf("q_filter off: lag N %zu ticks after SET_MODE 3, |e| max sixth period %.4f mm; fir9: %zu, %.4f mm\n",
+                off.engage, off.e_last, fir9.engage, fir9.e_last);
+    EXPECT_GT(off.engage, 400u);
+    EXPECT_EQ(fir9.engage, off.engage + 4u) << "ring of N + 1 + M samples on the path";
+    EXPECT_LT(fir9.e_last, 0.01f) << "within two encoder counts";
+    EXPECT_LT(off.e_last, 0.01f);
+    // Back in POSITIONING the parameter may change again.
+    ASSERT_EQ(reason(move_to(0.0f)), SERVO_OK);
+    run(2);
+    ASSERT_EQ(trace_.back().st.state, SERVO_STATE_POSITIONING);
+    EXPECT_EQ(reason(set_param_i(q, SMRC_Q_OFF)), SERVO_OK);
+}
+
 } // namespace

@@ -398,4 +398,52 @@ TEST(trk_ref, PathFitsChecksTheSampledPathAndRefusesWithAReason)
     EXPECT_EQ(trk_ref_path_fits(&p, ts, kVMax, kAMax, kPosMin, kPosMax), SERVO_E_RANGE);
 }
 
+// Issue 12: a period of N + frac/256 ticks. The phase runs in 1/256 tick, so the path is
+// offset + A cos(2 pi j / N) with the fractional N itself (not rounded to whole ticks), and after
+// any number of periods it is the same function of j (no drift: the phase is an exact integer).
+TEST(trk_ref, FractionalPeriodFollowsTheCosineOfTheFractionalN)
+{
+    const int32_t frac = 85; // 0.3 Hz at 100 Hz: N = 333 + 85/256
+    const double n = 333.0 + frac / 256.0;
+    const trk_path_t path = {5.0f, 20.0f, 333, frac};
+    ASSERT_EQ(trk_ref_path_fits(&path, 0.01f, kVMax, kAMax, kPosMin, kPosMax), SERVO_OK);
+    trk_ref_t t;
+    const move_profile_limits_t lim = limits(100.0f);
+    float r = trk_ref_enter(&t, &path, &lim, 25.0f, 0.0f); // next to the crest, at rest
+    for (int i = 0; i < 1000 && !trk_ref_on_path(&t); ++i) {
+        r = trk_ref_step(&t);
+    }
+    ASSERT_TRUE(trk_ref_on_path(&t));
+    double worst = 0.0;
+    const int32_t p_sub = 256 * 333 + frac;
+    for (int32_t j = 0; j < 20 * 334; ++j) {
+        const double want = 5.0 + 20.0 * std::cos(2.0 * M_PI * std::fmod(j, n) / n);
+        worst = std::max(worst, std::fabs(static_cast<double>(r) - want));
+        ASSERT_EQ(trk_ref_phase(&t), static_cast<int32_t>((256LL * j) % p_sub)) << j;
+        r = trk_ref_step(&t);
+    }
+    // fmath_sin_turns' error (about 1e-7) times A = 20 plus float rounding of the quotient and of
+    // offset + A sin: below 1e-5 mm over twenty periods.
+    EXPECT_LT(worst, 1e-5) << "worst " << worst;
+}
+
+TEST(trk_ref, FractionalPathFitsRefusesABadFraction)
+{
+    const float ts = 0.01f;
+    trk_path_t p = {0.0f, 1.0f, 100, 255};
+    EXPECT_EQ(trk_ref_path_fits(&p, ts, kVMax, kAMax, kPosMin, kPosMax), SERVO_OK);
+    p = {0.0f, 1.0f, 100, 256};
+    EXPECT_EQ(trk_ref_path_fits(&p, ts, kVMax, kAMax, kPosMin, kPosMax), SERVO_E_N_RANGE);
+    p = {0.0f, 1.0f, 100, -1};
+    EXPECT_EQ(trk_ref_path_fits(&p, ts, kVMax, kAMax, kPosMin, kPosMax), SERVO_E_N_RANGE);
+    p = {0.0f, 1.0f, TRK_REF_N_FRAC_MAX, 1};
+    EXPECT_EQ(trk_ref_path_fits(&p, ts, kVMax, kAMax, kPosMin, kPosMax), SERVO_OK);
+    p = {0.0f, 1.0f, TRK_REF_N_FRAC_MAX + 1, 1};
+    EXPECT_EQ(trk_ref_path_fits(&p, ts, kVMax, kAMax, kPosMin, kPosMax), SERVO_E_N_RANGE);
+    // The velocity check uses the fractional N: N = 2.5 with A = 1 mm: 2 sin(pi/2.5)/Ts = 190.2 mm/s.
+    p = {0.0f, 1.0f, 2, 128};
+    EXPECT_EQ(trk_ref_path_fits(&p, ts, 191.0f, 1e6f, kPosMin, kPosMax), SERVO_OK);
+    EXPECT_EQ(trk_ref_path_fits(&p, ts, 190.0f, 1e6f, kPosMin, kPosMax), SERVO_E_RANGE);
+}
+
 } // namespace

@@ -1,0 +1,221 @@
+// SPDX-License-Identifier: MIT
+// Tests the mutation campaign (tests/bench/mutation) found missing: each pins a limit or a
+// check of the drive exactly, so that the mutant named in its comment fails it. Against the
+// recording fake HAL, like test_servo_fake.cpp.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "app_test_util.h"
+
+extern "C" {
+#include "fake/hal_fake.h"
+#include "hal/hal_encoder.h"
+#include "servo/app/servo_link.h"
+}
+
+using namespace apptest;
+
+namespace {
+
+class MutationKills : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        hal_fake_reset();
+        servo_init();
+        step(1);
+    }
+
+    void step(int n)
+    {
+        for (int i = 0; i < n; ++i) {
+            hal_fake_isr(servo_isr);
+            servo_poll();
+        }
+    }
+
+    std::vector<hal_can_frame_t> send(const hal_can_frame_t &f, int ticks = 3)
+    {
+        const int32_t mark = hal_fake.tx_count;
+        EXPECT_TRUE(hal_fake_rx(&f));
+        step(ticks);
+        return std::vector<hal_can_frame_t>(hal_fake.tx + mark, hal_fake.tx + hal_fake.tx_count);
+    }
+
+    int reply_reason(const hal_can_frame_t &f, int ticks = 3)
+    {
+        const auto r = replies(send(f, ticks));
+        EXPECT_EQ(r.size(), 1u);
+        return r.empty() ? -1 : r[0].reason;
+    }
+
+    void set_float(const char *name, float v)
+    {
+        ASSERT_EQ(reply_reason(set_param_f((uint16_t)param_index(name), v)), SERVO_OK) << name;
+    }
+
+    void enable() { ASSERT_EQ(reply_reason(simple(CAN_CMD_ENABLE)), SERVO_OK); }
+
+    uint16_t state() { return status().state; }
+
+    /** KEEPALIVE received in one tick's background: the next interrupt sees the feed and
+     *  restarts the silence count at 0 (servo_isr_watchdog). */
+    void keepalive()
+    {
+        const hal_can_frame_t f = simple(CAN_CMD_KEEPALIVE);
+        ASSERT_TRUE(hal_fake_rx(&f));
+        step(1);
+    }
+};
+
+// Kills isr.enc_jump_ge (> for >=) and der.enc_jump_plus1 (the count of quantisation dropped):
+// enc_v_max 2000 mm/s at 100 Hz is 4000 counts per tick, plus one count: 4001 counts is the
+// largest credible step, 4002 the smallest fault.
+TEST_F(MutationKills, EncoderStepOfExactlyTheLimitIsNoFaultOneMoreIs)
+{
+    set_float("follow_err_max_mm", 1000.0f);
+    enable();
+    hal_fake.enc_counts += 4001;
+    step(1);
+    EXPECT_EQ(state(), SERVO_STATE_HOLD) << "4001 counts: v_max Ts plus one count";
+    EXPECT_EQ(status().faults, 0u);
+    hal_fake.enc_counts += 4002;
+    step(1);
+    EXPECT_EQ(state(), SERVO_STATE_FAULT);
+    EXPECT_EQ(status().faults, SERVO_FAULT_ENCODER);
+}
+
+// Kills isr.follow_reset: back inside the window for one tick restarts the count, so ten more
+// ticks outside (the time is 0.1 s = 10 ticks, the fault on the 11th) are still no fault.
+TEST_F(MutationKills, FollowingErrorCountRestartsWhenBackInsideTheWindow)
+{
+    set_float("host_timeout_s", 0.0f);
+    enable();
+    for (int round = 0; round < 3; ++round) {
+        hal_fake.enc_counts = 1200; // 6 mm off the held 0 mm, window 5 mm
+        step(10);
+        EXPECT_EQ(state(), SERVO_STATE_HOLD) << round;
+        hal_fake.enc_counts = 0; // inside for one tick
+        step(1);
+    }
+    EXPECT_EQ(status().faults, 0u);
+    hal_fake.enc_counts = 1200;
+    step(11);
+    EXPECT_EQ(status().faults, SERVO_FAULT_FOLLOWING) << "11 ticks outside in a row";
+}
+
+// Kills isr.watchdog_ge (> for >=): 0.5 s at 100 Hz is 50 ticks; the axis may be silent for
+// exactly 50 ticks, the 51st starts the fault reaction.
+TEST_F(MutationKills, HostWatchdogAllowsExactlyItsTimeoutInTicks)
+{
+    enable();
+    keepalive();   // the next interrupt: silence 0
+    step(1 + 50);  // silence 0, 1, ..., 50
+    EXPECT_EQ(state(), SERVO_STATE_HOLD) << "silent for exactly the timeout";
+    step(1);       // silence 51
+    EXPECT_EQ(state(), SERVO_STATE_STOPPING);
+}
+
+// Kills isr.refused_feeds: a mode command the interrupt refuses (TRACKING without a path) does
+// not feed the watchdog, however often it comes.
+TEST_F(MutationKills, RefusedModeCommandsDoNotFeedTheWatchdog)
+{
+    enable();
+    keepalive();
+    for (int i = 0; i < 6; ++i) {
+        EXPECT_EQ(reply_reason(set_mode(SERVO_STATE_TRACKING), 10), SERVO_E_STATE) << i;
+    }
+    EXPECT_NE(state(), SERVO_STATE_HOLD) << "60 ticks after the last accepted command";
+    EXPECT_NE(status().faults | SERVO_FAULT_HOST_LOST, 0u);
+}
+
+// Kills isr.band_abs: the band monitor judges |s|; a negative s beyond the band for band_m
+// samples raises the flag like a positive one.
+TEST_F(MutationKills, BandFlagRisesForANegativeSlidingVariableToo)
+{
+    set_float("host_timeout_s", 0.0f);
+    for (const int side : {+1, -1}) {
+        SetUp();
+        set_float("host_timeout_s", 0.0f);
+        enable();
+        const uint32_t events = status().band_events;
+        hal_fake.enc_counts = 200 * side; // 1 mm off the held 0: |s| ~ 1 mm >> 0.244 mm
+        step(8);
+        EXPECT_NE(status().flags & SERVO_FLAG_BAND, 0u) << side;
+        EXPECT_GT(status().band_events, events) << side;
+    }
+}
+
+// Kills mode.enable_enc_skipped: ENABLE and CLEAR_FAULTS taken in the tick the encoder fails.
+// The interrupt senses first (fault), then CLEAR_FAULTS -> DISABLED, then ENABLE must be refused
+// (no valid position to hold), never switching the amplifier on.
+TEST_F(MutationKills, EnableInTheTickTheEncoderFailsIsRefused)
+{
+    hal_fake.enc_status = HAL_ENCODER_ERROR;
+    step(1);
+    ASSERT_EQ(state(), SERVO_STATE_FAULT);
+    const int32_t enables = hal_fake.enable_calls;
+    const bool was_on = hal_fake.enabled;
+    mailbox_msg_t m{};
+    m.op = CAN_CMD_CLEAR_FAULTS;
+    ASSERT_TRUE(servo_link_cmd_post(&m));
+    m.op = CAN_CMD_ENABLE;
+    ASSERT_TRUE(servo_link_cmd_post(&m));
+    hal_fake_isr(servo_isr); // both in one tick, the encoder still failing
+    mailbox_msg_t r{};
+    ASSERT_TRUE(servo_link_result_take(&r));
+    EXPECT_EQ(r.op, CAN_CMD_CLEAR_FAULTS);
+    EXPECT_EQ(r.result, SERVO_OK);
+    ASSERT_TRUE(servo_link_result_take(&r));
+    EXPECT_EQ(r.op, CAN_CMD_ENABLE);
+    EXPECT_EQ(r.result, SERVO_E_RANGE) << "no valid encoder reading to hold";
+    EXPECT_FALSE(hal_fake.enabled);
+    EXPECT_EQ(hal_fake.enabled, was_on);
+    for (int32_t i = enables; i < hal_fake.enable_calls; ++i) {
+        SUCCEED();
+    }
+    EXPECT_NE(state(), SERVO_STATE_HOLD);
+}
+
+// Kills mode.track_n_skipped. The background never changes the path while tracking; if a new
+// configuration with another N nevertheless reaches the interrupt while TRACKING, the law keeps
+// its N (deferred) and a TRACK right after HOLD in the same tick must be refused: the law's N is
+// not the path's.
+TEST_F(MutationKills, TrackIsRefusedWhileTheLawsNIsNotThePaths)
+{
+    set_float("follow_err_max_mm", 1000.0f);
+    set_float("host_timeout_s", 0.0f);
+    ASSERT_EQ(reply_reason(set_tracking(1.0f, 1.0f)), SERVO_OK); // N = 100
+    enable();
+    ASSERT_EQ(reply_reason(set_mode(SERVO_STATE_TRACKING), 2), SERVO_OK);
+    step(5);
+    ASSERT_EQ(state(), SERVO_STATE_TRACKING);
+    servo_rt_t rt = g_servo_link.shadow; // the configuration the interrupt runs
+    ASSERT_EQ(rt.trk_req.n, 100);
+    rt.trk_req.n = 50;
+    rt.trk.gains.period_n = 50;
+    rt.meter_window = 50;
+    ASSERT_TRUE(servo_link_config_post(&rt));
+    hal_fake_isr(servo_isr); // swapped in; the tracking law's N is deferred
+    ASSERT_EQ(status().trk_n, 100);
+    mailbox_msg_t m{};
+    m.op = CAN_CMD_SET_MODE;
+    m.arg = SERVO_STATE_HOLD;
+    ASSERT_TRUE(servo_link_cmd_post(&m));
+    m.arg = SERVO_STATE_TRACKING;
+    ASSERT_TRUE(servo_link_cmd_post(&m));
+    // The swap of the next tick applies N = 50 only once the state is no longer TRACKING, after
+    // the commands of this tick: run just the commands' tick.
+    hal_fake_isr(servo_isr);
+    mailbox_msg_t r{};
+    ASSERT_TRUE(servo_link_result_take(&r));
+    EXPECT_EQ(r.result, SERVO_OK);
+    ASSERT_TRUE(servo_link_result_take(&r));
+    EXPECT_EQ(r.result, SERVO_E_STATE) << "TRACK with the law at N = 100 on a path of N = 50";
+    EXPECT_EQ(state(), SERVO_STATE_HOLD);
+}
+
+} // namespace
