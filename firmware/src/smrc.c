@@ -25,7 +25,7 @@ servo_err_t smrc_gains_validate(const smrc_gains_t *g, int32_t max_period)
     }
     int32_t min_n = 1;
     int32_t extra = 0;
-    const servo_err_t perr = smrc_period_check(g->q_filter, g->period_frac, &min_n, &extra);
+    const servo_err_t perr = smrc_period_check(g->q_filter, g->period_frac, g->interp, &min_n, &extra);
     if (perr != SERVO_OK) {
         return perr;
     }
@@ -115,7 +115,8 @@ servo_err_t smrc_init(smrc_t *st, const smrc_config_t *cfg, float *storage,
         return err;
     }
     smrc_period_t per;
-    (void)smrc_period_make(cfg->gains.q_filter, cfg->gains.period_frac, &per); /* checked */
+    (void)smrc_period_make(cfg->gains.q_filter, cfg->gains.period_frac, cfg->gains.interp,
+                           &per); /* checked */
     delay_line_t hist;
     err = delay_line_init(&hist, storage, storage_floats, cfg->n + 1,
                           cfg->gains.period_n + per.extra);
@@ -144,12 +145,14 @@ servo_err_t smrc_configure(smrc_t *st, const smrc_config_t *cfg)
         return err;
     }
     smrc_period_t per;
-    (void)smrc_period_make(cfg->gains.q_filter, cfg->gains.period_frac, &per); /* checked */
+    (void)smrc_period_make(cfg->gains.q_filter, cfg->gains.period_frac, cfg->gains.interp,
+                           &per); /* checked */
     /* The history is the plant's own past only while its meaning is unchanged: same n, N and
      * read (a new Q or fraction re-weighs the period, so it is learned again). */
     const bool shape_changed = (cfg->n != st->n) || (cfg->gains.period_n != st->gains.period_n) ||
                                (cfg->gains.q_filter != st->gains.q_filter) ||
-                               (cfg->gains.period_frac != st->gains.period_frac);
+                               (cfg->gains.period_frac != st->gains.period_frac) ||
+                               (cfg->gains.interp != st->gains.interp);
     if (shape_changed) {
         /* Cannot fail: capacity was checked by smrc_derive through max_period. */
         (void)delay_line_init(&st->hist, st->hist.buf, st->hist.capacity, cfg->n + 1,
@@ -181,13 +184,13 @@ static float smrc_dot(const float *a, const float *b, int32_t n)
 /*
  * Lag N with the period read P of smrc_period.h (the ring is full: N + extra samples):
  *   u[k] = (P u)[k-N] + (c^T b)^-1 [ T(s[k]) - c^T (P x)[k+1-N] - c^T A (x[k] - (P x)[k-N]) ],
- * tap j of (P v)[k-N] at delay N - M + j, and of (P v)[k+1-N] one tick nearer.
+ * tap j of (P v)[k-N] at delay N - lead + j, and of (P v)[k+1-N] one tick nearer.
  */
 static servo_err_t smrc_compute_filtered(smrc_t *st, const float *x, float s, float *u_req)
 {
     const int32_t n = st->n;
     const smrc_period_t *p = &st->per;
-    const int32_t d0 = st->gains.period_n - p->half; /* delay of tap 0 of (P v)[k-N] */
+    const int32_t d0 = st->gains.period_n - p->lead; /* delay of tap 0 of (P v)[k-N] */
     float px[SMRC_NX_MAX];
     float pu = 0.0f;
     float s_next_old = 0.0f;
@@ -197,7 +200,7 @@ static servo_err_t smrc_compute_filtered(smrc_t *st, const float *x, float s, fl
     for (int32_t j = 0; j < p->taps; ++j) {
         const float h = p->h[j];
         const float *v = delay_line_at(&st->hist, d0 + j);      /* within 1..length: full ring */
-        const float *vn = delay_line_at(&st->hist, d0 + j - 1); /* d0 - 1 >= 1: N >= M + 2 */
+        const float *vn = delay_line_at(&st->hist, d0 + j - 1); /* d0 - 1 >= 1: N >= lead + 2 */
         for (int32_t i = 0; i < n; ++i) {
             px[i] += h * v[i];
         }

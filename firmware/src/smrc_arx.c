@@ -45,7 +45,8 @@ static int32_t smrc_arx_ring_length(const smrc_arx_config_t *cfg)
 {
     int32_t min_n = 1;
     int32_t extra = 0;
-    (void)smrc_period_check(cfg->gains.q_filter, cfg->gains.period_frac, &min_n, &extra); /* checked */
+    (void)smrc_period_check(cfg->gains.q_filter, cfg->gains.period_frac, cfg->gains.interp, &min_n,
+                            &extra); /* checked */
     return cfg->gains.period_n + 1 + extra;
 }
 
@@ -57,7 +58,8 @@ static void smrc_arx_derive(smrc_arx_t *st, const smrc_arx_config_t *cfg)
     st->inv_c2b1 = 1.0f / (cfg->c2 * cfg->b1);
     st->one_minus_rho = 1.0f - cfg->gains.law.rho;
     st->dstar_lag1 = (cfg->gains.period_n == 1) ? cfg->gains.dstar : 0.0f;
-    (void)smrc_period_make(cfg->gains.q_filter, cfg->gains.period_frac, &st->per); /* checked */
+    (void)smrc_period_make(cfg->gains.q_filter, cfg->gains.period_frac, cfg->gains.interp,
+                           &st->per); /* checked */
     /* fresh saturates at the ring length N + 1 + extra: with N = 1 (extra 0: smrc_period_min_n)
      * the threshold 3 is never met (lag stays 1). */
     const int32_t full = (cfg->gains.period_n > 1) ? smrc_arx_ring_length(cfg) : 3;
@@ -101,7 +103,8 @@ servo_err_t smrc_arx_configure(smrc_arx_t *st, const smrc_arx_config_t *cfg)
      * re-weighs the period, so it is learned again). */
     const bool period_changed = (cfg->gains.period_n != st->cfg.gains.period_n) ||
                                 (cfg->gains.q_filter != st->cfg.gains.q_filter) ||
-                                (cfg->gains.period_frac != st->cfg.gains.period_frac);
+                                (cfg->gains.period_frac != st->cfg.gains.period_frac) ||
+                                (cfg->gains.interp != st->cfg.gains.interp);
     smrc_arx_derive(st, cfg);
     if (period_changed) {
         /* Cannot fail: capacity was checked through max_period. */
@@ -140,7 +143,7 @@ typedef struct {
 /*
  * Lag N with the period read P of smrc_period.h, on the full ring (N + 1 + extra samples): every
  * period term of the step, y[k+1-N], y[k-N], y[k-1-N], u[k-N], u[k-1-N], becomes (P v) at the same
- * place, tap j of (P v)[k-N] at delay N - M + j. The taps + 2 samples from delay N - 1 - M on are
+ * place, tap j of (P v)[k-N] at delay N - lead + j. The taps + 2 samples from delay N - 1 - lead on are
  * gathered once (oldest last); the three y windows and two u windows are shifts of it.
  */
 static void smrc_arx_read_filtered(const smrc_arx_t *st, smrc_arx_past_t *p)
@@ -148,10 +151,10 @@ static void smrc_arx_read_filtered(const smrc_arx_t *st, smrc_arx_past_t *p)
     const float *buf = st->hist.buf;
     const int32_t len = st->hist.length;
     const float *hz = st->per.hz;
-    /* Delay d sits at slot head - d (mod len); start at d = N - 1 - M >= 1 (N >= M + 2). Sample i
-     * of the walk (delay N - 1 - M + i) weighs h_i in y[k+1-N], h_{i-1} in y[k-N] and u[k-N],
+    /* Delay d sits at slot head - d (mod len); start at d = N - 1 - lead >= 1 (N >= lead + 2).
+     * Sample i of the walk (delay N - 1 - lead + i) weighs h_i in y[k+1-N], h_{i-1} in y[k-N] and u[k-N],
      * h_{i-2} in y[k-1-N] and u[k-1-N]: hz[i + 2], hz[i + 1], hz[i] (zero outside the kernel). */
-    int32_t idx = st->hist.head - (st->cfg.gains.period_n - 1 - st->per.half);
+    int32_t idx = st->hist.head - (st->cfg.gains.period_n - 1 - st->per.lead);
     if (idx < 0) {
         idx += len;
     }

@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 #include "servo/smrc_period.h"
 
+#include <stdbool.h>
 #include <stddef.h>
 
 #include "servo/fmath.h"
@@ -53,10 +54,11 @@ servo_err_t smrc_q_parse(const char *name, int32_t *q)
     return SERVO_E_UNKNOWN;
 }
 
-servo_err_t smrc_period_check(int32_t q, float frac, int32_t *min_n, int32_t *extra)
+servo_err_t smrc_period_check(int32_t q, float frac, int32_t interp, int32_t *min_n,
+                              int32_t *extra)
 {
     const int32_t m = smrc_q_half(q);
-    if (m < 0) {
+    if (m < 0 || interp < 0 || interp >= (int32_t)SMRC_INTERP_COUNT) {
         return SERVO_E_RANGE;
     }
     if (!fmath_is_finite(frac)) {
@@ -65,25 +67,21 @@ servo_err_t smrc_period_check(int32_t q, float frac, int32_t *min_n, int32_t *ex
     if (!(frac >= 0.0f) || !(frac < 1.0f)) {
         return SERVO_E_RANGE;
     }
-    const int32_t fb = (frac > 0.0f) ? 1 : 0;
-    *min_n = (m == 0 && fb == 0) ? 1 : (m + 2);
-    *extra = m + fb;
+    const bool cubic = (frac > 0.0f) && (interp == (int32_t)SMRC_INTERP_CUBIC);
+    const int32_t lead = cubic ? (m + 1) : m;
+    int32_t far = m;
+    if (frac > 0.0f) {
+        far = cubic ? (m + 2) : (m + 1);
+    }
+    *min_n = (m == 0 && !(frac > 0.0f)) ? 1 : (lead + 2);
+    *extra = far;
     return SERVO_OK;
 }
 
-servo_err_t smrc_period_make(int32_t q, float frac, smrc_period_t *out)
+/* The taps -M..M of the Q filter with half-width m (0, 1, 2 or 4; smrc_q_half made it). */
+static const float *smrc_period_q_taps(int32_t m)
 {
-    if (out == NULL) {
-        return SERVO_E_NULL;
-    }
-    int32_t min_n = 0;
-    int32_t extra = 0;
-    const servo_err_t err = smrc_period_check(q, frac, &min_n, &extra);
-    if (err != SERVO_OK) {
-        return err;
-    }
-    const int32_t m = smrc_q_half(q);
-    /* Taps of each Q filter, -M..M (symmetric, sum 1 in float; fir3 and fir5 taps are k / 2^n). */
+    /* Symmetric, sum 1 in float; fir3 and fir5 taps are k / 2^n. */
     static const float k_q_off[1] = {1.0f};
     static const float k_q_fir3[3] = {0.25f, 0.5f, 0.25f};
     static const float k_q_fir5[5] = {0.0625f, 0.25f, 0.375f, 0.25f, 0.0625f};
@@ -103,26 +101,72 @@ servo_err_t smrc_period_make(int32_t q, float frac, smrc_period_t *out)
     } else {
         /* m == 0: off */
     }
-    const int32_t nq = (2 * m) + 1;
-    smrc_period_t *p = out;
-    p->half = m;
-    p->identity = (m == 0 && frac == 0.0f) ? 1 : 0;
-    if (frac == 0.0f) {
-        p->taps = nq;
-        p->extra = m;
-        for (int32_t j = 0; j < SMRC_PERIOD_TAPS_MAX; ++j) {
-            p->h[j] = (j < nq) ? qt[j] : 0.0f;
-        }
+    return qt;
+}
+
+/* The interpolation kernel l (4 floats) for fraction frac: [1] for a whole period, [1 - f, f] at
+ * delays N, N + 1 (linear), or the cubic Lagrange weights of the points N - 1 .. N + 2 at f.
+ * Returns its length; *lead is 1 when it starts one tick before N. */
+static int32_t smrc_period_interp(float frac, int32_t interp, float *l, int32_t *lead)
+{
+    int32_t nl = 1;
+    l[0] = 1.0f;
+    l[1] = 0.0f;
+    l[2] = 0.0f;
+    l[3] = 0.0f;
+    *lead = 0;
+    if (frac > 0.0f && interp == (int32_t)SMRC_INTERP_CUBIC) {
+        const float fp1 = frac + 1.0f;
+        const float fm1 = frac - 1.0f;
+        const float fm2 = frac - 2.0f;
+        l[0] = -(frac * fm1 * fm2) / 6.0f;
+        l[1] = (fp1 * fm1 * fm2) / 2.0f;
+        l[2] = -(fp1 * frac * fm2) / 2.0f;
+        l[3] = (fp1 * frac * fm1) / 6.0f;
+        nl = 4;
+        *lead = 1;
+    } else if (frac > 0.0f) {
+        l[0] = 1.0f - frac;
+        l[1] = frac;
+        nl = 2;
     } else {
-        /* h = q (*) [1 - f, f]: tap j weighs q_j (1 - f) + q_{j-1} f. */
-        const float g = 1.0f - frac;
-        p->taps = nq + 1;
-        p->extra = m + 1;
-        for (int32_t j = 0; j < SMRC_PERIOD_TAPS_MAX; ++j) {
-            const float here = (j < nq) ? qt[j] : 0.0f;
-            const float prev = (j >= 1 && j <= nq) ? qt[j - 1] : 0.0f;
-            p->h[j] = here * g + prev * frac;
+        /* whole period: l = [1] */
+    }
+    return nl;
+}
+
+servo_err_t smrc_period_make(int32_t q, float frac, int32_t interp, smrc_period_t *out)
+{
+    if (out == NULL) {
+        return SERVO_E_NULL;
+    }
+    int32_t min_n = 0;
+    int32_t extra = 0;
+    const servo_err_t err = smrc_period_check(q, frac, interp, &min_n, &extra);
+    if (err != SERVO_OK) {
+        return err;
+    }
+    const int32_t m = smrc_q_half(q);
+    const float *qt = smrc_period_q_taps(m);
+    const int32_t nq = (2 * m) + 1;
+    float l[4];
+    int32_t l_lead = 0;
+    const int32_t nl = smrc_period_interp(frac, interp, l, &l_lead);
+    smrc_period_t *p = out;
+    p->lead = m + l_lead;
+    p->identity = (m == 0 && nl == 1) ? 1 : 0;
+    p->taps = nq + nl - 1;
+    p->extra = extra;
+    /* h = q (*) l: tap j weighs sum over i of q_i l_{j-i}. */
+    for (int32_t j = 0; j < SMRC_PERIOD_TAPS_MAX; ++j) {
+        float acc = 0.0f;
+        for (int32_t i = 0; i < nq; ++i) {
+            const int32_t li = j - i;
+            if (li >= 0 && li < nl) {
+                acc += qt[i] * l[li];
+            }
         }
+        p->h[j] = acc;
     }
     for (int32_t j = 0; j < SMRC_PERIOD_TAPS_MAX + 4; ++j) {
         p->hz[j] = (j >= 2 && j < SMRC_PERIOD_TAPS_MAX + 2) ? p->h[j - 2] : 0.0f;
@@ -132,5 +176,5 @@ servo_err_t smrc_period_make(int32_t q, float frac, smrc_period_t *out)
 
 int32_t smrc_period_min_n(const smrc_period_t *p)
 {
-    return (p->identity != 0) ? 1 : (p->half + 2);
+    return (p->identity != 0) ? 1 : (p->lead + 2);
 }

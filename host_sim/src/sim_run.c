@@ -34,6 +34,7 @@ void sim_run_defaults(sim_run_cfg_t *cfg)
     cfg->c1 = -0.5;
     cfg->c2 = 1.0;
     cfg->n_period = 400;
+    cfg->interp = SMRC_INTERP_CUBIC; /* a fractional period: measured better than linear (README) */
     cfg->periods = 8;
     cfg->ref.kind = REF_SINE;
     cfg->ref.amp_mm = 20.0;
@@ -167,6 +168,7 @@ int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *er
     /* The period read (Q filter, fractional period) belongs to the SMRC; the SMC has no memory. */
     lc.gains.period_frac = (cfg->law == SIM_LAW_SMRC) ? (float)cfg->n_frac : 0.0f;
     lc.gains.q_filter = (cfg->law == SIM_LAW_SMRC) ? cfg->q_filter : (int32_t)SMRC_Q_OFF;
+    lc.gains.interp = cfg->interp;
     smrc_arx_t law;
     const servo_err_t le = smrc_arx_init(&law, &lc, g_hist, (int32_t)(sizeof g_hist / sizeof g_hist[0]));
     if (le != SERVO_OK) {

@@ -71,7 +71,8 @@ int main(int argc, char **argv)
     for (long k = 0; k < (long)(sizeof g_in / sizeof g_in[0]); ++k) {
         g_in[k] = input_at(k);
     }
-    const smrc_gains_t gains = {{0.8f, 0.005f, 0.01f}, 0.0f, (int32_t)n, 0.0f, (int32_t)SMRC_Q_OFF};
+    const smrc_gains_t gains = {{0.8f, 0.005f, 0.01f}, 0.0f, (int32_t)n, 0.0f, (int32_t)SMRC_Q_OFF,
+                                (int32_t)SMRC_INTERP_LINEAR};
     servo_err_t err;
     if (strcmp(law, "arx") == 0 || strcmp(law, "arx-smc") == 0) {
         smrc_arx_config_t c = {-0.8699f, -0.1301f, 0.5099f, 0.1952f, -0.5f, 1.0f, gains};

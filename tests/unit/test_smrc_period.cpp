@@ -21,8 +21,8 @@ namespace
 
 constexpr double kPi = 3.14159265358979323846;
 
-// The kernel in double: h_j at delay N - M + j.
-std::vector<double> kernel(int32_t q, double f)
+// The kernel in double: h_j at delay N - lead + j (lead = M, + 1 for the cubic).
+std::vector<double> kernel(int32_t q, double f, bool cubic = false)
 {
     std::vector<double> qt;
     if (q == SMRC_Q_OFF) {
@@ -48,10 +48,18 @@ std::vector<double> kernel(int32_t q, double f)
     if (f == 0.0) {
         return qt;
     }
-    std::vector<double> h(qt.size() + 1, 0.0);
+    std::vector<double> l;
+    if (cubic) {
+        l = {-f * (f - 1) * (f - 2) / 6, (f + 1) * (f - 1) * (f - 2) / 2, -(f + 1) * f * (f - 2) / 2,
+             (f + 1) * f * (f - 1) / 6};
+    } else {
+        l = {1.0 - f, f};
+    }
+    std::vector<double> h(qt.size() + l.size() - 1, 0.0);
     for (size_t j = 0; j < qt.size(); ++j) {
-        h[j] += qt[j] * (1.0 - f);
-        h[j + 1] += qt[j] * f;
+        for (size_t i = 0; i < l.size(); ++i) {
+            h[j + i] += qt[j] * l[i];
+        }
     }
     return h;
 }
@@ -60,12 +68,18 @@ TEST(SmrcPeriod, KernelsSumToOneAndQIsSymmetric)
 {
     for (int32_t q = 0; q < SMRC_Q_COUNT; ++q) {
         for (float f : {0.0f, 0.25f, 1.0f / 3.0f, 0.5f, 0.9f}) {
+          for (int32_t ip = 0; ip < SMRC_INTERP_COUNT; ++ip) {
             smrc_period_t p;
-            ASSERT_EQ(smrc_period_make(q, f, &p), SERVO_OK);
-            const std::vector<double> ref = kernel(q, f);
+            ASSERT_EQ(smrc_period_make(q, f, ip, &p), SERVO_OK);
+            const bool cubic = (ip == SMRC_INTERP_CUBIC) && f > 0.0f;
+            const std::vector<double> ref = kernel(q, f, cubic);
             ASSERT_EQ(p.taps, static_cast<int32_t>(ref.size())) << q << " " << f;
-            EXPECT_EQ(p.half, smrc_q_half(q));
-            EXPECT_EQ(p.extra, p.half + (f > 0.0f ? 1 : 0));
+            EXPECT_EQ(p.lead, smrc_q_half(q) + (cubic ? 1 : 0));
+            EXPECT_EQ(p.extra, p.taps - 1 - p.lead);
+            int32_t min_n = 0, extra = 0;
+            ASSERT_EQ(smrc_period_check(q, f, ip, &min_n, &extra), SERVO_OK);
+            EXPECT_EQ(extra, p.extra);
+            EXPECT_EQ(min_n, smrc_period_min_n(&p));
             EXPECT_EQ(p.identity, (q == SMRC_Q_OFF && f == 0.0f) ? 1 : 0);
             double sum = 0.0;
             for (int32_t j = 0; j < p.taps; ++j) {
@@ -82,6 +96,7 @@ TEST(SmrcPeriod, KernelsSumToOneAndQIsSymmetric)
                     EXPECT_EQ(p.h[j], p.h[p.taps - 1 - j]) << "zero phase";
                 }
             }
+          }
         }
     }
 }
@@ -107,18 +122,20 @@ TEST(SmrcPeriod, MakeRefusesUnknownFilterAndFractionOutsideUnitInterval)
 {
     smrc_period_t p;
     p.taps = 99;
-    EXPECT_EQ(smrc_period_make(SMRC_Q_COUNT, 0.0f, &p), SERVO_E_RANGE);
-    EXPECT_EQ(smrc_period_make(-1, 0.0f, &p), SERVO_E_RANGE);
-    EXPECT_EQ(smrc_period_make(0, 1.0f, &p), SERVO_E_RANGE);
-    EXPECT_EQ(smrc_period_make(0, -0.0001f, &p), SERVO_E_RANGE);
-    EXPECT_EQ(smrc_period_make(0, NAN, &p), SERVO_E_NOT_FINITE);
-    EXPECT_EQ(smrc_period_make(0, INFINITY, &p), SERVO_E_NOT_FINITE);
+    EXPECT_EQ(smrc_period_make(SMRC_Q_COUNT, 0.0f, 0, &p), SERVO_E_RANGE);
+    EXPECT_EQ(smrc_period_make(-1, 0.0f, 0, &p), SERVO_E_RANGE);
+    EXPECT_EQ(smrc_period_make(0, 0.5f, SMRC_INTERP_COUNT, &p), SERVO_E_RANGE);
+    EXPECT_EQ(smrc_period_make(0, 0.5f, -1, &p), SERVO_E_RANGE);
+    EXPECT_EQ(smrc_period_make(0, 1.0f, 0, &p), SERVO_E_RANGE);
+    EXPECT_EQ(smrc_period_make(0, -0.0001f, 0, &p), SERVO_E_RANGE);
+    EXPECT_EQ(smrc_period_make(0, NAN, 0, &p), SERVO_E_NOT_FINITE);
+    EXPECT_EQ(smrc_period_make(0, INFINITY, 0, &p), SERVO_E_NOT_FINITE);
     EXPECT_EQ(p.taps, 99) << "refused: untouched";
 }
 
 // ---- law (18): the disturbance identity ------------------------------------------------------
 
-smrc_arx_config_t arx_cfg(int32_t n, float frac, int32_t q)
+smrc_arx_config_t arx_cfg(int32_t n, float frac, int32_t q, int32_t interp = SMRC_INTERP_LINEAR)
 {
     smrc_arx_config_t c{};
     c.a1 = -0.8699f;
@@ -132,6 +149,7 @@ smrc_arx_config_t arx_cfg(int32_t n, float frac, int32_t q)
     c.gains.period_n = n;
     c.gains.period_frac = frac;
     c.gains.q_filter = q;
+    c.gains.interp = interp;
     return c;
 }
 
@@ -172,7 +190,7 @@ ArxRun arx_run(const smrc_arx_config_t &c, int steps)
     return out;
 }
 
-class ArxPeriodIdentity : public ::testing::TestWithParam<std::tuple<int32_t, float>>
+class ArxPeriodIdentity : public ::testing::TestWithParam<std::tuple<int32_t, float, int32_t>>
 {
 };
 
@@ -180,13 +198,14 @@ TEST_P(ArxPeriodIdentity, SwitchingDynamicsCarryXiMinusItsFilteredPeriod)
 {
     const int32_t q = std::get<0>(GetParam());
     const float f = std::get<1>(GetParam());
+    const int32_t ip = std::get<2>(GetParam());
     const int32_t n = 40;
-    const smrc_arx_config_t c = arx_cfg(n, f, q);
+    const smrc_arx_config_t c = arx_cfg(n, f, q, ip);
     const ArxRun run = arx_run(c, 6 * n);
-    const std::vector<double> h = kernel(q, f);
-    const int32_t m = smrc_q_half(q);
+    const std::vector<double> h = kernel(q, f, ip == SMRC_INTERP_CUBIC);
     smrc_period_t per;
-    ASSERT_EQ(smrc_period_make(q, f, &per), SERVO_OK);
+    ASSERT_EQ(smrc_period_make(q, f, ip, &per), SERVO_OK);
+    const int32_t m = per.lead;
     // Lag N from the first tick with a full ring of N + 1 + extra samples.
     const int32_t first = n + 1 + per.extra;
     int checked = 0;
@@ -211,7 +230,8 @@ TEST_P(ArxPeriodIdentity, SwitchingDynamicsCarryXiMinusItsFilteredPeriod)
 
 INSTANTIATE_TEST_SUITE_P(QAndFraction, ArxPeriodIdentity,
                          ::testing::Combine(::testing::Values(0, 1, 2, 3),
-                                            ::testing::Values(0.0f, 0.25f, 1.0f / 3.0f, 0.75f)));
+                                            ::testing::Values(0.0f, 0.25f, 1.0f / 3.0f, 0.75f),
+                                            ::testing::Values(0, 1)));
 
 TEST(SmrcArxPeriod, PaperReadIsTheOriginalLaw)
 {
@@ -248,6 +268,12 @@ TEST(SmrcArxPeriod, RefusesPeriodsTheReadCannotUse)
     EXPECT_EQ(init(arx_cfg(4, 0.0f, SMRC_Q_FIR5)), SERVO_OK);
     EXPECT_EQ(init(arx_cfg(1, 0.5f, SMRC_Q_OFF)), SERVO_E_N_RANGE);
     EXPECT_EQ(init(arx_cfg(2, 0.5f, SMRC_Q_OFF)), SERVO_OK);
+    // Cubic: one more tap on each side (lead M + 1, extra M + 2).
+    EXPECT_EQ(init(arx_cfg(6, 0.5f, SMRC_Q_FIR9, SMRC_INTERP_CUBIC)), SERVO_E_N_RANGE);
+    EXPECT_EQ(init(arx_cfg(7, 0.5f, SMRC_Q_FIR9, SMRC_INTERP_CUBIC)), SERVO_OK);
+    EXPECT_EQ(init(arx_cfg(14, 0.5f, SMRC_Q_FIR9, SMRC_INTERP_CUBIC)), SERVO_OK);
+    EXPECT_EQ(init(arx_cfg(15, 0.5f, SMRC_Q_FIR9, SMRC_INTERP_CUBIC)), SERVO_E_N_RANGE);
+    EXPECT_EQ(init(arx_cfg(10, 0.5f, SMRC_Q_OFF, SMRC_INTERP_COUNT)), SERVO_E_RANGE);
     EXPECT_EQ(init(arx_cfg(10, 0.0f, SMRC_Q_COUNT)), SERVO_E_RANGE);
     EXPECT_EQ(init(arx_cfg(10, 1.0f, 0)), SERVO_E_RANGE);
     EXPECT_EQ(init(arx_cfg(10, NAN, 0)), SERVO_E_NOT_FINITE);
@@ -285,7 +311,7 @@ TEST(SmrcArxPeriod, ConfigureClearsTheMemoryOnANewReadOnly)
 
 // ---- law (4): the disturbance identity on a 2-state plant ----------------------------------
 
-smrc_config_t gen_cfg(int32_t n, float frac, int32_t q)
+smrc_config_t gen_cfg(int32_t n, float frac, int32_t q, int32_t interp = SMRC_INTERP_LINEAR)
 {
     smrc_config_t cfg{};
     cfg.n = 2;
@@ -300,10 +326,11 @@ smrc_config_t gen_cfg(int32_t n, float frac, int32_t q)
     cfg.gains.period_n = n;
     cfg.gains.period_frac = frac;
     cfg.gains.q_filter = q;
+    cfg.gains.interp = interp;
     return cfg;
 }
 
-class GeneralPeriodIdentity : public ::testing::TestWithParam<std::tuple<int32_t, float>>
+class GeneralPeriodIdentity : public ::testing::TestWithParam<std::tuple<int32_t, float, int32_t>>
 {
 };
 
@@ -311,16 +338,17 @@ TEST_P(GeneralPeriodIdentity, SwitchingDynamicsCarryWMinusItsFilteredPeriod)
 {
     const int32_t q = std::get<0>(GetParam());
     const float f = std::get<1>(GetParam());
+    const int32_t ip = std::get<2>(GetParam());
     const int32_t n = 30;
-    const smrc_config_t cfg = gen_cfg(n, f, q);
+    const smrc_config_t cfg = gen_cfg(n, f, q, ip);
     static float store[SMRC_HIST_FLOATS(64, 2)];
     smrc_t st;
     ASSERT_EQ(smrc_init(&st, &cfg, store, static_cast<int32_t>(sizeof store / sizeof store[0])),
               SERVO_OK);
     smrc_period_t per;
-    ASSERT_EQ(smrc_period_make(q, f, &per), SERVO_OK);
-    const std::vector<double> h = kernel(q, f);
-    const int32_t m = smrc_q_half(q);
+    ASSERT_EQ(smrc_period_make(q, f, ip, &per), SERVO_OK);
+    const std::vector<double> h = kernel(q, f, ip == SMRC_INTERP_CUBIC);
+    const int32_t m = per.lead;
     const double period = n + static_cast<double>(f);
     const double cb = 10.0 * 0.0 + 1.0 * 0.01;
     double x0 = 0.2, x1 = 0.0;
@@ -358,7 +386,8 @@ TEST_P(GeneralPeriodIdentity, SwitchingDynamicsCarryWMinusItsFilteredPeriod)
 
 INSTANTIATE_TEST_SUITE_P(QAndFraction, GeneralPeriodIdentity,
                          ::testing::Combine(::testing::Values(0, 1, 2, 3),
-                                            ::testing::Values(0.0f, 0.5f, 0.2f)));
+                                            ::testing::Values(0.0f, 0.5f, 0.2f),
+                                            ::testing::Values(0, 1)));
 
 TEST(SmrcPeriod, GeneralLawRefusesPeriodsTheReadCannotUse)
 {

@@ -38,7 +38,8 @@ __attribute__((noinline)) static int32_t pil_law_step(int32_t k)
 int32_t pil_law_bench(void)
 {
     const smrc_arx_config_t c = {-0.8699f, -0.1301f, 0.5099f, 0.1952f, -0.5f, 1.0f,
-                                 {{0.8f, 0.005f, 0.01f}, 0.0f, PIL_LAW_N, 0.0f, (int32_t)SMRC_Q_OFF}};
+                                 {{0.8f, 0.005f, 0.01f}, 0.0f, PIL_LAW_N, 0.0f, (int32_t)SMRC_Q_OFF,
+                                  (int32_t)SMRC_INTERP_LINEAR}};
     if (smrc_arx_init(&g_law, &c, g_law_hist, (int32_t)(sizeof g_law_hist / sizeof g_law_hist[0])) != SERVO_OK) {
         return PIL_EXIT_LAW_BENCH;
     }

@@ -138,7 +138,7 @@ servo_err_t params_check(const servo_params_t *p)
     }
     const smrc_arx_config_t law = {
         p->a1, p->a2, p->b1, p->b2, p->c1, 1.0f,
-        {{p->rho, p->eps_mm, p->delta_mm}, p->dstar_mm, 1, 0.0f, (int32_t)SMRC_Q_OFF},
+        {{p->rho, p->eps_mm, p->delta_mm}, p->dstar_mm, 1, 0.0f, (int32_t)SMRC_Q_OFF, (int32_t)SMRC_INTERP_LINEAR},
     };
     servo_err_t err = smrc_arx_validate(&law, 1);
     if (err != SERVO_OK) {

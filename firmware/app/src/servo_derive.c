@@ -80,7 +80,8 @@ servo_err_t servo_derive_check(const servo_params_t *p, int32_t rate_hz)
 }
 
 /* The law for parameters p: the SMC (for_trk 0: N = 1, d1*, no period memory) or the tracking
- * law (N + frac_q8 / 256 with p's Q filter; N = 1 without a path: the Q filter waits for one). */
+ * law (N + frac_q8 / 256 read by cubic interpolation, with p's Q filter; N = 1 without a path: the
+ * Q filter waits for one). */
 static void servo_derive_law(const servo_params_t *p, int32_t for_trk, int32_t n, int32_t frac_q8,
                              smrc_arx_config_t *c)
 {
@@ -97,6 +98,9 @@ static void servo_derive_law(const servo_params_t *p, int32_t for_trk, int32_t n
     c->gains.period_n = n;
     c->gains.period_frac = (float)frac_q8 / (float)TRK_REF_SUB; /* exact: k / 2^8 */
     c->gains.q_filter = (for_trk != 0 && n > 1) ? p->q_filter : (int32_t)SMRC_Q_OFF;
+    /* Cubic: with a Q filter the linear read's droop at the harmonics costs 1.6x at 0.3 Hz, the
+     * cubic's 1.3x (README, Q-filter benchmark). Unused for a whole period. */
+    c->gains.interp = (int32_t)SMRC_INTERP_CUBIC;
 }
 
 servo_err_t servo_derive_tracking(const servo_params_t *p, int32_t rate_hz, float amp_mm, float f_hz,

@@ -44,11 +44,12 @@ typedef struct {
     int32_t period_n;   /**< N in samples (whole part); 1 = SMC (16) */
     float period_frac;  /**< fractional part f of the period N + f, [0, 1); 0 = whole period */
     int32_t q_filter;   /**< smrc_q_t on the period memory; SMRC_Q_OFF = the paper's law */
+    int32_t interp;     /**< smrc_interp_t of a fractional period (unused when period_frac = 0) */
 } smrc_gains_t;
 
 /**
  * SERVO_OK or why the gains are not admissible: law invalid, d* or the fraction not finite, an
- * unknown Q filter or a fraction outside [0, 1) (SERVO_E_RANGE), or N outside
+ * unknown Q filter or interpolation, or a fraction outside [0, 1) (SERVO_E_RANGE), or N outside
  * smrc_period_min_n..SERVO_N_MAX, or N plus the samples the period read needs beyond N
  * (smrc_period_t extra) more than max_period, the longest N the storage holds with the paper's
  * read (SERVO_E_N_RANGE). Any context.

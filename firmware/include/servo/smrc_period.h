@@ -8,12 +8,14 @@
  * x[k-N] (or y[k-N], y[k-1-N], u[k-1-N]) and s[k+1-N]. This module replaces that read, for every
  * period term alike, by one linear operator P on the stored history:
  *
- *   (P v)[k - N] = sum_j h_j v[k - (N - M + j)],   j = 0 .. taps - 1,
+ *   (P v)[k - N] = sum_j h_j v[k - (N - lead + j)],   j = 0 .. taps - 1,
  *
  * with the kernel h = q (*) l: q the zero-phase FIR of Tomizuka's robust repetitive control
  * (symmetric, sum 1, taps -M..M: the look-ahead v[k-N+M] is in the ring because it holds the whole
- * period), l the linear interpolation [1 - f, f] between the samples N and N + 1 ticks back for a
- * period of N + f ticks (0 <= f < 1; l = [1] when f = 0).
+ * period), l the interpolation for a period of N + f ticks (0 <= f < 1; l = [1] when f = 0): linear,
+ * [1 - f, f] between the samples N and N + 1 ticks back, or cubic Lagrange through N - 1 .. N + 2
+ * (flatter: its gain at the harmonics stays nearer 1, which matters when a Q filter already
+ * attenuates them; the README measures both).
  *
  * Because P is applied to every period term of the law, the same derivation as the paper's gives
  * the ideal switching dynamics (3) with a new disturbance term:
@@ -50,20 +52,27 @@ typedef enum {
     SMRC_Q_COUNT
 } smrc_q_t;
 
+/** Interpolation of a fractional period. Values are part of the laws' gains: append only. */
+typedef enum {
+    SMRC_INTERP_LINEAR = 0, /**< [1 - f, f] at delays N, N + 1 */
+    SMRC_INTERP_CUBIC = 1,  /**< Lagrange through delays N - 1 .. N + 2 */
+    SMRC_INTERP_COUNT
+} smrc_interp_t;
+
 /** Half-width M of the widest Q filter. */
 #define SMRC_Q_HALF_MAX 4
-/** Most taps of a kernel: 2 M + 1 of Q, one more for the interpolation. */
-#define SMRC_PERIOD_TAPS_MAX (2 * SMRC_Q_HALF_MAX + 2)
-/** Most samples a law needs beyond N: M on the far side, one more for the interpolation. */
-#define SMRC_PERIOD_EXTRA_MAX (SMRC_Q_HALF_MAX + 1)
+/** Most taps of a kernel: 2 M + 1 of Q, three more for the cubic interpolation. */
+#define SMRC_PERIOD_TAPS_MAX (2 * SMRC_Q_HALF_MAX + 4)
+/** Most samples a law needs beyond N: M on the far side, two more for the cubic interpolation. */
+#define SMRC_PERIOD_EXTRA_MAX (SMRC_Q_HALF_MAX + 2)
 
 /** The period read of one configuration. */
 typedef struct {
     int32_t identity; /**< 1: h = [1] at delay N (the paper's read; the laws' original code) */
-    int32_t half;     /**< M: the kernel starts at delay N - M */
-    int32_t taps;     /**< kernel length: 2 M + 1, + 1 when f > 0 */
-    int32_t extra;    /**< samples needed beyond delay N: M, + 1 when f > 0 */
-    float h[SMRC_PERIOD_TAPS_MAX]; /**< h_j at delay N - M + j (0 beyond taps) */
+    int32_t lead;     /**< the kernel starts at delay N - lead: M, + 1 for the cubic */
+    int32_t taps;     /**< kernel length: 2 M + 1, + 1 (linear) or + 3 (cubic) when f > 0 */
+    int32_t extra;    /**< samples needed beyond delay N: taps - 1 - lead */
+    float h[SMRC_PERIOD_TAPS_MAX]; /**< h_j at delay N - lead + j (0 beyond taps) */
     float hz[SMRC_PERIOD_TAPS_MAX + 4]; /**< h with two zeros in front: hz[j + 2] = h_j, so shifted
                                              windows need no bounds test */
 } smrc_period_t;
@@ -82,17 +91,19 @@ servo_err_t smrc_q_parse(const char *name, int32_t *q);
  * validation on a shallow stack): SERVO_OK with *min_n (smrc_period_min_n) and *extra, or the
  * reason smrc_period_make gives (outputs untouched).
  */
-servo_err_t smrc_period_check(int32_t q, float frac, int32_t *min_n, int32_t *extra);
+servo_err_t smrc_period_check(int32_t q, float frac, int32_t interp, int32_t *min_n,
+                              int32_t *extra);
 
 /**
- * The kernel for Q filter q and period fraction frac: SERVO_OK, or SERVO_E_RANGE (q unknown),
- * SERVO_E_NOT_FINITE / SERVO_E_RANGE (frac not in [0, 1)); out untouched when refused.
+ * The kernel for Q filter q, period fraction frac and interpolation interp (smrc_interp_t; unused
+ * when frac = 0): SERVO_OK, or SERVO_E_RANGE (q or interp unknown), SERVO_E_NOT_FINITE /
+ * SERVO_E_RANGE (frac not in [0, 1)); out untouched when refused.
  */
-servo_err_t smrc_period_make(int32_t q, float frac, smrc_period_t *out);
+servo_err_t smrc_period_make(int32_t q, float frac, int32_t interp, smrc_period_t *out);
 
 /**
  * The smallest whole period N the kernel can be read with: the nearest tap of the s[k+1-N] term,
- * N - 1 - M ticks back, must be a recorded sample (>= 1). 1 for the identity read.
+ * N - 1 - lead ticks back, must be a recorded sample (>= 1). 1 for the identity read.
  */
 int32_t smrc_period_min_n(const smrc_period_t *p);
 

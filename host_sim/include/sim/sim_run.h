@@ -48,6 +48,7 @@ typedef struct {
     int32_t n_period;       /**< N: the law's period (SMRC, whole part) and the statistics window */
     double n_frac;          /**< fractional part of the law's period N + n_frac, [0, 1) */
     int32_t q_filter;       /**< smrc_q_t on the SMRC's period memory (0 = off: the paper's law) */
+    int32_t interp;         /**< smrc_interp_t of a fractional period (default cubic) */
     int32_t periods;        /**< windows to simulate */
     ref_spec_t ref;
     const char *dist_spec;  /**< none | paper | csv:FILE */

@@ -59,6 +59,7 @@ static void run_print_json(FILE *f, const sim_run_cfg_t *cfg, const sim_run_resu
     json_kv(f, &first, "N", (double)cfg->n_period + cfg->n_frac);
     const char *qn = smrc_q_name(cfg->q_filter);
     json_ks(f, &first, "q_filter", (qn != NULL) ? qn : "?");
+    json_ks(f, &first, "interp", (cfg->interp == SMRC_INTERP_CUBIC) ? "cubic" : "linear");
     json_kv(f, &first, "periods", (double)cfg->periods);
     json_kv(f, &first, "AL", have_b ? (double)b.al : NAN);
     json_kv(f, &first, "QSM", have_b ? (double)b.qsm : NAN);
@@ -210,6 +211,15 @@ int cmd_run(int argc, char **argv)
         } else if (strcmp(o, "--N") == 0) {
             run_set_period(cmd, cli_double(cmd, o, cli_value(cmd, argc, argv, &i)), &cfg);
             n_given = 1;
+        } else if (strcmp(o, "--interp") == 0) {
+            const char *v = cli_value(cmd, argc, argv, &i);
+            if (strcmp(v, "linear") == 0) {
+                cfg.interp = SMRC_INTERP_LINEAR;
+            } else if (strcmp(v, "cubic") == 0) {
+                cfg.interp = SMRC_INTERP_CUBIC;
+            } else {
+                cli_fail(cmd, "--interp: '%s' is not linear or cubic", v);
+            }
         } else if (strcmp(o, "--q-filter") == 0) {
             const char *v = cli_value(cmd, argc, argv, &i);
             if (smrc_q_parse(v, &cfg.q_filter) != SERVO_OK) {

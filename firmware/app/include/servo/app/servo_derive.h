@@ -79,7 +79,8 @@ servo_err_t servo_derive_check(const servo_params_t *p, int32_t rate_hz);
  * Accept a tracking path A sin at f_hz about offset_mm at rate_hz: N = 1/(f Ts) in 2..SERVO_N_MAX;
  * within 20 ppm of a whole number it is one (the paper's law), otherwise it is rounded to 1/256
  * tick (frac_q8; the path and the law's interpolated period read both use that N, so they stay in
- * step). The tracking law with p's q_filter must accept N (smrc_arx_validate: N >= M + 2), and the
+ * step; the law interpolates cubically). The tracking law with p's q_filter must accept N
+ * (smrc_arx_validate: N >= M + 2, M + 3 with a fraction), and the
  * sampled path must keep move_v_max_mm_s, move_a_max_mm_s2 and the soft limits
  * (trk_ref_path_fits). *out filled only on SERVO_OK; otherwise SERVO_E_RANGE, SERVO_E_NOT_FINITE
  * or SERVO_E_N_RANGE.
