@@ -51,10 +51,22 @@ add_custom_target(paper_tables
 
 # The sim workflow's figures: PNGs from the CSV traces with gnuplot (Debian: gnuplot-nox) into
 # ${CMAKE_BINARY_DIR}/figures, copied to docs/figures for the README.
+find_package(Python3 COMPONENTS Interpreter)
+# The Q-filter and fractional-period benchmark (issue 12): tables on stdout and in
+# ${CMAKE_BINARY_DIR}/qfilter/qfilter.md; deterministic (fixed noise seeds), about 30 s.
+if(Python3_Interpreter_FOUND)
+  add_custom_target(qfilter_bench
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/plots/qfilter_bench.py
+            $<TARGET_FILE:servo_sim> ${CMAKE_BINARY_DIR}/qfilter --periods 12
+    DEPENDS servo_sim
+    COMMENT "Q filter and fractional-period benchmark (servo_sim run on the pmslm axis)"
+    USES_TERMINAL)
+endif()
 find_program(GNUPLOT_EXECUTABLE gnuplot)
 if(GNUPLOT_EXECUTABLE)
   add_custom_target(figures
     COMMAND ${CMAKE_COMMAND} -DSERVO_SIM=$<TARGET_FILE:servo_sim> -DGNUPLOT=${GNUPLOT_EXECUTABLE}
+            -DPYTHON=${Python3_EXECUTABLE}
             -DPLOTS=${CMAKE_CURRENT_SOURCE_DIR}/plots -DOUT=${CMAKE_BINARY_DIR}/figures
             -DDOCS=${PROJECT_SOURCE_DIR}/docs/figures -P ${CMAKE_CURRENT_SOURCE_DIR}/plots/make_figures.cmake
     DEPENDS servo_sim

@@ -6,7 +6,7 @@
 
 #include "servo/fmath.h"
 
-static const char *const k_q_names[SMRC_Q_COUNT] = {"off", "fir3", "fir5", "fir9"};
+static const char *const k_q_names[SMRC_Q_COUNT] = {"off", "fir3", "fir5", "fir9", "fir13"};
 
 int32_t smrc_q_half(int32_t q)
 {
@@ -19,6 +19,8 @@ int32_t smrc_q_half(int32_t q)
         m = 2;
     } else if (q == (int32_t)SMRC_Q_FIR9) {
         m = 4;
+    } else if (q == (int32_t)SMRC_Q_FIR13) {
+        m = 6;
     } else {
         /* unknown: -1 */
     }
@@ -78,7 +80,7 @@ servo_err_t smrc_period_check(int32_t q, float frac, int32_t interp, int32_t *mi
     return SERVO_OK;
 }
 
-/* The taps -M..M of the Q filter with half-width m (0, 1, 2 or 4; smrc_q_half made it). */
+/* The taps -M..M of the Q filter with half-width m (0, 1, 2, 4 or 6; smrc_q_half made it). */
 static const float *smrc_period_q_taps(int32_t m)
 {
     /* Symmetric, sum 1 in float; fir3 and fir5 taps are k / 2^n. */
@@ -91,6 +93,11 @@ static const float *smrc_period_q_taps(int32_t m)
     static const float k_q_fir9[9] = {-0.00437030103f, -0.0192913413f, 0.0317275524f,
                                       0.271311194f,    0.441245794f,   0.271311194f,
                                       0.0317275524f,   -0.0192913413f, -0.00437030103f};
+    /* fir13: the same design with fc = 0.2 over 13 taps (the taps at +-5 are sinc's zeros). */
+    static const float k_q_fir13[13] = {0.00401230529f, 0.0f,           -0.0233215243f, -0.0334765054f,
+                                        0.0716025233f,  0.282377511f,   0.39761138f,    0.282377511f,
+                                        0.0716025233f,  -0.0334765054f, -0.0233215243f, 0.0f,
+                                        0.00401230529f};
     const float *qt = k_q_off;
     if (m == 1) {
         qt = k_q_fir3;
@@ -98,6 +105,8 @@ static const float *smrc_period_q_taps(int32_t m)
         qt = k_q_fir5;
     } else if (m == 4) {
         qt = k_q_fir9;
+    } else if (m == 6) {
+        qt = k_q_fir13;
     } else {
         /* m == 0: off */
     }

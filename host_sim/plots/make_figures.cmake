@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: MIT
 # cmake -DSERVO_SIM=... -DGNUPLOT=... -DPLOTS=<this dir> -DOUT=<figures dir> [-DDOCS=<docs/figures>]
+#       [-DPYTHON=<python3>: also the Q-filter benchmark's figure]
 #       -P make_figures.cmake
 # Runs the scenarios with servo_sim (CSV traces under OUT/data), then the gnuplot scripts.
 cmake_minimum_required(VERSION 3.25)
@@ -62,6 +63,16 @@ foreach(w RANGE ${last})
 endforeach()
 file(WRITE ${OUT}/data/learning.dat "${rows}")
 plot(learning.gp "dat='${OUT}/data/learning.dat'" "out='${OUT}/fig10_pmslm_rms_per_period.png'")
+
+# Figure 11: the Q filter benchmark (issue 12): steady RMS against encoder noise.
+if(PYTHON)
+  execute_process(COMMAND ${PYTHON} ${PLOTS}/qfilter_bench.py ${SERVO_SIM} ${OUT}/data
+                  RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "qfilter_bench.py: ${err}")
+  endif()
+  plot(qfilter.gp "dat='${OUT}/data/qfilter_noise.dat'" "out='${OUT}/fig11_qfilter_noise.png'")
+endif()
 
 if(DOCS)
   file(GLOB pngs ${OUT}/*.png)

@@ -2,15 +2,16 @@
 # SPDX-License-Identifier: MIT
 """Q filter and fractional-period benchmark (issue 12), with servo_sim run on the pmslm axis.
 
-  qfilter_bench.py SERVO_SIM OUT_DIR [--seeds 5] [--periods 16]
+  qfilter_bench.py SERVO_SIM OUT_DIR [--seeds 5] [--periods 12]
 
 For every Q filter (off, fir3, fir5, fir9), SMC (16) and the PID, at encoder noise levels 0..1
 count RMS and several noise seeds of the axis (--axis seed=S), it records the steady figures of
 `servo_sim run` (max |e| and the largest per-period RMS from period 3 on: the metric of the
 issue's table), and the learning speed: the first period whose RMS is within 10 % of the steady
 value (the median per-period RMS of the last four periods). Then the fractional periods: 0.3 Hz
-(N = 333.33, interpolated) against 0.25 Hz (N = 400) and against the whole periods next to 0.3 Hz
-(N = 333 and 334), which bound what a better interpolation could still buy.
+(N = 333.33, read by cubic and by linear interpolation) against 0.25 Hz (N = 400) and against the
+whole periods next to 0.3 Hz (N = 333 and 334), which bound what a better interpolation could
+still buy.
 
 Writes OUT_DIR/qfilter_noise.dat (gnuplot), OUT_DIR/qfilter.md (the README's tables) and prints
 the tables. Deterministic: the same binary gives the same numbers (fixed seeds).
@@ -21,7 +22,7 @@ import statistics
 import subprocess
 import sys
 
-QS = ["off", "fir3", "fir5", "fir9"]
+QS = ["off", "fir3", "fir5", "fir9", "fir13"]
 NOISE = [0.0, 0.25, 0.5, 0.75, 1.0]
 
 
@@ -46,7 +47,7 @@ def main():
         sys.exit(__doc__)
     exe, out_dir = sys.argv[1], sys.argv[2]
     seeds = 5
-    periods = 16
+    periods = 12
     rest = sys.argv[3:]
     for i in range(0, len(rest), 2):
         if rest[i] == "--seeds":
@@ -103,20 +104,22 @@ def main():
     lines.append("")
     lines.append("Fractional period (no encoder noise, default seed; steady max / RMS in um):")
     lines.append("")
-    lines.append("| Q filter | 0.25 Hz (N = 400) | 0.3 Hz (N = 333.33, interpolated) | ratio of max | "
-                 "N = 333 (0.3003 Hz) | N = 334 (0.2994 Hz) |")
-    lines.append("|---|---|---|---|---|---|")
+    lines.append("| Q filter | 0.25 Hz (N = 400) | 0.3 Hz (N = 333.33), cubic | ratio of max | "
+                 "0.3 Hz, linear | N = 333 (0.3003 Hz) | N = 334 (0.2994 Hz) |")
+    lines.append("|---|---|---|---|---|---|---|")
     for q in QS:
         row = []
         maxes = []
-        for ref in ["sine:50:0.25", "sine:50:0.3", "sine:50:%.12g" % (100.0 / 333.0),
-                    "sine:50:%.12g" % (100.0 / 334.0)]:
+        for ref, interp in [("sine:50:0.25", "cubic"), ("sine:50:0.3", "cubic"), ("sine:50:0.3", "linear"),
+                            ("sine:50:%.12g" % (100.0 / 333.0), "cubic"),
+                            ("sine:50:%.12g" % (100.0 / 334.0), "cubic")]:
             j = run(exe, ["--scenario", "pmslm-tracking-smrc", "--q-filter", q, "--reference", ref,
-                          "--periods", str(periods)])
+                          "--interp", interp, "--periods", str(periods)])
             f = figures(j)
             maxes.append(f["max_um"])
             row.append("%.2f / %.2f" % (f["max_um"], f["rms_um"]))
-        lines.append("| %s | %s | %s | %.2f | %s | %s |" % (q, row[0], row[1], maxes[1] / maxes[0], row[2], row[3]))
+        lines.append("| %s | %s | %s | %.2f | %s | %s | %s |" % (q, row[0], row[1], maxes[1] / maxes[0], row[2],
+                                                           row[3], row[4]))
     text = "\n".join(lines) + "\n"
     with open(os.path.join(out_dir, "qfilter.md"), "w") as f:
         f.write(text)

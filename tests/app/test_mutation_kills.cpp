@@ -13,6 +13,7 @@
 extern "C" {
 #include "fake/hal_fake.h"
 #include "hal/hal_encoder.h"
+#include "servo/app/servo_derive.h"
 #include "servo/app/servo_link.h"
 }
 
@@ -128,8 +129,9 @@ TEST_F(MutationKills, RefusedModeCommandsDoNotFeedTheWatchdog)
     for (int i = 0; i < 6; ++i) {
         EXPECT_EQ(reply_reason(set_mode(SERVO_STATE_TRACKING), 10), SERVO_E_STATE) << i;
     }
-    EXPECT_NE(state(), SERVO_STATE_HOLD) << "60 ticks after the last accepted command";
-    EXPECT_NE(status().faults | SERVO_FAULT_HOST_LOST, 0u);
+    const uint16_t st = state();
+    EXPECT_TRUE(st == SERVO_STATE_STOPPING || st == SERVO_STATE_FAULT)
+        << "60 ticks after the last accepted command: " << st;
 }
 
 // Kills isr.band_abs: the band monitor judges |s|; a negative s beyond the band for band_m
@@ -157,7 +159,6 @@ TEST_F(MutationKills, EnableInTheTickTheEncoderFailsIsRefused)
     hal_fake.enc_status = HAL_ENCODER_ERROR;
     step(1);
     ASSERT_EQ(state(), SERVO_STATE_FAULT);
-    const int32_t enables = hal_fake.enable_calls;
     const bool was_on = hal_fake.enabled;
     mailbox_msg_t m{};
     m.op = CAN_CMD_CLEAR_FAULTS;
@@ -173,10 +174,7 @@ TEST_F(MutationKills, EnableInTheTickTheEncoderFailsIsRefused)
     EXPECT_EQ(r.op, CAN_CMD_ENABLE);
     EXPECT_EQ(r.result, SERVO_E_RANGE) << "no valid encoder reading to hold";
     EXPECT_FALSE(hal_fake.enabled);
-    EXPECT_EQ(hal_fake.enabled, was_on);
-    for (int32_t i = enables; i < hal_fake.enable_calls; ++i) {
-        SUCCEED();
-    }
+    EXPECT_EQ(hal_fake.enabled, was_on) << "the amplifier was never switched on";
     EXPECT_NE(state(), SERVO_STATE_HOLD);
 }
 
@@ -216,6 +214,96 @@ TEST_F(MutationKills, TrackIsRefusedWhileTheLawsNIsNotThePaths)
     ASSERT_TRUE(servo_link_result_take(&r));
     EXPECT_EQ(r.result, SERVO_E_STATE) << "TRACK with the law at N = 100 on a path of N = 50";
     EXPECT_EQ(state(), SERVO_STATE_HOLD);
+}
+
+// Kills mode.enable_trk_reset: at ENABLE both rings start afresh (the plant was not driven by
+// the recorded u while disabled), the tracking law's ring as much as the SMC's.
+TEST_F(MutationKills, EnableStartsTheTrackingRingAfresh)
+{
+    set_float("follow_err_max_mm", 1000.0f);
+    set_float("host_timeout_s", 0.0f);
+    ASSERT_EQ(reply_reason(set_tracking(1.0f, 1.0f)), SERVO_OK); // N = 100: ring of N + 1
+    enable();
+    step(150);
+    ASSERT_EQ(status().trk_history, 101);
+    ASSERT_EQ(reply_reason(simple(CAN_CMD_DISABLE)), SERVO_OK);
+    hal_fake.enc_counts = 400; // moved by hand while disabled
+    step(5);
+    const servo_status_t before = status();
+    ASSERT_EQ(before.state, SERVO_STATE_DISABLED);
+    const hal_can_frame_t en = simple(CAN_CMD_ENABLE);
+    ASSERT_TRUE(hal_fake_rx(&en));
+    int ticks = 0;
+    while (status().state != SERVO_STATE_HOLD && ticks < 5) {
+        step(1);
+        ++ticks;
+    }
+    ASSERT_EQ(status().state, SERVO_STATE_HOLD);
+    EXPECT_LE(status().trk_history, 1) << "only the tick of the ENABLE itself";
+}
+
+// Kills par.pos_order_le: the soft limits must be strictly ordered; equal limits leave no
+// position inside (and the counts of the two limits would cross).
+TEST(ParamsMutationKills, EqualSoftLimitsAreRefused)
+{
+    servo_params_t p;
+    params_defaults(&p);
+    const servo_params_t before = p;
+    params_value_t v{};
+    v.type = PARAMS_FLOAT;
+    v.f = p.pos_max_mm;
+    EXPECT_EQ(params_set(&p, param_index("pos_min_mm"), &v), SERVO_E_RANGE);
+    EXPECT_EQ(0, std::memcmp(&p, &before, sizeof p)) << "refused: unchanged";
+    v.f = std::nextafter(p.pos_max_mm, 0.0f);
+    EXPECT_EQ(params_set(&p, param_index("pos_min_mm"), &v), SERVO_OK);
+    v.f = p.pos_min_mm;
+    EXPECT_EQ(params_set(&p, param_index("pos_max_mm"), &v), SERVO_E_RANGE);
+}
+
+// A period below 1.5 samples is out of range (N_range), whatever its fraction. Written for the
+// mutant der.n_min (nf < 0.5 for nf < 1.5); with fractional periods every nf in [0.5, 1.5)
+// rounds to N = 1, which the law check or the path check refuses with the same N_range, so that
+// mutant is equivalent: the test stays as the specification of the reason.
+TEST(DeriveMutationKills, PeriodBelowOneAndAHalfSamplesIsOutOfRange)
+{
+    servo_params_t p;
+    params_defaults(&p);
+    servo_trk_req_t out{};
+    EXPECT_EQ(servo_derive_tracking(&p, 100, 0.001f, 100.0f / 1.3f, 0.0f, &out), SERVO_E_N_RANGE);
+    EXPECT_EQ(servo_derive_tracking(&p, 100, 0.001f, 100.0f / 0.8f, 0.0f, &out), SERVO_E_N_RANGE);
+    EXPECT_EQ(out.ready, 0);
+}
+
+// Kills der.dstar_swapped: the tracking law takes d* (dstar_mm), the SMC its own d1* (d1star_mm).
+TEST(DeriveMutationKills, EachLawTakesItsOwnDstar)
+{
+    servo_params_t p;
+    params_defaults(&p);
+    p.dstar_mm = 0.01f;
+    p.d1star_mm = -0.02f;
+    servo_trk_req_t trk{};
+    ASSERT_EQ(servo_derive_tracking(&p, 100, 1.0f, 1.0f, 0.0f, &trk), SERVO_OK);
+    servo_rt_t rt{};
+    servo_derive(&p, &trk, 100, &rt);
+    EXPECT_EQ(rt.trk.gains.dstar, 0.01f);
+    EXPECT_EQ(rt.smc.gains.dstar, -0.02f);
+}
+
+// Kills can.eps_width: SET_GAINS carries eps (and delta) in 3 bytes of 1e-6 mm; an eps above
+// 65535 units (0.0655 mm) reaches the running law whole.
+TEST_F(MutationKills, SetGainsCarriesEpsAndDeltaInThreeBytes)
+{
+    can_cmd_t c = cmd(CAN_CMD_SET_GAINS);
+    c.rho = 0.8f;
+    c.eps_mm = 0.1f;    // 100000 units: 0x0186A0
+    c.delta_mm = 0.15f; // 150000 units: 0x0249F0
+    ASSERT_EQ(reply_reason(frame(c)), SERVO_OK);
+    step(2);
+    smrc_gains_t g{};
+    servo_get_active_gains(&g);
+    EXPECT_NEAR(g.law.eps, 0.1f, 1e-6f);
+    EXPECT_NEAR(g.law.delta, 0.15f, 1e-6f);
+    EXPECT_NEAR(servo_get_params()->eps_mm, 0.1f, 1e-6f);
 }
 
 } // namespace

@@ -385,7 +385,7 @@ TEST_F(ServoHost, QFilterIsARunTimeParameterRefusedWhileTracking)
                                  nullptr);
         EXPECT_EQ(reason(set_tracking(20.0f, 0.25f)), SERVO_OK);
         EXPECT_EQ(reason(simple(CAN_CMD_ENABLE)), SERVO_OK);
-        EXPECT_EQ(reason(set_param_i(q, 4)), SERVO_E_RANGE) << "0..3";
+        EXPECT_EQ(reason(set_param_i(q, 5)), SERVO_E_RANGE) << "0..4";
         EXPECT_EQ(reason(set_param_i(q, qf)), SERVO_OK);
         const hal_can_frame_t go = set_mode(SERVO_STATE_TRACKING);
         host_hal_can_inject(&go);

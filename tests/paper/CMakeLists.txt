@@ -36,7 +36,7 @@ servo_cli_test(cli.run_accepts_sine_with_fractional_period LABELS sim
 servo_cli_test(cli.run_refuses_fractional_period_below_two LABELS sim
   ARGS run --N 1.5 RC 2 STDERR "at least 2 samples")
 servo_cli_test(cli.run_refuses_unknown_q_filter LABELS sim
-  ARGS run --q-filter fir7 RC 2 STDERR "is not off, fir3, fir5 or fir9")
+  ARGS run --q-filter fir7 RC 2 STDERR "is not off, fir3, fir5, fir9 or fir13")
 servo_cli_test(cli.run_reports_the_q_filter LABELS sim
   ARGS run --q-filter fir5 --periods 3 RC 0 STDOUT "\"q_filter\": \"fir5\"")
 servo_cli_test(cli.run_refuses_unstable_gains_before_running LABELS sim

@@ -54,3 +54,4 @@ servo_cli_test(sim.axis_refuses_an_unknown_constant LABELS sim RC 2
 servo_cli_test(sim.axis_refuses_an_inadmissible_set LABELS sim RC 2
   ARGS identify --plant pmslm --axis latency_s=0.02
   STDERR "latency_s=0.02 refused: latency must be shorter than the control period")
+servo_add_gtest(test_qfilter SOURCES test_qfilter.cpp DEPENDS servo_host LABELS sim)

@@ -32,11 +32,13 @@ std::vector<double> kernel(int32_t q, double f, bool cubic = false)
     } else if (q == SMRC_Q_FIR5) {
         qt = {1.0 / 16, 4.0 / 16, 6.0 / 16, 4.0 / 16, 1.0 / 16};
     } else {
-        // Hamming-windowed sinc, fc = 0.22, normalised (the firmware's taps are these in float).
-        const int m = 4;
+        // Hamming-windowed sinc, fc = 0.22 over 9 taps or 0.2 over 13, normalised (the firmware's
+        // taps are these in float).
+        const int m = (q == SMRC_Q_FIR9) ? 4 : 6;
+        const double fc = (q == SMRC_Q_FIR9) ? 0.22 : 0.2;
         double sum = 0.0;
         for (int k = -m; k <= m; ++k) {
-            const double x = 2.0 * kPi * 0.22 * k;
+            const double x = 2.0 * kPi * fc * k;
             const double w = 0.54 - 0.46 * std::cos(2.0 * kPi * (k + m) / (2 * m));
             qt.push_back(((k == 0) ? 1.0 : std::sin(x) / x) * w);
             sum += qt.back();
@@ -111,6 +113,7 @@ TEST(SmrcPeriod, NamesParseBothWaysAndRefuseOthers)
     int32_t q = 7;
     EXPECT_EQ(smrc_q_parse("fir", &q), SERVO_E_UNKNOWN);
     EXPECT_EQ(smrc_q_parse("fir7", &q), SERVO_E_UNKNOWN);
+    EXPECT_EQ(smrc_q_parse("fir131", &q), SERVO_E_UNKNOWN);
     EXPECT_EQ(smrc_q_parse("fir33", &q), SERVO_E_UNKNOWN);
     EXPECT_EQ(smrc_q_parse("", &q), SERVO_E_UNKNOWN);
     EXPECT_EQ(q, 7);
@@ -229,7 +232,7 @@ TEST_P(ArxPeriodIdentity, SwitchingDynamicsCarryXiMinusItsFilteredPeriod)
 }
 
 INSTANTIATE_TEST_SUITE_P(QAndFraction, ArxPeriodIdentity,
-                         ::testing::Combine(::testing::Values(0, 1, 2, 3),
+                         ::testing::Combine(::testing::Values(0, 1, 2, 3, 4),
                                             ::testing::Values(0.0f, 0.25f, 1.0f / 3.0f, 0.75f),
                                             ::testing::Values(0, 1)));
 
@@ -385,7 +388,7 @@ TEST_P(GeneralPeriodIdentity, SwitchingDynamicsCarryWMinusItsFilteredPeriod)
 }
 
 INSTANTIATE_TEST_SUITE_P(QAndFraction, GeneralPeriodIdentity,
-                         ::testing::Combine(::testing::Values(0, 1, 2, 3),
+                         ::testing::Combine(::testing::Values(0, 1, 2, 3, 4),
                                             ::testing::Values(0.0f, 0.5f, 0.2f),
                                             ::testing::Values(0, 1)));
 

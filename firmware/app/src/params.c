@@ -44,7 +44,7 @@ static const params_desc_t k_params[] = {
     PF(telem_period_s, "s", 0.0f, 10.0f, 0.05f, 0u),
     PI(band_m, "samples", 1.0f, 10000.0f, 5.0f, 0u),
     PI(meter_recentre, "-", 0.0f, 1.0f, 0.0f, 0u),
-    PI(q_filter, "-", 0.0f, 3.0f, 0.0f, 0u),
+    PI(q_filter, "-", 0.0f, 4.0f, 0.0f, 0u),
 };
 
 #define PARAMS_N ((int32_t)(sizeof k_params / sizeof k_params[0]))

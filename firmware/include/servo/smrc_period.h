@@ -49,6 +49,8 @@ typedef enum {
     SMRC_Q_FIR5 = 2,  /**< q = (z^-2 + 4 z^-1 + 6 + 4 z + z^2)/16: fir3 twice, gain cos^4(pi f Ts) */
     SMRC_Q_FIR9 = 3,  /**< 9 taps, Hamming-windowed sinc with cutoff 0.22 / Ts: flat to 0.1 / Ts
                            (gain > 0.95), below 0.02 from 0.35 / Ts to Nyquist */
+    SMRC_Q_FIR13 = 4, /**< 13 taps, Hamming-windowed sinc with cutoff 0.2 / Ts: gain 0.95 at
+                           0.1 / Ts, below 0.05 from 0.3 / Ts on */
     SMRC_Q_COUNT
 } smrc_q_t;
 
@@ -60,7 +62,7 @@ typedef enum {
 } smrc_interp_t;
 
 /** Half-width M of the widest Q filter. */
-#define SMRC_Q_HALF_MAX 4
+#define SMRC_Q_HALF_MAX 6
 /** Most taps of a kernel: 2 M + 1 of Q, three more for the cubic interpolation. */
 #define SMRC_PERIOD_TAPS_MAX (2 * SMRC_Q_HALF_MAX + 4)
 /** Most samples a law needs beyond N: M on the far side, two more for the cubic interpolation. */

@@ -223,7 +223,7 @@ int cmd_run(int argc, char **argv)
         } else if (strcmp(o, "--q-filter") == 0) {
             const char *v = cli_value(cmd, argc, argv, &i);
             if (smrc_q_parse(v, &cfg.q_filter) != SERVO_OK) {
-                cli_fail(cmd, "--q-filter: '%s' is not off, fir3, fir5 or fir9", v);
+                cli_fail(cmd, "--q-filter: '%s' is not off, fir3, fir5, fir9 or fir13", v);
             }
         } else if (strcmp(o, "--periods") == 0) {
             cfg.periods = cli_int(cmd, o, cli_value(cmd, argc, argv, &i), 1, 100000);

@@ -48,7 +48,8 @@ typedef struct {
     int32_t band_m;              /**< samples above the band before the band flag */
     int32_t meter_recentre;      /**< 1: re-centre d* on the measured midpoint each period */
     int32_t q_filter;            /**< smrc_q_t on the tracking law's period memory: 0 off (the
-                                      paper's law), 1 fir3, 2 fir5, 3 fir9; not while TRACKING */
+                                      paper's law), 1 fir3, 2 fir5, 3 fir9, 4 fir13; not while
+                                      TRACKING */
 } servo_params_t;
 
 /**
