@@ -31,12 +31,19 @@ static struct {
     void *dist_ctx;
     bool enc_error, amp_fault, overrun, bus_off;
     int32_t enc_offset;
+    bool enc_hold;
+    int32_t enc_last;
+    uint32_t enc_wrap;
+    double out_limit_v;
+    int32_t can_rejected;
     uint32_t filter_match, filter_mask;
     host_q_t rx, tx;
 } g_host;
 
 static uint16_t g_nvm[HOST_NVM_WORDS];
 static bool g_nvm_init;
+static int32_t g_nvm_cut_after = -1; /* survives host_hal_reset: a cut spans the "reboot" */
+static bool g_nvm_power_lost;
 
 static bool q_push(host_q_t *q, const hal_can_frame_t *f)
 {
@@ -95,6 +102,11 @@ void host_hal_reset(plant_t *plant, double y0_mm, double mm_per_count, int32_t n
     g_host.overrun = false;
     g_host.bus_off = false;
     g_host.enc_offset = 0;
+    g_host.enc_hold = false;
+    g_host.enc_last = 0;
+    g_host.enc_wrap = 0u;
+    g_host.out_limit_v = 0.0;
+    g_host.can_rejected = 0;
     g_host.filter_match = 0u;
     g_host.filter_mask = 0u;
     g_host.rx.head = g_host.rx.count = 0;
@@ -117,7 +129,10 @@ void host_hal_step_plant(void)
 {
     if (g_host.plant != NULL) {
         const double w = (g_host.dist != NULL) ? g_host.dist(g_host.ticks, g_host.dist_ctx) : 0.0;
-        const double u = g_host.enabled ? (double)g_host.cmd_v : 0.0;
+        double u = g_host.enabled ? (double)g_host.cmd_v : 0.0;
+        if (g_host.out_limit_v > 0.0) {
+            u = (u > g_host.out_limit_v) ? g_host.out_limit_v : ((u < -g_host.out_limit_v) ? -g_host.out_limit_v : u);
+        }
         g_host.plant->ops->step(g_host.plant->self, u, w);
     }
     g_host.ticks += 1;
@@ -138,9 +153,14 @@ double host_hal_position_mm(void)
 bool host_hal_can_inject(const hal_can_frame_t *frame)
 {
     if ((frame->id & g_host.filter_mask) != (g_host.filter_match & g_host.filter_mask)) {
+        g_host.can_rejected += 1;
         return false;
     }
-    return q_push(&g_host.rx, frame);
+    if (!q_push(&g_host.rx, frame)) {
+        g_host.can_rejected += 1;
+        return false;
+    }
+    return true;
 }
 
 bool host_hal_can_take(hal_can_frame_t *frame) { return q_pop(&g_host.tx, frame); }
@@ -149,14 +169,49 @@ void host_hal_add_encoder_offset(int32_t counts) { g_host.enc_offset += counts; 
 void host_hal_set_amp_fault(bool on) { g_host.amp_fault = on; }
 void host_hal_set_overrun(void) { g_host.overrun = true; }
 void host_hal_set_bus_off(bool on) { g_host.bus_off = on; }
+void host_hal_set_encoder_hold(bool on) { g_host.enc_hold = on; }
+void host_hal_set_output_limit(double volts) { g_host.out_limit_v = volts; }
+int32_t host_hal_can_rejected(void) { return g_host.can_rejected; }
+void host_hal_nvm_cut_after(int32_t words) { g_nvm_cut_after = words; }
+bool host_hal_nvm_power_lost(void) { return g_nvm_power_lost; }
+
+void host_hal_nvm_power_restore(void)
+{
+    g_nvm_cut_after = -1;
+    g_nvm_power_lost = false;
+}
+
+uint16_t host_hal_nvm_word(int32_t word)
+{
+    return (word >= 0 && word < HOST_NVM_WORDS) ? g_nvm[word] : 0xFFFFu;
+}
+
+/* The count before the preset, in uint32_t (wraps like a 32-bit counter). */
+static uint32_t host_encoder_base(void)
+{
+    const double y = (g_host.plant != NULL) ? g_host.plant->ops->measure_mm(g_host.plant->self) : 0.0;
+    const double c = floor(y / g_host.mm_per_count + 0.5);
+    return (uint32_t)(int32_t)c + (uint32_t)g_host.enc_offset;
+}
+
+void host_hal_encoder_preset(int32_t raw_counts)
+{
+    g_host.enc_wrap = (uint32_t)raw_counts - host_encoder_base();
+}
 
 /* ---- the HAL ---- */
 
 hal_encoder_status_t hal_encoder_read(int32_t *counts)
 {
-    const double y = (g_host.plant != NULL) ? g_host.plant->ops->measure_mm(g_host.plant->self) : 0.0;
-    const double c = floor(y / g_host.mm_per_count + 0.5);
-    *counts = (int32_t)c + g_host.enc_offset;
+    if (g_host.enc_hold) {
+        *counts = g_host.enc_last; /* stuck: the counter does not move */
+        return g_host.enc_error ? HAL_ENCODER_ERROR : HAL_ENCODER_OK;
+    }
+    /* Modulo 2^32 as a hardware counter (without a preset or a wrap: the same value as
+     * (int32_t)c + enc_offset). */
+    const uint32_t raw = host_encoder_base() + g_host.enc_wrap;
+    *counts = (raw <= 0x7FFFFFFFu) ? (int32_t)raw : -(int32_t)(~raw) - 1;
+    g_host.enc_last = *counts;
     return g_host.enc_error ? HAL_ENCODER_ERROR : HAL_ENCODER_OK;
 }
 
@@ -222,6 +277,23 @@ bool hal_nvm_write(int32_t offset_words, const uint16_t *src, int32_t n)
 {
     if (offset_words < 0 || n < 0 || offset_words + n > HOST_NVM_WORDS) {
         return false;
+    }
+    if (g_nvm_power_lost) {
+        return false; /* the power is gone: nothing changes */
+    }
+    if (g_nvm_cut_after >= 0) {
+        for (int32_t i = 0; i < n; ++i) {
+            g_nvm[offset_words + i] = 0xFFFFu; /* flash: the range is erased first */
+        }
+        for (int32_t i = 0; i < n; ++i) {
+            if (g_nvm_cut_after == 0) {
+                g_nvm_power_lost = true; /* the rest of the range stays erased */
+                return false;
+            }
+            g_nvm_cut_after -= 1;
+            g_nvm[offset_words + i] = src[i];
+        }
+        return true; /* the cut falls after this write (budget >= n): programmed whole */
     }
     for (int32_t i = 0; i < n; ++i) {
         g_nvm[offset_words + i] = src[i];

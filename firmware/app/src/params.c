@@ -136,6 +136,11 @@ servo_err_t params_check(const servo_params_t *p)
         !(fabsf(p->pos_max_mm) / p->enc_mm_per_count <= PARAMS_COUNTS_MAX)) {
         return SERVO_E_RANGE;
     }
+    /* A move at move_v_max must not read as an encoder jump (the interrupt's credible-step check
+     * allows enc_v_max_mm_s Ts / enc_mm_per_count + 1 counts per tick). */
+    if (!(p->enc_v_max_mm_s >= p->move_v_max_mm_s)) {
+        return SERVO_E_RANGE;
+    }
     const smrc_arx_config_t law = {
         p->a1, p->a2, p->b1, p->b2, p->c1, 1.0f,
         {{p->rho, p->eps_mm, p->delta_mm}, p->dstar_mm, 1, 0.0f, (int32_t)SMRC_Q_OFF, (int32_t)SMRC_INTERP_LINEAR},

@@ -67,6 +67,10 @@ static void servo_bg_results(void)
     mailbox_msg_t m;
     for (int32_t i = 0; i < MAILBOX_DEPTH && servo_link_result_take(&m); ++i) {
         g_servo_bg.in_flight -= 1;
+        if (m.op == (uint16_t)CAN_CMD_MOVE_TO && m.result == SERVO_OK) {
+            g_servo_bg.move_target_mm = m.value; /* for the soft-limit check of servo_cfg_take */
+            g_servo_bg.move_target_valid = 1;
+        }
         servo_bg_reply(m.op, m.result, 0u);
     }
 }

@@ -70,12 +70,33 @@ static servo_err_t servo_cfg_recheck_trk(const servo_params_t *cand, const servo
     return SERVO_OK;
 }
 
+/* While enabled, new soft limits must keep the position, the reference and, positioning, the
+ * target of the running move inside them: otherwise the interrupt latches SOFT_LIMIT at once, or
+ * when the move reaches the new limit, and switches the amplifier off at speed. Refused (state),
+ * as a change that no longer fits the running tracking path is. */
+static bool servo_cfg_limits_keep(const servo_params_t *cand, const servo_status_t *st)
+{
+    if (!servo_mode_enabled((servo_state_t)st->state)) {
+        return true;
+    }
+    const float lo = cand->pos_min_mm;
+    const float hi = cand->pos_max_mm;
+    bool keep = st->pos_mm >= lo && st->pos_mm <= hi && st->ref_mm >= lo && st->ref_mm <= hi;
+    if (st->state == (uint16_t)SERVO_STATE_POSITIONING && g_servo_bg.move_target_valid != 0) {
+        keep = keep && g_servo_bg.move_target_mm >= lo && g_servo_bg.move_target_mm <= hi;
+    }
+    return keep;
+}
+
 /* Take candidate parameters (already params_check'ed) if they fit the rate and the request. */
 static servo_err_t servo_cfg_take(const servo_params_t *cand, const servo_status_t *st)
 {
     servo_err_t err = servo_derive_check(cand, servo_derive_rate_hz(cand, g_servo_bg.nominal_rate_hz));
     if (err != SERVO_OK) {
         return err;
+    }
+    if (!servo_cfg_limits_keep(cand, st)) {
+        return SERVO_E_STATE;
     }
     if (st->state == (uint16_t)SERVO_STATE_TRACKING && cand->q_filter != g_servo_bg.master.q_filter) {
         return SERVO_E_STATE; /* a new Q re-weighs the running period memory: not while it runs */

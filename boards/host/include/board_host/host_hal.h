@@ -73,6 +73,40 @@ void host_hal_set_amp_fault(bool on);
 void host_hal_set_overrun(void);
 void host_hal_set_bus_off(bool on);
 
+/*
+ * Fault-injection additions (tests/fault). host_hal_reset clears every one of them; none changes
+ * what the functions above do while it is off.
+ */
+
+/** Encoder stuck: while on, hal_encoder_read returns the count it returned last (status OK). */
+void host_hal_set_encoder_hold(bool on);
+
+/**
+ * Preset the raw counter so that the next read returns raw_counts (the plant's own count plus
+ * the offsets is shifted modulo 2^32, as a 32-bit hardware counter wraps). The sum is computed
+ * in uint32_t: a counter walked across 0x7FFFFFFF wraps to -2^31 without undefined behaviour.
+ */
+void host_hal_encoder_preset(int32_t raw_counts);
+
+/** Amplifier output limit: the plant gets the command clamped to +-volts (volts <= 0: off). */
+void host_hal_set_output_limit(double volts);
+
+/**
+ * NVM power cut: the next hal_nvm_write erases its n words (0xFFFF, as flash does), programs
+ * the first `words` of them in order, then the power is lost: it returns false, and every later
+ * write changes nothing and returns false, until host_hal_nvm_power_restore. -1 = never.
+ */
+void host_hal_nvm_cut_after(int32_t words);
+void host_hal_nvm_power_restore(void);
+/** True after a cut took effect (until host_hal_nvm_power_restore). */
+bool host_hal_nvm_power_lost(void);
+
+/** Read NVM word (0xFFFF out of range), for checks. */
+uint16_t host_hal_nvm_word(int32_t word);
+
+/** Frames host_hal_can_inject refused (filter or full queue) since reset. */
+int32_t host_hal_can_rejected(void);
+
 #ifdef __cplusplus
 }
 #endif

@@ -39,6 +39,8 @@ typedef struct {
     uint16_t hb_state, hb_faults, hb_flags;
     uint32_t meter_seen;
     float meter_band_mm;
+    float move_target_mm;      /**< target of the last MOVE_TO the interrupt accepted */
+    int32_t move_target_valid; /**< a MOVE_TO was accepted since boot */
 } servo_bg_t;
 
 extern servo_bg_t g_servo_bg;
