@@ -282,6 +282,30 @@ TEST_F(Servoctl, TrackSendsOffsetTrackingModeAndHoldsFirstWhenAlreadyTracking)
     EXPECT_NE(r.err.find("SET_TRACKING_OFFSET refused: range"), std::string::npos) << r.err;
 }
 
+// Issue 12 from the host tool: the Q filter by name, and a path whose period is not a whole number
+// of ticks (0.3 Hz at 100 Hz: N = 333.33), which the drive runs with the interpolated period read.
+TEST_F(Servoctl, QFilterAndAFractionalPeriodPath)
+{
+    ASSERT_EQ(run({"enable"}).rc, 0);
+    Result r = run({"set", "q_filter", "4"});
+    EXPECT_EQ(r.rc, 0) << r.err;
+    EXPECT_EQ(servo_get_params()->q_filter, SMRC_Q_FIR13);
+    r = run({"track", "5", "0.3"});
+    EXPECT_EQ(r.rc, 0) << r.err;
+    EXPECT_EQ(r.out, "ok state=TRACKING\n");
+    idle(400);
+    EXPECT_EQ(status().state, SERVO_STATE_TRACKING);
+    EXPECT_EQ(status().faults, 0u);
+    // While tracking a new Q is refused with the reason in words, and nothing changes.
+    r = run({"set", "q_filter", "1"});
+    EXPECT_EQ(r.rc, 1);
+    EXPECT_NE(r.err.find("SET_PARAM refused: state"), std::string::npos) << r.err;
+    EXPECT_EQ(servo_get_params()->q_filter, SMRC_Q_FIR13);
+    r = run({"get", "q_filter"});
+    EXPECT_EQ(r.rc, 0) << r.err;
+    EXPECT_EQ(r.out, "q_filter=4\n");
+}
+
 TEST_F(Servoctl, GainsGetSetSaveRestore)
 {
     Result r = run({"gains", "0.5", "0.004", "0.02"});
