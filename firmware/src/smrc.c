@@ -190,22 +190,25 @@ static servo_err_t smrc_compute_filtered(smrc_t *st, const float *x, float s, fl
 {
     const int32_t n = st->n;
     const smrc_period_t *p = &st->per;
-    const int32_t d0 = st->gains.period_n - p->lead; /* delay of tap 0 of (P v)[k-N] */
+    const float *hz = p->hz;
+    /* Walk the taps + 1 samples from delay N - lead - 1 (>= 1: N >= lead + 2) on: sample i weighs
+     * h_i = hz[i + 2] in s[k+1-N] and h_{i-1} = hz[i + 1] in x[k-N] and u[k-N]; one ring read and
+     * one c^T x per sample. Every delay is within 1..length: the ring is full. */
+    const int32_t d_near = st->gains.period_n - p->lead - 1;
     float px[SMRC_NX_MAX];
     float pu = 0.0f;
     float s_next_old = 0.0f;
     for (int32_t i = 0; i < n; ++i) {
         px[i] = 0.0f;
     }
-    for (int32_t j = 0; j < p->taps; ++j) {
-        const float h = p->h[j];
-        const float *v = delay_line_at(&st->hist, d0 + j);      /* within 1..length: full ring */
-        const float *vn = delay_line_at(&st->hist, d0 + j - 1); /* d0 - 1 >= 1: N >= lead + 2 */
-        for (int32_t i = 0; i < n; ++i) {
-            px[i] += h * v[i];
+    for (int32_t i = 0; i <= p->taps; ++i) {
+        const float *v = delay_line_at(&st->hist, d_near + i);
+        const float w = hz[i + 1];
+        s_next_old += hz[i + 2] * smrc_dot(st->c, v, n);
+        for (int32_t q = 0; q < n; ++q) {
+            px[q] += w * v[q];
         }
-        pu += h * v[n];
-        s_next_old += h * smrc_dot(st->c, vn, n);
+        pu += w * v[n];
     }
     float ca_dx = 0.0f;
     for (int32_t i = 0; i < n; ++i) {

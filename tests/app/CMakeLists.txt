@@ -68,3 +68,7 @@ foreach(var_name IN LISTS SERVO_VARIANTS)
     SERVO_SESSION_LOG="${CMAKE_CURRENT_SOURCE_DIR}/data/session.log")
   add_dependencies(test_app_drive_replay${v} servo_sim${v})
 endforeach()
+servo_add_gtest(test_app_mutation_kills
+  SOURCES test_mutation_kills.cpp
+  DEPENDS servo_app_inject app_hal_fake
+  LABELS app)

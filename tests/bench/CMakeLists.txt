@@ -6,6 +6,36 @@ add_executable(bench_step bench_step.c)
 target_link_libraries(bench_step PRIVATE servo_core)
 target_compile_options(bench_step PRIVATE -Wall -Wextra -Werror)
 
+# Soak (issue 11): tracking on the paper plant with encoder noise and a slowly drifting
+# disturbance, the drive's own law, band and meter (soak.c says what is checked and why).
+# `soak` runs 10^8 ticks and prints the summary (not in the default test run); the short
+# version (10^6 ticks, about 1 s) is the bench test below and asserts only what is
+# deterministic: no NaN, no band violation, the memory-ring bound.
+add_executable(servo_soak soak.c)
+target_link_libraries(servo_soak PRIVATE servo_app servo_host servo_core m)
+target_compile_options(servo_soak PRIVATE -Wall -Wextra -Wshadow -Werror)
+add_test(NAME bench.soak_short
+  COMMAND servo_soak --steps 1000000 --sample-every 100000 --rss-every 100000)
+set_tests_properties(bench.soak_short PROPERTIES LABELS bench TIMEOUT 60)
+add_custom_target(soak
+  COMMAND servo_soak --steps 100000000 --sample-every 1000000 --rss-every 10000000 --check-rss
+  DEPENDS servo_soak
+  USES_TERMINAL VERBATIM)
+
+# Mutation testing (issue 11; not in the default test run): mutation/mutants.json applied one at
+# a time to a private copy of the tree under ${CMAKE_BINARY_DIR}/mutation (the sources here are
+# never written), each rebuilt incrementally and run against ctest -L 'unit|app|sim'.
+# SERVO_MUTATION_REV=<commit> takes the sources from that commit (git archive) instead of the
+# working tree, e.g. while someone is editing firmware/.
+set(SERVO_MUTATION_REV "" CACHE STRING "Commit the mutation target copies (empty: the working tree)")
+add_custom_target(mutation
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mutation/run_mutation.py
+          --source ${PROJECT_SOURCE_DIR} --work ${CMAKE_BINARY_DIR}/mutation
+          --mutants ${CMAKE_CURRENT_SOURCE_DIR}/mutation/mutants.json
+          --report ${CMAKE_BINARY_DIR}/mutation/report.json
+          "$<$<BOOL:${SERVO_MUTATION_REV}>:--rev=${SERVO_MUTATION_REV}>"
+  USES_TERMINAL VERBATIM COMMAND_EXPAND_LISTS)
+
 find_program(VALGRIND_EXE valgrind)
 if(NOT VALGRIND_EXE)
   if(SERVO_REQUIRE_ALL)

@@ -6,7 +6,9 @@
  * (--toggle-collect=bench_measured). A tick = compute + clamp + record, what the control
  * interrupt does with the law; the inputs are precomputed so their cost is not counted.
  * LAW: smrc2 (general law (4), n = 2), smc2 (the same with N = 1), arx (law (18), y/u ring),
- * arx-smc (law (18) with N = 1).
+ * arx-smc (law (18) with N = 1); with a filtered period read (smrc_period.h): arx-fir3,
+ * arx-fir13 (Q filter, whole N), arx-fir13-frac and smrc2-fir13-frac (fir13 and a period of
+ * N + 1/3 ticks read by cubic interpolation).
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -16,13 +18,14 @@
 #include "servo/smrc.h"
 #include "servo/smrc_arx.h"
 
-static float g_hist[SMRC_HIST_FLOATS(SERVO_N_MAX, 2) + SMRC_ARX_HIST_FLOATS(SERVO_N_MAX)];
+static float g_hist[SMRC_HIST_FLOATS(SERVO_N_MAX + SMRC_PERIOD_EXTRA_MAX, 2) +
+                    SMRC_ARX_HIST_FLOATS(SERVO_N_MAX + SMRC_PERIOD_EXTRA_MAX)];
 static smrc_t g_smrc;
 static smrc_arx_t g_arx;
 static int g_use_arx;
 static volatile float g_sink;
 #define BENCH_TICKS_MAX 100000L
-static float g_in[SERVO_N_MAX + 3 + BENCH_TICKS_MAX + 1];
+static float g_in[SERVO_N_MAX + 3 + SMRC_PERIOD_EXTRA_MAX + BENCH_TICKS_MAX + 1];
 
 /* A deterministic input that keeps the law busy (not constant, never non-finite). */
 static float input_at(long k)
@@ -57,7 +60,8 @@ __attribute__((noinline)) void bench_measured(long from, long ticks)
 int main(int argc, char **argv)
 {
     if (argc != 4) {
-        fprintf(stderr, "usage: bench_step smrc2|smc2|arx|arx-smc N TICKS\n");
+        fprintf(stderr, "usage: bench_step smrc2|smc2|arx|arx-smc|arx-fir3|arx-fir13|arx-fir13-frac|"
+                        "smrc2-fir13-frac N TICKS\n");
         return 2;
     }
     const char *law = argv[1];
@@ -71,17 +75,30 @@ int main(int argc, char **argv)
     for (long k = 0; k < (long)(sizeof g_in / sizeof g_in[0]); ++k) {
         g_in[k] = input_at(k);
     }
-    const smrc_gains_t gains = {{0.8f, 0.005f, 0.01f}, 0.0f, (int32_t)n, 0.0f, (int32_t)SMRC_Q_OFF,
-                                (int32_t)SMRC_INTERP_LINEAR};
+    smrc_gains_t gains = {{0.8f, 0.005f, 0.01f}, 0.0f, (int32_t)n, 0.0f, (int32_t)SMRC_Q_OFF,
+                          (int32_t)SMRC_INTERP_LINEAR};
+    /* The filtered reads (N = 1 has no period memory: the paper's read there). */
+    if (n > 1 && strstr(law, "-fir3") != NULL) {
+        gains.q_filter = (int32_t)SMRC_Q_FIR3;
+    } else if (n > 1 && strstr(law, "-fir13") != NULL) {
+        gains.q_filter = (int32_t)SMRC_Q_FIR13;
+    } else {
+        /* the paper's read */
+    }
+    if (n > 1 && strstr(law, "-frac") != NULL) {
+        gains.period_frac = 1.0f / 3.0f;
+        gains.interp = (int32_t)SMRC_INTERP_CUBIC;
+    }
     servo_err_t err;
-    if (strcmp(law, "arx") == 0 || strcmp(law, "arx-smc") == 0) {
+    if (strcmp(law, "arx") == 0 || strcmp(law, "arx-smc") == 0 || strncmp(law, "arx-fir", 7) == 0) {
         smrc_arx_config_t c = {-0.8699f, -0.1301f, 0.5099f, 0.1952f, -0.5f, 1.0f, gains};
         if (strcmp(law, "arx-smc") == 0) {
             c.gains.period_n = 1;
         }
         g_use_arx = 1;
         err = smrc_arx_init(&g_arx, &c, g_hist, (int32_t)(sizeof g_hist / sizeof g_hist[0]));
-    } else if (strcmp(law, "smrc2") == 0 || strcmp(law, "smc2") == 0) {
+    } else if (strcmp(law, "smrc2") == 0 || strcmp(law, "smc2") == 0 ||
+               strcmp(law, "smrc2-fir13-frac") == 0) {
         smrc_config_t c;
         memset(&c, 0, sizeof c);
         c.n = 2;
@@ -104,8 +121,8 @@ int main(int argc, char **argv)
         fprintf(stderr, "bench_step: init refused: %s\n", servo_err_name(err));
         return 2;
     }
-    bench_ticks(0, n + 2); /* warm-up: a period of history, not collected */
-    bench_measured(n + 2, ticks);
+    bench_ticks(0, n + 2 + SMRC_PERIOD_EXTRA_MAX); /* warm-up: a full ring, not collected */
+    bench_measured(n + 2 + SMRC_PERIOD_EXTRA_MAX, ticks);
     const int lag = g_use_arx ? (int)g_arx.tick.lag : (int)smrc_lag(&g_smrc);
     printf("{\"law\": \"%s\", \"N\": %ld, \"ticks\": %ld, \"lag\": %d}\n", law, n, ticks, lag);
     return 0;

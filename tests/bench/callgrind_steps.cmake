@@ -2,13 +2,22 @@
 # Instructions per tick of each law for N = 1, 400, 10000 under callgrind, as a markdown table.
 # Asserted: for each law the count at N = 10000 equals the count at N = 400 within 2 %
 # (the law is O(1) in N: only the ring index changes), and every count is under a budget of
-# BUDGET instructions (600 for x86-64 -O2; 0 = not asserted, for unoptimised builds).
+# BUDGET instructions (600 for x86-64 -O2; 0 = not asserted, for unoptimised builds); a filtered
+# period read (the -fir laws, issue 12) is O(taps) on top: law (18) 2 BUDGET (fir13 with a
+# fractional period walks 18 ring samples into 5 sums, about 28 instructions each, over the paper's
+# read), law (4) 3 BUDGET (17 samples of n + 1 floats, each with its c^T x: about 60 each).
 set(ticks 2000)
 set(budget ${BUDGET})
 set(table "| law | N | lag | instructions per tick |\n|---|---|---|---|\n")
 set(failed "")
-foreach(law smrc2 smc2 arx arx-smc)
+foreach(law smrc2 smc2 arx arx-smc arx-fir3 arx-fir13 arx-fir13-frac smrc2-fir13-frac)
   set(prev "")
+  set(law_budget ${budget})
+  if(law MATCHES "^arx-fir")
+    math(EXPR law_budget "${budget} * 2")
+  elseif(law MATCHES "-fir")
+    math(EXPR law_budget "${budget} * 3")
+  endif()
   foreach(n 1 400 10000)
     set(out ${OUT}/callgrind.${law}.${n}.out)
     execute_process(
@@ -23,8 +32,8 @@ foreach(law smrc2 smc2 arx arx-smc)
     math(EXPR per "${ir} / ${ticks}")
     string(REGEX REPLACE ".*\"lag\": ([0-9]+).*" "\\1" lag "${json}")
     string(APPEND table "| ${law} | ${n} | ${lag} | ${per} |\n")
-    if(budget GREATER 0 AND per GREATER budget)
-      list(APPEND failed "${law} N=${n}: ${per} > ${budget}")
+    if(law_budget GREATER 0 AND per GREATER law_budget)
+      list(APPEND failed "${law} N=${n}: ${per} > ${law_budget}")
     endif()
     if(n EQUAL 10000 AND prev)
       math(EXPR lo "${prev} * 98 / 100")
