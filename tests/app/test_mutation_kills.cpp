@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "app_test_util.h"
+#include "fake_drive_test.h"
 
 extern "C" {
 #include "fake/hal_fake.h"
@@ -21,45 +22,8 @@ using namespace apptest;
 
 namespace {
 
-class MutationKills : public ::testing::Test {
+class MutationKills : public FakeDriveTest {
 protected:
-    void SetUp() override
-    {
-        hal_fake_reset();
-        servo_init();
-        step(1);
-    }
-
-    void step(int n)
-    {
-        for (int i = 0; i < n; ++i) {
-            hal_fake_isr(servo_isr);
-            servo_poll();
-        }
-    }
-
-    std::vector<hal_can_frame_t> send(const hal_can_frame_t &f, int ticks = 3)
-    {
-        const int32_t mark = hal_fake.tx_count;
-        EXPECT_TRUE(hal_fake_rx(&f));
-        step(ticks);
-        return std::vector<hal_can_frame_t>(hal_fake.tx + mark, hal_fake.tx + hal_fake.tx_count);
-    }
-
-    int reply_reason(const hal_can_frame_t &f, int ticks = 3)
-    {
-        const auto r = replies(send(f, ticks));
-        EXPECT_EQ(r.size(), 1u);
-        return r.empty() ? -1 : r[0].reason;
-    }
-
-    void set_float(const char *name, float v)
-    {
-        ASSERT_EQ(reply_reason(set_param_f((uint16_t)param_index(name), v)), SERVO_OK) << name;
-    }
-
-    void enable() { ASSERT_EQ(reply_reason(simple(CAN_CMD_ENABLE)), SERVO_OK); }
-
     uint16_t state() { return status().state; }
 
     /** KEEPALIVE received in one tick's background: the next interrupt sees the feed and

@@ -1,0 +1,65 @@
+// SPDX-License-Identifier: MIT
+// The fixture of the fake-HAL drive tests: the firmware booted on the recording fake HAL
+// (tests/app/fake/hal_fake.h), ticked as the board would (interrupt, then background), and
+// driven with CAN frames whose REPLY reasons the tests read.
+#ifndef TESTS_APP_FAKE_DRIVE_TEST_H
+#define TESTS_APP_FAKE_DRIVE_TEST_H
+
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "app_test_util.h"
+
+extern "C" {
+#include "fake/hal_fake.h"
+}
+
+namespace apptest {
+
+class FakeDriveTest : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        hal_fake_reset();
+        servo_init();
+        step(1);
+    }
+
+    /** n control ticks: the interrupt through the fake, then one background pass. */
+    void step(int n)
+    {
+        for (int i = 0; i < n; ++i) {
+            hal_fake_isr(servo_isr);
+            servo_poll();
+        }
+    }
+
+    /** Send one frame, run ticks, return the frames the drive sent meanwhile. */
+    std::vector<hal_can_frame_t> send(const hal_can_frame_t &f, int ticks = 3)
+    {
+        const int32_t mark = hal_fake.tx_count;
+        EXPECT_TRUE(hal_fake_rx(&f));
+        step(ticks);
+        return std::vector<hal_can_frame_t>(hal_fake.tx + mark, hal_fake.tx + hal_fake.tx_count);
+    }
+
+    /** The reason in the single REPLY to f. */
+    int reply_reason(const hal_can_frame_t &f, int ticks = 3)
+    {
+        const auto r = replies(send(f, ticks));
+        EXPECT_EQ(r.size(), 1u);
+        return r.empty() ? -1 : r[0].reason;
+    }
+
+    void set_float(const char *name, float v)
+    {
+        ASSERT_EQ(reply_reason(set_param_f((uint16_t)param_index(name), v)), SERVO_OK) << name;
+    }
+
+    void enable() { ASSERT_EQ(reply_reason(simple(CAN_CMD_ENABLE)), SERVO_OK); }
+};
+
+} // namespace apptest
+
+#endif // TESTS_APP_FAKE_DRIVE_TEST_H
