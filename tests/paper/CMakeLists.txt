@@ -58,3 +58,14 @@ servo_cli_test(cli.run_writes_trace_columns LABELS sim
   ARGS run --scenario paper-positioning --csv ${B}/positioning.csv RC 0
   STDOUT "\"scenario\": \"paper-positioning\""
   CSV ${B}/positioning.csv CSV_HEADER "^k,t_s,r_mm,y_mm,e_mm,s,u")
+
+# Issue 12's "Done when": with the Q filter off and whole periods, the paper's reproduction, the
+# pmslm experiments and the replayed drive session are bit-identical to the code before it (the
+# hashes were recorded from a66f01e). A changed digit anywhere in a trace fails it.
+add_test(NAME sim.traces_bit_identical_before_the_q_filter
+  COMMAND ${CMAKE_COMMAND} -DSERVO_SIM=$<TARGET_FILE:servo_sim>
+          -DLIST=${CMAKE_CURRENT_SOURCE_DIR}/data/traces_before_issue12.sha256
+          -DSESSION=${PROJECT_SOURCE_DIR}/tests/app/data/session.log
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/traces_issue12
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/traces_unchanged.cmake)
+set_tests_properties(sim.traces_bit_identical_before_the_q_filter PROPERTIES LABELS sim TIMEOUT 300)

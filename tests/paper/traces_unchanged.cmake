@@ -1,0 +1,38 @@
+# SPDX-License-Identifier: MIT
+# cmake -DSERVO_SIM=... -DLIST=<traces_before_issue12.sha256> -DSESSION=<session.log> -DOUT=<dir>
+#       -P traces_unchanged.cmake
+# Each trace of the list is made again and its SHA-256 compared with the recorded one: the paper's
+# reproduction, the pmslm experiments and the replayed drive session are bit-identical to the code
+# before the Q filter existed (the Q filter off, whole periods: the laws' original path).
+cmake_minimum_required(VERSION 3.25)
+file(MAKE_DIRECTORY ${OUT})
+file(STRINGS ${LIST} lines REGEX "^[a-z]")
+set(failed "")
+set(checked 0)
+foreach(line IN LISTS lines)
+  string(REGEX MATCH "^([^ ]+) ([0-9a-f]+)$" m "${line}")
+  set(name ${CMAKE_MATCH_1})
+  set(want ${CMAKE_MATCH_2})
+  set(csv ${OUT}/${name}.csv)
+  if(name STREQUAL "drive")
+    set(args drive --log ${SESSION} --csv ${csv})
+  else()
+    set(args run --scenario ${name} --csv ${csv})
+  endif()
+  execute_process(COMMAND ${SERVO_SIM} ${args} RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "servo_sim ${args}: ${rc} ${err}")
+  endif()
+  file(SHA256 ${csv} got)
+  if(NOT got STREQUAL want)
+    list(APPEND failed "${name}: ${got} (recorded ${want})")
+  endif()
+  math(EXPR checked "${checked} + 1")
+endforeach()
+if(checked LESS 10)
+  message(FATAL_ERROR "only ${checked} traces in ${LIST}")
+endif()
+if(failed)
+  message(FATAL_ERROR "traces changed:\n${failed}")
+endif()
+message(STATUS "${checked} traces bit-identical to the recorded ones")
