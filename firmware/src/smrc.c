@@ -37,6 +37,22 @@ servo_err_t smrc_gains_validate(const smrc_gains_t *g, int32_t max_period)
     return SERVO_OK;
 }
 
+int32_t smrc_gains_same_period(const smrc_gains_t *a, const smrc_gains_t *b)
+{
+    return (a->period_n == b->period_n && a->period_frac == b->period_frac &&
+            a->q_filter == b->q_filter && a->interp == b->interp)
+               ? 1
+               : 0;
+}
+
+void smrc_gains_copy_period(smrc_gains_t *dst, const smrc_gains_t *src)
+{
+    dst->period_n = src->period_n;
+    dst->period_frac = src->period_frac;
+    dst->q_filter = src->q_filter;
+    dst->interp = src->interp;
+}
+
 float smrc_gains_target(const smrc_gains_t *g, float s, int32_t lag)
 {
     const float dstar = (lag == g->period_n) ? g->dstar : 0.0f;
@@ -144,22 +160,19 @@ servo_err_t smrc_configure(smrc_t *st, const smrc_config_t *cfg)
     if (err != SERVO_OK) {
         return err;
     }
-    smrc_period_t per;
-    (void)smrc_period_make(cfg->gains.q_filter, cfg->gains.period_frac, cfg->gains.interp,
-                           &per); /* checked */
     /* The history is the plant's own past only while its meaning is unchanged: same n, N and
      * read (a new Q or fraction re-weighs the period, so it is learned again). */
-    const bool shape_changed = (cfg->n != st->n) || (cfg->gains.period_n != st->gains.period_n) ||
-                               (cfg->gains.q_filter != st->gains.q_filter) ||
-                               (cfg->gains.period_frac != st->gains.period_frac) ||
-                               (cfg->gains.interp != st->gains.interp);
+    const bool shape_changed =
+        (cfg->n != st->n) || (smrc_gains_same_period(&cfg->gains, &st->gains) == 0);
     if (shape_changed) {
-        /* Cannot fail: capacity was checked by smrc_derive through max_period. */
+        /* The kernel only for a new read (checked by smrc_derive); cannot fail: capacity was
+         * checked by smrc_derive through max_period. */
+        (void)smrc_period_make(cfg->gains.q_filter, cfg->gains.period_frac, cfg->gains.interp,
+                               &st->per);
         (void)delay_line_init(&st->hist, st->hist.buf, st->hist.capacity, cfg->n + 1,
-                              cfg->gains.period_n + per.extra);
+                              cfg->gains.period_n + st->per.extra);
     }
     smrc_apply(st, cfg, ca, inv_cb);
-    st->per = per;
     if (shape_changed) {
         smrc_reset(st);
     }

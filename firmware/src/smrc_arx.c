@@ -50,16 +50,20 @@ static int32_t smrc_arx_ring_length(const smrc_arx_config_t *cfg)
     return cfg->gains.period_n + 1 + extra;
 }
 
-/* The per-configuration constants of the step; cfg already accepted. */
-static void smrc_arx_derive(smrc_arx_t *st, const smrc_arx_config_t *cfg)
+/* The per-configuration constants of the step; cfg already accepted. The period read's kernel
+ * is built only when new_read (init, or a configure that changes the read): a configuration swap
+ * from the control interrupt that keeps the read does O(1) work. */
+static void smrc_arx_derive(smrc_arx_t *st, const smrc_arx_config_t *cfg, bool new_read)
 {
     st->cfg = *cfg;
     st->inv_b1 = 1.0f / cfg->b1;
     st->inv_c2b1 = 1.0f / (cfg->c2 * cfg->b1);
     st->one_minus_rho = 1.0f - cfg->gains.law.rho;
     st->dstar_lag1 = (cfg->gains.period_n == 1) ? cfg->gains.dstar : 0.0f;
-    (void)smrc_period_make(cfg->gains.q_filter, cfg->gains.period_frac, cfg->gains.interp,
-                           &st->per); /* checked */
+    if (new_read) {
+        (void)smrc_period_make(cfg->gains.q_filter, cfg->gains.period_frac, cfg->gains.interp,
+                               &st->per); /* checked */
+    }
     /* fresh saturates at the ring length N + 1 + extra: with N = 1 (extra 0: smrc_period_min_n)
      * the threshold 3 is never met (lag stays 1). */
     const int32_t full = (cfg->gains.period_n > 1) ? smrc_arx_ring_length(cfg) : 3;
@@ -85,7 +89,7 @@ servo_err_t smrc_arx_init(smrc_arx_t *st, const smrc_arx_config_t *cfg, float *s
         return err;
     }
     st->hist = hist;
-    smrc_arx_derive(st, cfg);
+    smrc_arx_derive(st, cfg, true);
     smrc_arx_reset(st);
     return SERVO_OK;
 }
@@ -101,11 +105,8 @@ servo_err_t smrc_arx_configure(smrc_arx_t *st, const smrc_arx_config_t *cfg)
     }
     /* The history keeps its meaning only under the same N and period read (a new Q or fraction
      * re-weighs the period, so it is learned again). */
-    const bool period_changed = (cfg->gains.period_n != st->cfg.gains.period_n) ||
-                                (cfg->gains.q_filter != st->cfg.gains.q_filter) ||
-                                (cfg->gains.period_frac != st->cfg.gains.period_frac) ||
-                                (cfg->gains.interp != st->cfg.gains.interp);
-    smrc_arx_derive(st, cfg);
+    const bool period_changed = (smrc_gains_same_period(&cfg->gains, &st->cfg.gains) == 0);
+    smrc_arx_derive(st, cfg, period_changed);
     if (period_changed) {
         /* Cannot fail: capacity was checked through max_period. */
         (void)delay_line_init(&st->hist, st->hist.buf, st->hist.capacity, 2,

@@ -31,18 +31,14 @@ static servo_isr_t g_isr;
 static const servo_isr_t k_isr_zero;
 
 /* The gains of the last swap into both laws (O(1): a new N only restarts the ring's count).
- * While TRACKING the tracking law keeps its N (the background never changes the path then). */
+ * While TRACKING the tracking law keeps its period and its read (N, fraction, Q filter,
+ * interpolation: the background never changes them then). */
 static void servo_isr_apply_laws(servo_isr_t *z)
 {
     smrc_arx_config_t trk = z->act.trk;
     int32_t deferred = 0;
-    const smrc_gains_t *run = &z->trk.cfg.gains;
-    if (z->state == SERVO_STATE_TRACKING &&
-        (trk.gains.period_n != run->period_n || trk.gains.period_frac != run->period_frac ||
-         trk.gains.q_filter != run->q_filter)) {
-        trk.gains.period_n = run->period_n;
-        trk.gains.period_frac = run->period_frac;
-        trk.gains.q_filter = run->q_filter;
+    if (z->state == SERVO_STATE_TRACKING && smrc_gains_same_period(&trk.gains, &z->trk.cfg.gains) == 0) {
+        smrc_gains_copy_period(&trk.gains, &z->trk.cfg.gains);
         deferred = 1;
     }
     (void)smrc_arx_configure(&z->smc, &z->act.smc);

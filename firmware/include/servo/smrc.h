@@ -57,6 +57,15 @@ typedef struct {
 servo_err_t smrc_gains_validate(const smrc_gains_t *g, int32_t max_period);
 
 /**
+ * 1 when a and b read the period back the same way: same N, fraction, Q filter and interpolation
+ * (the history recorded under one is the plant's own past under the other). Any context, O(1).
+ */
+int32_t smrc_gains_same_period(const smrc_gains_t *a, const smrc_gains_t *b);
+
+/** Copy the period and its read (N, fraction, Q filter, interpolation) from src into dst. */
+void smrc_gains_copy_period(smrc_gains_t *dst, const smrc_gains_t *src);
+
+/**
  * The desired s[k+1] of the ideal switching dynamics (3) without its disturbance:
  * reaching law of s minus d* (d* is used only when lag == N; lag 1 of a law with N > 1 is the
  * start-up SMC, whose step-to-step disturbance is taken as centred, d1* = 0).
