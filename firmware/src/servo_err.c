@@ -26,6 +26,7 @@ const char *servo_err_name(servo_err_t err)
     case SERVO_E_BUSY: return "busy";
     case SERVO_E_TYPE: return "type";
     case SERVO_E_NVM: return "nvm";
+    case SERVO_E_ABORTED: return "aborted";
     default: return "?";
     }
 }

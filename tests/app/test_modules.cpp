@@ -88,13 +88,16 @@ TEST(MoveProfile, StopDeceleratesAtTheLimitToRest)
     EXPECT_NEAR(prev, 100.0f * 100.0f / (2.0f * 200.0f), 1.0f);
 }
 
+// The profile that runs the approach (the drive's positioning profile; 8 KiB: static).
+static move_profile_t g_approach;
+
 // The approach and the path's limits are tested in test_trk_ref.cpp; here the outline.
 TEST(TrkRef, EntersFromTheReferenceStateAndBecomesThePath)
 {
     trk_ref_t t;
     const trk_path_t path = {0.0f, 20.0f, 400};
     const move_profile_limits_t lim = {100.0f, 200.0f, 5, 0.01f};
-    EXPECT_EQ(trk_ref_enter(&t, &path, &lim, 35.0f, 50.0f), 35.0f);
+    EXPECT_EQ(trk_ref_enter(&t, &g_approach, &path, &lim, 35.0f, 50.0f), 35.0f);
     const float r1 = trk_ref_step(&t);
     EXPECT_NEAR(r1 - 35.0f, 0.5f, 0.01f) << "keeps the reference velocity (0.5 mm per tick)";
     for (int k = 0; k < 1000 && !trk_ref_on_path(&t); ++k) {

@@ -42,6 +42,7 @@ protected:
 TEST_F(MutationKills, EncoderStepOfExactlyTheLimitIsNoFaultOneMoreIs)
 {
     set_float("follow_err_max_mm", 1000.0f);
+    set_float("stall_travel_mm", 0.0f); // the fake encoder does not follow the reference
     enable();
     hal_fake.enc_counts += 4001;
     step(1);
@@ -149,6 +150,7 @@ TEST_F(MutationKills, EnableInTheTickTheEncoderFailsIsRefused)
 TEST_F(MutationKills, TrackIsRefusedWhileTheLawsNIsNotThePaths)
 {
     set_float("follow_err_max_mm", 1000.0f);
+    set_float("stall_travel_mm", 0.0f); // the fake encoder does not follow the reference
     set_float("host_timeout_s", 0.0f);
     ASSERT_EQ(reply_reason(set_tracking(1.0f, 1.0f)), SERVO_OK); // N = 100
     enable();
@@ -185,6 +187,7 @@ TEST_F(MutationKills, TrackIsRefusedWhileTheLawsNIsNotThePaths)
 TEST_F(MutationKills, EnableStartsTheTrackingRingAfresh)
 {
     set_float("follow_err_max_mm", 1000.0f);
+    set_float("stall_travel_mm", 0.0f); // the fake encoder does not follow the reference
     set_float("host_timeout_s", 0.0f);
     ASSERT_EQ(reply_reason(set_tracking(1.0f, 1.0f)), SERVO_OK); // N = 100: ring of N + 1
     enable();

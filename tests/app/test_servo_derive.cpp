@@ -155,14 +155,15 @@ TEST(ServoMode, TransitionTableIsTheSpecifiedOne)
 {
     enum : int { D = SERVO_STATE_DISABLED, H = SERVO_STATE_HOLD, P = SERVO_STATE_POSITIONING,
                  T = SERVO_STATE_TRACKING, S = SERVO_STATE_STOPPING, F = SERVO_STATE_FAULT, X = -1 };
-    // ENABLE DISABLE CLEAR HOLD POSITION TRACK MOVE FAULT HOST_LOST STOPPED
+    // ENABLE DISABLE CLEAR HOLD POSITION TRACK MOVE FAULT HOST_LOST STOPPED STALL
+    // (STALL: the stall monitor's feedback-loss stop, from every state that drives the axis)
     const int spec[6][SERVO_EV_COUNT] = {
-        /* D */ {H, D, D, X, X, X, X, F, D, D},
-        /* H */ {H, D, H, H, P, T, P, F, S, H},
-        /* P */ {P, D, P, H, P, T, P, F, S, P},
-        /* T */ {T, D, T, H, P, T, P, F, S, T},
-        /* S */ {X, F, X, X, X, X, X, F, S, F},
-        /* F */ {X, F, D, X, X, X, X, F, F, F},
+        /* D */ {H, D, D, X, X, X, X, F, D, D, D},
+        /* H */ {H, D, H, H, P, T, P, F, S, H, S},
+        /* P */ {P, D, P, H, P, T, P, F, S, P, S},
+        /* T */ {T, D, T, H, P, T, P, F, S, T, S},
+        /* S */ {X, F, X, X, X, X, X, F, S, F, S},
+        /* F */ {X, F, D, X, X, X, X, F, F, F, F},
     };
     for (int st = 0; st < 6; ++st) {
         for (int ev = 0; ev < SERVO_EV_COUNT; ++ev) {

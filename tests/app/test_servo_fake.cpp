@@ -15,6 +15,7 @@
 
 extern "C" {
 #include "fake/hal_fake.h"
+#include "servo/app/servo_derive.h"
 #include "hal/hal_encoder.h"
 #include "servo/app/nvm_block.h"
 }
@@ -110,6 +111,7 @@ TEST_F(ServoFake, EnableHoldsTheMeasuredPosition)
 TEST_F(ServoFake, EveryAllowedTransition)
 {
     set_float("follow_err_max_mm", 1000.0f);
+    set_float("stall_travel_mm", 0.0f); // the fake encoder does not follow the reference
     configure_tracking();
     enable();                                                          // DISABLED -> HOLD
     EXPECT_EQ(reply_reason(move_to(1.0f)), SERVO_OK);                   // HOLD -> POSITIONING
@@ -306,6 +308,7 @@ TEST_F(ServoFake, EncoderJumpFasterThanTheAxisIsAFault)
     step(1);
     EXPECT_EQ(state(), SERVO_STATE_HOLD) << "a step the axis can make is no fault";
     set_float("follow_err_max_mm", 1000.0f);
+    set_float("stall_travel_mm", 0.0f); // the fake encoder does not follow the reference
     hal_fake.enc_counts += 4100;
     step(1);
     EXPECT_EQ(state(), SERVO_STATE_FAULT);
@@ -347,6 +350,7 @@ TEST_F(ServoFake, SoftLimitWhileEnabledIsAFault)
 {
     set_float("pos_max_mm", 10.0f);
     set_float("follow_err_max_mm", 1000.0f);
+    set_float("stall_travel_mm", 0.0f); // the fake encoder does not follow the reference
     hal_fake.enc_counts = 1900; // 9.5 mm
     step(1);
     enable();
@@ -601,6 +605,7 @@ TEST_F(ServoFake, EnteringTrackingNeverExceedsTheMoveLimitsNorTheSoftLimits)
             for (const float mv : moving_to) {
                 boot_at((int32_t)std::lround(x0 / 0.005f));
                 set_float("follow_err_max_mm", 1000.0f);
+    set_float("stall_travel_mm", 0.0f); // the fake encoder does not follow the reference
                 set_float("host_timeout_s", 0.0f);
                 ASSERT_EQ(reply_reason(set_tracking(p.amp, p.f)), SERVO_OK) << p.amp << " mm at " << p.f;
                 enable();
@@ -713,6 +718,7 @@ TEST_F(ServoFake, NoInterleavingClearsARingUnderTheRunningLaw)
             servo_init();
             step(1);
             set_float("follow_err_max_mm", 1000.0f);
+    set_float("stall_travel_mm", 0.0f); // the fake encoder does not follow the reference
             configure_tracking(1.0f, 1.0f); // N = 100
             if (q.from_fault) {
                 ASSERT_EQ(reply_reason(simple(CAN_CMD_ESTOP)), SERVO_OK);
@@ -768,6 +774,7 @@ TEST_F(ServoFake, AMoveFinishesAtTwentyKilohertz)
     boot_at(40000); // 200 mm
     set_float("pos_max_mm", 1000.0f);
     set_float("follow_err_max_mm", 1000.0f);
+    set_float("stall_travel_mm", 0.0f); // the fake encoder does not follow the reference
     set_float("host_timeout_s", 0.0f);
     ASSERT_EQ(reply_reason(set_param_i((uint16_t)param_index("ctrl_rate_hz"), 20000)), SERVO_OK);
     ASSERT_EQ(status().pos_mm, 200.0f);
@@ -799,7 +806,13 @@ TEST_F(ServoFake, EncoderResolutionAndTravelThatDoNotFitAreRefused)
     step(2);
     EXPECT_NEAR((double)status().pos_mm, 15.999999, 1.0e-6);
     enable();
-    hal_fake.enc_counts = 16000001; // one count over pos_max 16 mm
+    // SOFT_LIMIT latches beyond pos_max + the guard (servo_derive_limit_guard_mm, 0.488 mm here):
+    // 488 000 counts of 1 nm past 16 mm; past the counts a float holds exactly (2^24 = 16.78 mm)
+    // the guarded limit is clamped to 2^24 counts.
+    hal_fake.enc_counts = 16487000; // 1 um inside (a float near 16.5 mm resolves 2 nm)
+    step(1);
+    EXPECT_EQ(status().faults, 0u) << "inside the guard";
+    hal_fake.enc_counts = 16777217;
     step(1);
     EXPECT_EQ(status().faults, SERVO_FAULT_SOFT_LIMIT);
 }
@@ -859,6 +872,7 @@ TEST_F(ServoFake, TimerStartsLastAndIsNeverReprogrammedWhileRunning)
 TEST_F(ServoFake, TrackingRequestIsRecheckedWhenTheLimitsChange)
 {
     set_float("follow_err_max_mm", 1000.0f);
+    set_float("stall_travel_mm", 0.0f); // the fake encoder does not follow the reference
     configure_tracking(1.0f, 0.25f); // 1.57 mm/s, 2.47 mm/s^2
     step(1);
     EXPECT_NE(status().flags & SERVO_FLAG_TRK_READY, 0u);
@@ -899,6 +913,7 @@ TEST_F(ServoFake, EstopAndDisableAcceptShortFrames)
 TEST_F(ServoFake, RepetitiveLawEngagesOnlyAfterAPeriodOnThePath)
 {
     set_float("follow_err_max_mm", 1000.0f);
+    set_float("stall_travel_mm", 0.0f); // the fake encoder does not follow the reference
     set_float("host_timeout_s", 0.0f);
     configure_tracking(1.0f, 1.0f); // N = 100
     enable();
@@ -929,6 +944,7 @@ TEST_F(ServoFake, RepetitiveLawEngagesOnlyAfterAPeriodOnThePath)
 TEST_F(ServoFake, MeterResultsSurviveAWindowChangeAndNameTheirLaw)
 {
     set_float("follow_err_max_mm", 1000.0f);
+    set_float("stall_travel_mm", 0.0f); // the fake encoder does not follow the reference
     set_float("host_timeout_s", 0.0f);
     enable();
     step(250); // HOLD: windows of 100 ticks (one second)
@@ -943,14 +959,22 @@ TEST_F(ServoFake, MeterResultsSurviveAWindowChangeAndNameTheirLaw)
 }
 
 // Untested before: the soft limits are inclusive on both sides (MOVE_TO, ENABLE, at rest).
+// The soft limits confine the reference, inclusive on both sides; the measured position may leave
+// them by the guard, the SMC's error bound Delta_QSM(Delta1) / (1 - |c1|) (servo_bounds for rho 0.8,
+// eps 0.005, delta 0.01, Delta 0.2: QSM 0.244 mm; c1 = -0.5: 0.488 mm = 97.6 counts), before
+// SOFT_LIMIT latches: a healthy axis resting on a limit may read a count beyond it.
 TEST_F(ServoFake, SoftLimitsAreInclusiveOnBothSides)
 {
+    const float guard = servo_derive_limit_guard_mm(servo_get_params());
+    EXPECT_NEAR(guard, 0.244f / 0.5f, 0.001f);
+    const int32_t guard_counts = (int32_t)(guard / 0.005f); // 97: 200.485 mm is inside, 200.490 beyond
     for (const int side : {+1, -1}) {
         boot_at(40001 * side); // one count beyond
         set_float("follow_err_max_mm", 1000.0f);
+        set_float("stall_travel_mm", 0.0f); // the fake encoder does not follow the reference
         set_float("host_timeout_s", 0.0f);
         const float lim = 200.0f * (float)side;
-        EXPECT_EQ(reply_reason(simple(CAN_CMD_ENABLE)), SERVO_E_RANGE) << side;
+        EXPECT_EQ(reply_reason(simple(CAN_CMD_ENABLE)), SERVO_E_RANGE) << "the reference would start outside";
         hal_fake.enc_counts = 40000 * side; // on the limit
         step(2);
         enable();
@@ -958,7 +982,10 @@ TEST_F(ServoFake, SoftLimitsAreInclusiveOnBothSides)
         EXPECT_EQ(reply_reason(move_to(std::nextafter(lim, lim * 2.0f))), SERVO_E_RANGE) << "just beyond";
         step(20);
         EXPECT_EQ(state(), SERVO_STATE_POSITIONING) << "resting on the limit is no fault";
-        hal_fake.enc_counts = 40001 * side;
+        hal_fake.enc_counts = (40000 + guard_counts) * side;
+        step(1);
+        EXPECT_EQ(status().faults, 0u) << side << ": inside the guard";
+        hal_fake.enc_counts = (40000 + guard_counts + 1) * side;
         step(1);
         EXPECT_EQ(status().faults, SERVO_FAULT_SOFT_LIMIT) << side;
     }

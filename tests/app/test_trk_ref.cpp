@@ -18,6 +18,9 @@ extern "C" {
 
 namespace {
 
+// The profile that runs the approach (the drive's positioning profile; 8 KiB: static).
+move_profile_t g_approach;
+
 // The drive's defaults (params.c): move_v_max, move_a_max, move_jerk_time, soft limits.
 constexpr float kVMax = 100.0f;
 constexpr float kAMax = 200.0f;
@@ -99,7 +102,7 @@ Trace run_entry(float rate_hz, const trk_path_t &path, float p0, float v0, int32
     trk_ref_t t;
     out.r.push_back(p0 - 2.0f * v0 * ts);
     out.r.push_back(p0 - v0 * ts);
-    out.r.push_back(trk_ref_enter(&t, &path, &lim, p0, v0));
+    out.r.push_back(trk_ref_enter(&t, &g_approach, &path, &lim, p0, v0));
     // Upper bound on the approach, from the limits: stop from v0 (|v0|/a), then a trapezoid over
     // at most |entry - p0| + the braking distance v0^2/(2a) + the averaging lead |v0| Ts (m-1)/2
     // (D/v + v/a bounds both the trapezoid and the triangle), then the ma_len-tick average settles,
@@ -271,10 +274,10 @@ TEST(trk_ref, AtRestOnTheEntryPointThePathStartsAtOnce)
     const move_profile_limits_t lim = limits(100.0f);
     trk_ref_t t;
     // From above the offset: the crest.
-    trk_ref_enter(&t, &path, &lim, 20.0f, 0.0f);
+    trk_ref_enter(&t, &g_approach, &path, &lim, 20.0f, 0.0f);
     const float crest = trk_ref_base(&t, 0);
     EXPECT_NEAR(crest, 15.0f, 1e-5f);
-    EXPECT_EQ(trk_ref_enter(&t, &path, &lim, crest, 0.0f), crest);
+    EXPECT_EQ(trk_ref_enter(&t, &g_approach, &path, &lim, crest, 0.0f), crest);
     EXPECT_TRUE(trk_ref_on_path(&t));
     EXPECT_EQ(trk_ref_path_ticks(&t), 1);
     EXPECT_EQ(trk_ref_phase(&t), 0);
@@ -282,7 +285,7 @@ TEST(trk_ref, AtRestOnTheEntryPointThePathStartsAtOnce)
     EXPECT_NEAR(trk_ref_base(&t, 1), 10.0f + 5.0f * std::cos(2.0 * M_PI / 100.0), 1e-5);
     EXPECT_EQ(trk_ref_path_ticks(&t), 2);
     // Moving through the crest is not at rest: approach first.
-    trk_ref_enter(&t, &path, &lim, crest, 1.0f);
+    trk_ref_enter(&t, &g_approach, &path, &lim, crest, 1.0f);
     EXPECT_FALSE(trk_ref_on_path(&t));
     EXPECT_EQ(trk_ref_path_ticks(&t), 0);
 }
@@ -292,15 +295,15 @@ TEST(trk_ref, EntersAtTheExtremeNearerToWhereTheAxisWouldStop)
     const trk_path_t path = {0.0f, 5.0f, 100};
     const move_profile_limits_t lim = limits(100.0f);
     trk_ref_t t;
-    trk_ref_enter(&t, &path, &lim, 3.0f, 0.0f);
+    trk_ref_enter(&t, &g_approach, &path, &lim, 3.0f, 0.0f);
     EXPECT_NEAR(trk_ref_base(&t, 0), 5.0f, 1e-5f) << "above the offset: crest";
-    trk_ref_enter(&t, &path, &lim, -0.5f, 0.0f);
+    trk_ref_enter(&t, &g_approach, &path, &lim, -0.5f, 0.0f);
     EXPECT_NEAR(trk_ref_base(&t, 0), -5.0f, 1e-5f) << "below: trough";
     EXPECT_NEAR(trk_ref_base(&t, 50), 5.0f, 1e-5f);
-    trk_ref_enter(&t, &path, &lim, 0.0f, 0.0f);
+    trk_ref_enter(&t, &g_approach, &path, &lim, 0.0f, 0.0f);
     EXPECT_NEAR(trk_ref_base(&t, 0), 5.0f, 1e-5f) << "tie: crest";
     // Below the offset but moving up at 100 mm/s: braking stops it near +25 mm, nearer the crest.
-    trk_ref_enter(&t, &path, &lim, -1.0f, 100.0f);
+    trk_ref_enter(&t, &g_approach, &path, &lim, -1.0f, 100.0f);
     EXPECT_NEAR(trk_ref_base(&t, 0), 5.0f, 1e-5f);
     // The approach lands exactly on the entry point and rests there one tick before the path.
     float prev = 0.0f, r = 0.0f;
@@ -319,7 +322,7 @@ TEST(trk_ref, EntryWhileMovingIsBumpless)
     const trk_path_t path = {0.0f, 1.0f, 1000};
     const move_profile_limits_t lim = limits(1000.0f);
     trk_ref_t t;
-    EXPECT_EQ(trk_ref_enter(&t, &path, &lim, 35.0f, 60.0f), 35.0f);
+    EXPECT_EQ(trk_ref_enter(&t, &g_approach, &path, &lim, 35.0f, 60.0f), 35.0f);
     const float r1 = trk_ref_step(&t);
     EXPECT_NEAR((r1 - 35.0f) / ts, 60.0f, 0.5f) << "keeps the reference velocity";
     const float r2 = trk_ref_step(&t);
@@ -333,7 +336,7 @@ TEST(trk_ref, BaseIsExactlyPeriodicInThePhase)
         const move_profile_limits_t lim = limits(1000.0f);
         trk_ref_t t;
         for (const float p0 : {10.0f, -10.0f}) {
-            trk_ref_enter(&t, &path, &lim, p0, 0.0f);
+            trk_ref_enter(&t, &g_approach, &path, &lim, p0, 0.0f);
             const double sigma = (p0 > 0.0f) ? 1.0 : -1.0;
             for (int32_t j = 0; j < n; j += (n > 500) ? 37 : 1) {
                 const float b = trk_ref_base(&t, j);
@@ -351,7 +354,7 @@ TEST(trk_ref, PathTicksSaturate)
     const trk_path_t path = {0.0f, 1.0f, 10};
     const move_profile_limits_t lim = limits(100.0f);
     trk_ref_t t;
-    trk_ref_enter(&t, &path, &lim, 2.0f, 0.0f);
+    trk_ref_enter(&t, &g_approach, &path, &lim, 2.0f, 0.0f);
     for (int k = 0; k < 100 && !trk_ref_on_path(&t); ++k) {
         trk_ref_step(&t);
     }
@@ -409,7 +412,7 @@ TEST(trk_ref, FractionalPeriodFollowsTheCosineOfTheFractionalN)
     ASSERT_EQ(trk_ref_path_fits(&path, 0.01f, kVMax, kAMax, kPosMin, kPosMax), SERVO_OK);
     trk_ref_t t;
     const move_profile_limits_t lim = limits(100.0f);
-    float r = trk_ref_enter(&t, &path, &lim, 25.0f, 0.0f); // next to the crest, at rest
+    float r = trk_ref_enter(&t, &g_approach, &path, &lim, 25.0f, 0.0f); // next to the crest, at rest
     for (int i = 0; i < 1000 && !trk_ref_on_path(&t); ++i) {
         r = trk_ref_step(&t);
     }

@@ -39,6 +39,9 @@ struct SimBus {
     std::vector<hal_can_frame_t> sent;     // every frame servoctl sent
     std::deque<hal_can_frame_t> pending;   // drive frames not yet received by servoctl
     bool silent = false;                   // the drive's frames never reach servoctl
+    // Frames an adapter held back: they reach servoctl right after its next GET_STATUS, ahead of
+    // everything the drive sends after it (a delayed path, the one case a drain cannot clear).
+    std::vector<hal_can_frame_t> late;
     int connects = 0;
     std::string iface;
     uint16_t node = 0;
@@ -82,6 +85,10 @@ bool bus_send(void *ctx, const hal_can_frame_t *frame)
     auto *b = static_cast<SimBus *>(ctx);
     b->sent.push_back(*frame);
     host_hal_can_inject(frame);
+    if ((frame->id & CAN_CODEC_CMD_MASK) == CAN_CMD_GET_STATUS && !b->late.empty()) {
+        b->pending.insert(b->pending.begin(), b->late.begin(), b->late.end());
+        b->late.clear();
+    }
     return true;
 }
 
@@ -188,6 +195,28 @@ protected:
             bus_.tick();
         }
         bus_.pending.clear();
+    }
+
+    // Ticks with the drive's frames left in servoctl's socket (as between two lines of a script
+    // that do not read them), a KEEPALIVE every 0.1 s.
+    void run_unread(int ticks)
+    {
+        for (int i = 0; i < ticks; ++i) {
+            if (host_hal_ticks() % 10 == 0) {
+                hal_can_frame_t k{};
+                can_cmd_t c{};
+                c.cmd = CAN_CMD_KEEPALIVE;
+                can_codec_encode_cmd(1, &c, &k);
+                host_hal_can_inject(&k);
+            }
+            bus_.tick();
+        }
+    }
+
+    static unsigned long printed_tick(const std::string &out)
+    {
+        const size_t at = out.find(" tick=");
+        return (at == std::string::npos) ? 0ul : std::stoul(out.substr(at + 6));
     }
 
     static servo_status_t status()
@@ -396,6 +425,52 @@ TEST_F(Servoctl, StatusWithoutTelemetrySaysNa)
     EXPECT_EQ(r.rc, 0) << r.err;
     EXPECT_NE(r.out.find("state=DISABLED faults=none flags=defaults pos_mm=n/a err_mm=n/a tick="), std::string::npos)
         << r.out;
+}
+
+// Issue 16, defect 10: frames queued in the socket before GET_STATUS went out are not its
+// answer. 1.5 s of a 40 mm move left unread (heartbeats of POSITIONING from the move's start,
+// TELEM_POS from 0 mm on); status reports the drive as it is when asked: at 40 mm, move_done,
+// a tick no older than the drive's tick when the command was sent.
+TEST_F(Servoctl, StatusIsNotAnsweredByFramesQueuedBeforeIt)
+{
+    ASSERT_EQ(run({"enable"}).rc, 0);
+    ASSERT_EQ(run({"move", "40"}).rc, 0);
+    run_unread(150);
+    ASSERT_GT(bus_.pending.size(), 100u); // heartbeats and telemetry since the move began
+    const uint32_t tick_asked = status().tick;
+    ASSERT_NEAR(host_hal_position_mm(), 40.0, 0.01);
+    const Result r = run({"status"});
+    EXPECT_EQ(r.rc, 0) << r.err;
+    EXPECT_NE(r.out.find("state=POSITIONING faults=none"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("move_done"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("pos_mm=40.0"), std::string::npos) << r.out;
+    EXPECT_GE(printed_tick(r.out), (unsigned long)tick_asked) << r.out;
+}
+
+// The tick: a heartbeat older than the last one servoctl has heard from the drive is never the
+// answer, nor a TELEM_POS ahead of the answer (here both held back by the "adapter" and handed
+// over right after GET_STATUS, so no drain can remove them).
+TEST_F(Servoctl, StatusTakesNoHeartbeatOlderThanOneAlreadyHeard)
+{
+    ASSERT_EQ(run({"enable"}).rc, 0);
+    ASSERT_EQ(run({"move", "40"}).rc, 0);
+    idle(300);
+    run_unread(20); // recent heartbeats in the socket: the newest tick servoctl hears before asking
+    can_heartbeat_t old_hb{};
+    old_hb.state = SERVO_STATE_HOLD;
+    old_hb.tick = 5u;
+    hal_can_frame_t f{};
+    can_codec_encode_heartbeat(1, &old_hb, &f);
+    bus_.late.push_back(f);
+    can_codec_encode_f32_pair(1, CAN_CMD_TELEM_POS, 1.25f, 0.5f, &f);
+    bus_.late.push_back(f);
+    const uint32_t tick_asked = status().tick;
+    const Result r = run({"status"});
+    EXPECT_EQ(r.rc, 0) << r.err;
+    EXPECT_EQ(r.out.rfind("state=POSITIONING faults=none", 0), 0u) << r.out;
+    EXPECT_NE(r.out.find("pos_mm=40.0"), std::string::npos) << r.out;
+    EXPECT_GE(printed_tick(r.out), (unsigned long)tick_asked) << r.out;
+    EXPECT_TRUE(bus_.late.empty());
 }
 
 TEST_F(Servoctl, NoAnswerIsStatusThreeAfterTheTimeout)

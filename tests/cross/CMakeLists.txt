@@ -80,11 +80,14 @@ endif()
 # tools. HAL completeness over every board, the port's register offsets against the manual's
 # list, the firmware rules on the board's sources, the port compiled with TI's keywords shimmed,
 # the configure without cl2000, and the CAN codec / NVM block with one octet per 16-bit unit.
+# boards/common holds what the board ports share (the CAN bit timing): not a board (no HAL of its
+# own), compiled into each port that uses it and checked with the board rules of each.
 set(F28_BOARD ${PROJECT_SOURCE_DIR}/boards/tms320f28379d-launchpad)
+set(BOARDS_COMMON ${PROJECT_SOURCE_DIR}/boards/common)
 file(GLOB board_dirs LIST_DIRECTORIES true ${PROJECT_SOURCE_DIR}/boards/*)
 foreach(b IN LISTS board_dirs)
   get_filename_component(bname ${b} NAME)
-  if(IS_DIRECTORY ${b} AND NOT bname STREQUAL "toolchain")
+  if(IS_DIRECTORY ${b} AND NOT bname STREQUAL "toolchain" AND NOT bname STREQUAL "common")
     string(REPLACE "-" "_" tname ${bname})
     add_test(NAME cross.hal_complete_${tname}
       COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_hal_complete.py
@@ -112,14 +115,14 @@ add_test(NAME cross.c2000_offsets_reject_typo
 set_tests_properties(cross.c2000_offsets_reject_typo PROPERTIES LABELS "cross" WILL_FAIL TRUE)
 
 add_test(NAME cross.c2000_board_rules
-  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_board_rules.py ${F28_BOARD})
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_board_rules.py ${F28_BOARD} ${BOARDS_COMMON})
 set_tests_properties(cross.c2000_board_rules PROPERTIES LABELS "cross")
 
 if(CLANG_EXE AND NEWLIB_INCLUDE)
   add_test(NAME cross.c2000_port_compile
     COMMAND ${CMAKE_COMMAND} -DCLANG=${CLANG_EXE} -DCC=${CMAKE_C_COMPILER} -DNEWLIB=${NEWLIB_INCLUDE}
-            -DINCLUDES=${F28_BOARD}/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/firmware/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/firmware/app/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/hal/include
-            -DSOURCES=${F28_BOARD}/src -DOBJ=${CMAKE_CURRENT_BINARY_DIR}/c2000_obj
+            -DINCLUDES=${F28_BOARD}/include$<SEMICOLON>${BOARDS_COMMON}/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/firmware/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/firmware/app/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/hal/include
+            -DSOURCES=${F28_BOARD}/src$<SEMICOLON>${BOARDS_COMMON}/src -DOBJ=${CMAKE_CURRENT_BINARY_DIR}/c2000_obj
             -P ${CMAKE_CURRENT_SOURCE_DIR}/c2000_port_compile.cmake)
   set_tests_properties(cross.c2000_port_compile PROPERTIES LABELS "cross")
 endif()
@@ -147,8 +150,8 @@ endif()
 if(ARM_GCC)
   add_test(NAME cross.c2000_port_link
     COMMAND ${CMAKE_COMMAND} -DARM_GCC=${ARM_GCC}
-            -DINCLUDES=${F28_BOARD}/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/firmware/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/firmware/app/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/hal/include
-            -DDIRS=${PROJECT_SOURCE_DIR}/firmware$<SEMICOLON>${F28_BOARD}/src
+            -DINCLUDES=${F28_BOARD}/include$<SEMICOLON>${BOARDS_COMMON}/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/firmware/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/firmware/app/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/hal/include
+            -DDIRS=${PROJECT_SOURCE_DIR}/firmware$<SEMICOLON>${F28_BOARD}/src$<SEMICOLON>${BOARDS_COMMON}/src
             -DOUT=${CMAKE_CURRENT_BINARY_DIR}/c2000_link.elf -P ${CMAKE_CURRENT_SOURCE_DIR}/c2000_port_link.cmake)
   set_tests_properties(cross.c2000_port_link PROPERTIES LABELS "cross" TIMEOUT 300)
   add_test(NAME cross.c2000_port_link_rejects_incomplete_board
@@ -159,19 +162,33 @@ if(ARM_GCC)
   set_tests_properties(cross.c2000_port_link_rejects_incomplete_board PROPERTIES LABELS "cross" WILL_FAIL TRUE TIMEOUT 300)
 endif()
 
-# The port's logic on the host: its sources with F28_HOST_REGS (registers in an array), checked
-# against the field values of the manual; the firmware's parameter block saved on its NVM.
+# The port's logic on the host: its sources with F28_HOST_REGS (registers in an array, DCAN A's
+# message objects modelled: f28_host_regs.h), checked against the field values of the manual;
+# the firmware's parameter block saved on its NVM. Then the whole drive on the same port (the
+# real servo_isr: the first test stubs it), for what the firmware does to the receive objects.
 set(F28_HOST_SOURCES board gpio timer encoder drive can nvm)
 list(TRANSFORM F28_HOST_SOURCES PREPEND ${F28_BOARD}/src/)
 list(TRANSFORM F28_HOST_SOURCES APPEND .c)
-add_executable(test_c2000_port_host test_c2000_port_host.c ${F28_HOST_SOURCES})
-target_include_directories(test_c2000_port_host PRIVATE ${F28_BOARD}/include)
-target_compile_definitions(test_c2000_port_host PRIVATE F28_HOST_REGS)
-target_compile_options(test_c2000_port_host PRIVATE ${SERVO_STRICT_C_FLAGS} -fno-strict-aliasing)
-target_link_libraries(test_c2000_port_host PRIVATE servo_app servo_core)
-target_link_options(test_c2000_port_host PRIVATE -Wl,--defsym=RamfuncsLoadEnd=RamfuncsLoadStart)
+list(APPEND F28_HOST_SOURCES ${BOARDS_COMMON}/src/can_bit_timing.c ${CMAKE_CURRENT_SOURCE_DIR}/f28_host_regs.c)
+foreach(t test_c2000_port_host test_c2000_firmware_host)
+  add_executable(${t} ${t}.c ${F28_HOST_SOURCES})
+  target_include_directories(${t} PRIVATE ${F28_BOARD}/include ${BOARDS_COMMON}/include ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${t} PRIVATE F28_HOST_REGS)
+  target_compile_options(${t} PRIVATE ${SERVO_STRICT_C_FLAGS} -fno-strict-aliasing)
+  target_link_libraries(${t} PRIVATE servo_app servo_core)
+  target_link_options(${t} PRIVATE -Wl,--defsym=RamfuncsLoadEnd=RamfuncsLoadStart)
+endforeach()
 add_test(NAME cross.c2000_port_on_host_registers COMMAND test_c2000_port_host)
 set_tests_properties(cross.c2000_port_on_host_registers PROPERTIES LABELS "cross")
+add_test(NAME cross.c2000_firmware_on_host_registers COMMAND test_c2000_firmware_host)
+set_tests_properties(cross.c2000_firmware_on_host_registers PROPERTIES LABELS "cross")
+
+# The CAN bit timing both ports take their register value from (boards/common), on its own.
+add_executable(test_can_bit_timing test_can_bit_timing.c ${BOARDS_COMMON}/src/can_bit_timing.c)
+target_include_directories(test_can_bit_timing PRIVATE ${BOARDS_COMMON}/include)
+target_compile_options(test_can_bit_timing PRIVATE ${SERVO_STRICT_C_FLAGS})
+add_test(NAME cross.can_bit_timing COMMAND test_can_bit_timing)
+set_tests_properties(cross.can_bit_timing PROPERTIES LABELS "cross;unit")
 
 # Further checks, one file each (the STM32G474 port's build, MISRA C:2012, clang-tidy).
 foreach(part stm32g474 misra tidy)

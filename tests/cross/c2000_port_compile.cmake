@@ -3,8 +3,12 @@
 # header and the TI keyword shim (board_f28379d/ti_shim.h), strict warnings as errors, three ways:
 #   arm-none-eabi (32-bit, an object file: a whole compile, as for C28x's 32-bit long/pointers),
 #   msp430 (16-bit int as on C28x, syntax and conversions), host gcc/cc (LP64: catches a 64-bit
-#   "long" assumption). -DCLANG= -DCC= -DNEWLIB= -DINCLUDES=a;b -DSOURCES=dir -DOBJ=dir
-file(GLOB srcs ${SOURCES}/*.c)
+#   "long" assumption). -DCLANG= -DCC= -DNEWLIB= -DINCLUDES=a;b -DSOURCES=dir[;dir] -DOBJ=dir
+set(srcs)
+foreach(d IN LISTS SOURCES)
+  file(GLOB s ${d}/*.c)
+  list(APPEND srcs ${s})
+endforeach()
 set(incs)
 foreach(d IN LISTS INCLUDES)
   list(APPEND incs -I${d})

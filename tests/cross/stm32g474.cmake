@@ -19,7 +19,8 @@ if(ARM_GCC AND Python3_Interpreter_FOUND)
 endif()
 
 add_test(NAME cross.stm32g474_board_rules
-  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_board_rules.py ${G474_BOARD}/src ${G474_BOARD}/include)
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_board_rules.py ${G474_BOARD}/src ${G474_BOARD}/include
+          ${BOARDS_COMMON})
 set_tests_properties(cross.stm32g474_board_rules PROPERTIES LABELS "cross")
 
 # The stack-depth script itself: a fixture call graph with a known worst path, one with
@@ -62,8 +63,9 @@ set_tests_properties(cross.stm32g474_stack_depth_rejects_recursion PROPERTIES LA
 set(G474_HOST_SOURCES board timer encoder drive can nvm)
 list(TRANSFORM G474_HOST_SOURCES PREPEND ${G474_BOARD}/src/)
 list(TRANSFORM G474_HOST_SOURCES APPEND .c)
+list(APPEND G474_HOST_SOURCES ${BOARDS_COMMON}/src/can_bit_timing.c)
 add_executable(test_g474_port_host ${G474_BOARD}/host_test/test_g474_port_host.c ${G474_HOST_SOURCES})
-target_include_directories(test_g474_port_host PRIVATE ${G474_BOARD}/include
+target_include_directories(test_g474_port_host PRIVATE ${G474_BOARD}/include ${BOARDS_COMMON}/include
   ${PROJECT_SOURCE_DIR}/firmware/include ${PROJECT_SOURCE_DIR}/firmware/app/include)
 target_link_libraries(test_g474_port_host PRIVATE servo_hal m)
 target_compile_definitions(test_g474_port_host PRIVATE G4_HOST_REGS)

@@ -7,6 +7,8 @@ set(FAULT_SCENARIOS
   # ctest suffix                      gtest filter
   encoder_stuck.paper                 Plants/FaultP.EncoderStuck/paper
   encoder_stuck.pmslm                 Plants/FaultP.EncoderStuck/pmslm
+  encoder_stuck_no_stall.paper        Plants/FaultP.EncoderStuckWithoutTheStallMonitor/paper
+  encoder_stuck_no_stall.pmslm        Plants/FaultP.EncoderStuckWithoutTheStallMonitor/pmslm
   encoder_jump.paper                  Plants/FaultP.EncoderJump/paper
   encoder_jump.pmslm                  Plants/FaultP.EncoderJump/pmslm
   encoder_dropout.paper               Plants/FaultP.EncoderDropout/paper
@@ -73,3 +75,34 @@ foreach(var_name IN LISTS SERVO_VARIANTS)
     list(LENGTH rest len)
   endwhile()
 endforeach()
+
+# The safety envelope (issue 16, label sim): the review's reproductions and the seeded random
+# sessions on both plants. The long run is the benchmark target envelope_long (not in ctest).
+foreach(var_name IN LISTS SERVO_VARIANTS)
+  servo_variant_suffix(v)
+  set(exe test_envelope${v})
+  add_executable(${exe} test_envelope.cpp)
+  target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${exe} PRIVATE servo_app_inject${v} servo_board_host${v} servo_host${v} GTest::gtest)
+  set(prefix "")
+  set(sessions 150)
+  if(v STREQUAL "_san")
+    target_compile_options(${exe} PRIVATE ${SERVO_SAN_FLAGS})
+    target_link_options(${exe} PRIVATE ${SERVO_SAN_FLAGS})
+    set(prefix "san.")
+    set(sessions 20)
+  endif()
+  foreach(plant paper pmslm)
+    add_test(NAME ${prefix}envelope.review_defects.${plant}
+             COMMAND ${exe} --gtest_filter=Plants/EnvelopeP.*Refused*/${plant})
+    add_test(NAME ${prefix}envelope.random_sessions.${plant}
+             COMMAND ${exe} --gtest_filter=Plants/EnvelopeP.RandomSessions*/${plant} --sessions ${sessions})
+    set_tests_properties(${prefix}envelope.review_defects.${plant} ${prefix}envelope.random_sessions.${plant}
+                         PROPERTIES LABELS sim TIMEOUT 300
+                         FAIL_REGULAR_EXPRESSION "\\[==========\\] 0 tests from;\\[  SKIPPED \\]")
+  endforeach()
+endforeach()
+add_custom_target(envelope_long
+  COMMAND test_envelope --gtest_filter=Plants/EnvelopeP.RandomSessions* --sessions 2000 --seed 0x16016
+  DEPENDS test_envelope USES_TERMINAL
+  COMMENT "Safety envelope: 2000 random sessions of 20 s per plant")

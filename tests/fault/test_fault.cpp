@@ -40,12 +40,52 @@ std::string fmt(const char *f, double a)
 
 // ---------------------------------------------------------------------------------------------
 // Encoder stuck mid-move: the counter stops while the axis cruises at v_max. Nothing in the
-// encoder's status shows it; the following-error monitor is the reaction: |e| grows by v_max Ts
-// = 1 mm per tick, so it passes follow_err_max (5 mm) after ceil(5 / 1) = 5 ticks (+1 for the
-// error already there, < 1 mm) and the fault latches follow_ticks (0.1 s / Ts = 10) ticks later,
-// at the latest 5 + 1 + 10 + 1 = 17 ticks after the counter stopped.
+// encoder's status shows it. The stall monitor (servo_isr.c) sees the reference move by more than
+// stall_travel_mm (0.5 mm) while the count stands: at v_max Ts = 1 mm per tick that is the first
+// frozen tick (reaction 0 ticks). The law's command is not applied; zero command with the
+// amplifier on for brake_ticks (0.05 s / Ts = 5 ticks, the trip's tick included: a velocity-mode
+// amplifier brakes on its own loop), then FAULT STALL with the amplifier off. The issue's bound on the axis' unseen travel:
+// <= 5 mm on both plants (it was 87.5 / 151.7 mm under the following monitor alone, which latched
+// 15 ticks later with the law at the clamp).
 TEST_P(FaultP, EncoderStuck)
 {
+    ASSERT_NO_FATAL_FAILURE(d.cruise());
+    const size_t at = d.now();
+    const double y_stuck = d.trace_.back().pos_mm;
+    host_hal_set_encoder_hold(true);
+    d.run(60);
+    const long r = d.react(at);
+    double travel = 0.0;
+    for (size_t k = at; k < d.now(); ++k) {
+        travel = std::max(travel, std::fabs(d.trace_[k].pos_mm - y_stuck));
+    }
+    const long k_fault = d.first(at, [](const Tick &t) { return t.st.state == SERVO_STATE_FAULT; });
+    d.result("encoder_stuck", r, fmt("travel_after_stuck_mm=%.2f", travel) + fmt(" fault_after_ticks=%.0f",
+                                                                               (double)(k_fault - (long)at)));
+    EXPECT_EQ(r, 0) << "the first frozen tick";
+    EXPECT_EQ(k_fault - (long)at, 4) << "FAULT in the 5th tick of the zero-command stop";
+    // pmslm: 1.2 mm in the frozen tick and the stop, then up to 4 mm (half the 8 mm cogging period)
+    // as the unpowered forcer snaps to a cogging detent (6.5 N against 2.6 N breakaway friction).
+    EXPECT_LE(travel, 5.0) << "the issue's bound";
+    d.expect_disabled_in_fault(SERVO_FAULT_STALL);
+    // The stop commands zero from the first frozen tick: the largest step is the cruise command to 0.
+    EXPECT_LE(d.max_abs_u(at), kUmoveV);
+    EXPECT_LE(d.max_step(), kUmoveV);
+    EXPECT_LE(d.max_step(1, at), kStepOrdV) << "before the freeze: ordinary";
+    for (long k = (long)at; k < k_fault; ++k) {
+        EXPECT_TRUE(d.trace_[(size_t)k].en) << "amplifier on during the stop";
+        EXPECT_EQ(d.trace_[(size_t)k].u, 0.0f) << "zero command during the stop";
+    }
+    EXPECT_FALSE(d.nonfinite_);
+}
+
+// The same freeze with the stall monitor off (stall_travel_mm = 0): the following monitor is the
+// reaction, as before the stall monitor: |e| grows by v_max Ts = 1 mm per tick, so it passes
+// follow_err_max (5 mm) after ceil(5 / 1) = 5 ticks (+1 for the error already there, < 1 mm) and the
+// fault latches follow_ticks (0.1 s / Ts = 10) ticks later, at the latest 5 + 1 + 10 + 1 = 17 ticks.
+TEST_P(FaultP, EncoderStuckWithoutTheStallMonitor)
+{
+    ASSERT_EQ(d.send(set_param_f((uint16_t)param_index("stall_travel_mm"), 0.0f)), SERVO_OK);
     ASSERT_NO_FATAL_FAILURE(d.cruise());
     const size_t at = d.now();
     const double y_stuck = d.trace_.back().pos_mm;
@@ -57,7 +97,7 @@ TEST_P(FaultP, EncoderStuck)
     for (size_t k = at; k < d.now(); ++k) {
         travel = std::max(travel, std::fabs(d.trace_[k].pos_mm - y_stuck));
     }
-    d.result("encoder_stuck", r, fmt("travel_after_stuck_mm=%.2f", travel));
+    d.result("encoder_stuck_no_stall_monitor", r, fmt("travel_after_stuck_mm=%.2f", travel));
     EXPECT_GE(r, 0);
     EXPECT_LE(r, bound);
     // What the runaway costs in travel, unseen by the drive: at most `bound` ticks at the clamp,
@@ -69,11 +109,8 @@ TEST_P(FaultP, EncoderStuck)
     const double per_tick = 8.106, coast = (d.plant_name_ == "paper") ? 1.22 : 162.0;
     EXPECT_LE(travel, (double)bound * per_tick + coast);
     d.expect_disabled_in_fault(SERVO_FAULT_FOLLOWING);
-    // The law sees the axis standing still and asks for more: only the clamp bounds the command
-    // then, so |u| <= cmd_limit_v and a step is at most 2 cmd_limit_v (one clamped value to another).
     EXPECT_LE(d.max_abs_u(), kClampV);
     EXPECT_LE(d.max_step(), 2.0f * kClampV);
-    // Before the fault the command is the ordinary following command.
     EXPECT_LE(d.max_step(1, at), kStepOrdV);
     EXPECT_FALSE(d.nonfinite_);
 }
@@ -573,11 +610,12 @@ TEST_P(FaultP, ParamWriteWhileEnabled)
 
 // A parameter write while enabled that narrows the soft limits past the axis or its running move:
 // pos_max_mm set to 100 mm (a) holding at 150 mm, (b) positioning at v_max towards 190 mm, and
-// (c), the control case, 195 mm on the way to 190 mm (everything stays inside). The firmware's own
+// (c), the control case, 195 mm on the way to 190 mm (refused while moving since issue 16: the point
+// where a moving reference comes to rest is the interrupt's) and at rest on 190 mm (taken). The firmware's own
 // rule for the tracking path ("the running path must keep fitting": such a change is refused,
 // state, while tracking) and "a bad value is refused and nothing changes" require (a) and (b) to
 // be refused with state and to change nothing: the drive holds, or finishes its move to 190 mm,
-// without a fault. (c) is accepted and the move ends on its target.
+// without a fault. (c) at rest is accepted and the move ends on its target.
 // Found by this campaign (issue 11): the firmware accepted (a) and (b) and then latched
 // SOFT_LIMIT, disabling the amplifier: at once in (a), and in (b) when the move reached the new
 // limit at full speed, leaving the axis to coast unpowered past it. Fixed: servo_cfg_take refuses
@@ -586,12 +624,15 @@ TEST_P(FaultP, ParamWriteWhileEnabled)
 TEST_P(FaultP, SoftLimitsNarrowedWhileEnabled)
 {
     const uint16_t pmax = (uint16_t)param_index("pos_max_mm");
-    // (c) the control case first: inside, accepted, the move ends on its target (within a count).
+    // (c) the control case first: while the reference moves, narrowing is refused even when the
+    // target fits (its stopping point is the interrupt's, servo_cfg.c); at rest on the target the
+    // same limit is taken. The move ends on its target (within a count).
     ASSERT_EQ(d.send(simple(CAN_CMD_ENABLE)), SERVO_OK);
     ASSERT_EQ(d.send(move_to(190.0f)), SERVO_OK);
     d.run(60);
-    EXPECT_EQ(d.send(set_param_f(pmax, 195.0f)), SERVO_OK);
+    EXPECT_EQ(d.send(set_param_f(pmax, 195.0f)), SERVO_E_STATE) << "moving";
     d.run(300);
+    EXPECT_EQ(d.send(set_param_f(pmax, 195.0f)), SERVO_OK) << "at rest, inside";
     EXPECT_EQ(d.last().state, SERVO_STATE_POSITIONING);
     EXPECT_EQ(d.last().faults, 0u);
     EXPECT_NEAR(d.trace_.back().pos_mm, 190.0, kMmPerCount);

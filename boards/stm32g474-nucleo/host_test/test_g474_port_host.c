@@ -85,6 +85,7 @@ static void test_clock_and_init(void)
     G4_REG(PWR_BASE + PWR_CR5_OFS) = PWR_CR5_R1MODE; /* reset value: range 1 normal */
     G4_REG(FLASH_R_BASE + FLASH_OPTR_OFS) = FLASH_OPTR_DBANK;
     G4_REG(FLASH_R_BASE + FLASH_CR_OFS) = FLASH_CR_LOCK;
+    G4_REG(FDCAN1_BASE + FDCAN_CKDIV_OFS) = 0x3u; /* not the reset value: the port must set /1 */
     for (uint32_t i = 0u; i < 0x2000u / 4u; ++i) {
         g_flash[i] = UINT32_C(0xFFFFFFFF); /* erased */
     }
@@ -95,6 +96,7 @@ static void test_clock_and_init(void)
     CHECK_EQ("PWR_CR5.R1MODE = 0 (boost)", G4_REG(PWR_BASE + PWR_CR5_OFS) & PWR_CR5_R1MODE, 0u);
     CHECK_EQ("FLASH_ACR LATENCY 4, PRFTEN, ICEN, DCEN", G4_REG(FLASH_R_BASE + FLASH_ACR_OFS) & 0x70Fu, 0x704u);
     CHECK_EQ("RCC_CCIPR.FDCANSEL = PCLK1", (G4_REG(RCC_BASE + RCC_CCIPR_OFS) >> 24) & 3u, 2u);
+    CHECK_EQ("FDCAN_CKDIV.PDIV = /1", G4_REG(FDCAN1_BASE + FDCAN_CKDIV_OFS), 0u);
     CHECK_EQ("TIM5 PSC for 1 MHz", G4_REG(TIM5_BASE + TIM_PSC_OFS), 169u);
     CHECK_EQ("TIM5 ARR", G4_REG(TIM5_BASE + TIM_ARR_OFS), UINT32_C(0xFFFFFFFF));
     G4_REG(TIM5_BASE + TIM_CNT_OFS) = 123456u;
@@ -187,8 +189,20 @@ static void test_timer(void)
 
 static void test_can(void)
 {
-    /* NSJW 2, NBRP 9, NTSEG1 12, NTSEG2 2: 170 MHz / 10 / (1 + 13 + 3) = 1 Mbit/s */
-    CHECK_EQ("FDCAN NBTP", G4_REG(FDCAN1_BASE + FDCAN_NBTP_OFS), (2u << 25) | (9u << 16) | (12u << 8) | 2u);
+    /* Issue 16, defect 6: the bus's 1 Mbit/s from the FDCAN kernel clock, PCLK1 = 170 MHz
+     * (CCIPR.FDCANSEL = 10, CKDIV.PDIV = 0000 at reset: /1). Worked out by hand from RM0440's
+     * FDCAN_NBTP layout (NSJW 31:25, NBRP 24:16, NTSEG1 15:8, NTSEG2 6:0; each field holds the
+     * functional value - 1): 170 MHz / 1 Mbit/s = 170 = prescaler 17 x 10 tq (the other split
+     * within 8..25 tq, 10 x 17 tq, puts the sample point at 14/17 = 82.4 % at best); 10 tq =
+     * Sync 1 + NTSEG1 7 + NTSEG2 2, sample point 8/10 = 80 %; SJW 2 (= NTSEG2).
+     * NSJW 1 << 25 = 0x02000000 | NBRP 16 << 16 = 0x00100000 | NTSEG1 6 << 8 = 0x600 |
+     * NTSEG2 1 = 0x02100601. */
+    const uint32_t nbtp = G4_REG(FDCAN1_BASE + FDCAN_NBTP_OFS);
+    CHECK_EQ("FDCAN NBTP (1 Mbit/s at 170 MHz, 80 % sample point)", nbtp, UINT32_C(0x02100601));
+    /* read back with the manual's formula: bit rate = clock / ((NBRP + 1) x (NTSEG1 + NTSEG2 + 3)) */
+    const uint32_t nbtp_div = (((nbtp >> 16) & 0x1FFu) + 1u) * (((nbtp >> 8) & 0xFFu) + (nbtp & 0x7Fu) + 3u);
+    CHECK_EQ("FDCAN NBTP decodes to 1 Mbit/s exactly", (170000000u % nbtp_div == 0u) ? 170000000u / nbtp_div : 0u,
+             1000000u);
     CHECK_EQ("FDCAN RXGFC: LSS 1, reject non-matching and remote", G4_REG(FDCAN1_BASE + FDCAN_RXGFC_OFS),
              (1u << 16) | (2u << 4) | (2u << 2) | 3u);
     CHECK_EQ("FDCAN CCCR: running, classic", G4_REG(FDCAN1_BASE + FDCAN_CCCR_OFS) & 0x341u, 0u);

@@ -1,7 +1,9 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * hal_can.h on FDCAN1 in classic CAN 2.0 mode (CCCR.FDOE = 0), 1 Mbit/s from PCLK1 = 170 MHz
- * (RCC_CCIPR.FDCANSEL = 10). The message RAM layout is fixed on the STM32G4 (RM0440 44.3.3):
+ * hal_can.h on FDCAN1 in classic CAN 2.0 mode (CCCR.FDOE = 0) at the bus's BOARD_CAN_BITRATE_BPS
+ * (1 Mbit/s) from the kernel clock PCLK1 = 170 MHz (RCC_CCIPR.FDCANSEL = 10, FDCAN_CKDIV.PDIV
+ * = 0000 at reset: /1), the bit timing computed by boards/common's can_bit_timing_compute and
+ * packed into FDCAN_NBTP here. The message RAM layout is fixed on the STM32G4 (RM0440 44.3.3):
  * one standard ID filter element (RXGFC.LSS = 1) holds the acceptance filter as a classic
  * filter (SFT = 10: ID & SFID2 == SFID1 & SFID2) storing into Rx FIFO 0; everything else,
  * extended and remote frames included, is rejected (RXGFC.ANFS = ANFE = 10, RRFS = RRFE = 1).
@@ -13,6 +15,7 @@
  */
 #include "hal/hal_can.h"
 
+#include "board_common/can_bit_timing.h"
 #include "board_g474/board.h"
 #include "board_g474/g474_regs.h"
 
@@ -21,9 +24,10 @@
 #define CAN_QUEUE 16u
 #define CAN_SPINS INT32_C(100000)
 #define CAN_AF 9u
-/* 170 MHz / 10 = 17 MHz time quantum, 17 TQ per bit = 1 Mbit/s: sync 1 + TSEG1 13 + TSEG2 3,
- * sample point 82.4 %, SJW 3 TQ. Fields hold value - 1. */
-#define CAN_NBTP_VALUE ((UINT32_C(3) - 1u) << 25 | (UINT32_C(10) - 1u) << 16 | (UINT32_C(13) - 1u) << 8 | (UINT32_C(3) - 1u))
+
+/* RM0440 FDCAN_NBTP: NBRP 1..512, NTSEG1 2..256 tq, NTSEG2 1..128 tq (the information
+ * processing time is 0), NSJW 1..128 tq. */
+static const can_bit_timing_limits_t k_fdcan_limits = {512u, 2u, 256u, 1u, 128u, 128u};
 
 typedef struct {
     hal_can_frame_t slot[CAN_QUEUE];
@@ -66,6 +70,14 @@ static void can_unpack(uint32_t w, uint16_t *d)
     for (uint32_t i = 0u; i < 4u; ++i) {
         d[i] = (uint16_t)((w >> (8u * i)) & 0xFFu);
     }
+}
+
+/* FDCAN_NBTP from a timing (RM0440: NSJW 31:25, NBRP 24:16, NTSEG1 15:8, NTSEG2 6:0; each field
+ * the functional value - 1). */
+static uint32_t can_nbtp(const can_bit_timing_t *t)
+{
+    return (((uint32_t)t->sjw_tq - 1u) << 25) | (((uint32_t)t->brp - 1u) << 16) | (((uint32_t)t->tseg1_tq - 1u) << 8) |
+           ((uint32_t)t->tseg2_tq - 1u);
 }
 
 static uint32_t can_filter_element(uint32_t match, uint32_t mask)
@@ -154,7 +166,16 @@ void board_can_init(void)
     for (uint32_t w = 0u; w < SRAMCAN_SIZE; w += 4u) {
         CAN_RAM(w) = 0u;
     }
-    CAN_REG(FDCAN_NBTP_OFS) = CAN_NBTP_VALUE;
+    g_tx.head = 0u;
+    g_tx.count = 0u;
+    g_rx.head = 0u;
+    g_rx.count = 0u;
+    can_bit_timing_t t;
+    if (!can_bit_timing_compute((uint32_t)G4_CAN_CLOCK_HZ, BOARD_CAN_BITRATE_BPS, &k_fdcan_limits, &t)) {
+        return; /* no exact timing for this clock: stay in INIT, off the bus, rather than at a wrong rate */
+    }
+    CAN_REG(FDCAN_CKDIV_OFS) = 0u; /* PDIV = 0000: kernel clock /1, the clock the timing is for */
+    CAN_REG(FDCAN_NBTP_OFS) = can_nbtp(&t);
     CAN_RAM(SRAMCAN_FLSSA_OFS) = can_filter_element(0u, 0u); /* accept all until servo_init sets the filter */
     CAN_REG(FDCAN_RXGFC_OFS) = (UINT32_C(1) << FDCAN_RXGFC_LSS_SHIFT) | FDCAN_RXGFC_ANFS_REJECT |
                                FDCAN_RXGFC_ANFE_REJECT | FDCAN_RXGFC_RRFS | FDCAN_RXGFC_RRFE;
@@ -162,10 +183,6 @@ void board_can_init(void)
     CAN_REG(FDCAN_IE_OFS) = 0u;   /* polled */
     CAN_REG(FDCAN_IR_OFS) = UINT32_C(0xFFFFFFFF);
     CAN_REG(FDCAN_CCCR_OFS) &= ~FDCAN_CCCR_INIT;
-    g_tx.head = 0u;
-    g_tx.count = 0u;
-    g_rx.head = 0u;
-    g_rx.count = 0u;
 }
 
 bool hal_can_send(const hal_can_frame_t *frame)

@@ -1,15 +1,24 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * hal_can.h on DCAN A, classic CAN 2.0A at 500 kbit/s (CAN bit clock = SYSCLK 200 MHz).
+ * hal_can.h on DCAN A, classic CAN 2.0A at the bus's BOARD_CAN_BITRATE_BPS (1 Mbit/s), the
+ * bit timing computed from the CAN bit clock (PERx.SYSCLK = 200 MHz, CLKSRCCTL2.CANABCLKSEL = 00)
+ * by boards/common's can_bit_timing_compute and packed into CAN_BTR here.
  * Message object 1 transmits; a software queue keeps the order of queued frames (the DCAN sends
  * the lowest-numbered pending object first, so more than one TX object could reorder replies).
  * Objects 2..17 form the receive FIFO (EOB on 17), all with the same acceptance filter:
  * ID & mask == match & mask, standard data frames only (MXTD = MDIR = 1).
  * IF1 writes message objects, IF2 reads them; both only from the background context.
  * Payload bytes are one per uint16_t (0..255), packed into IFxDATA/IFxDATB with shifts.
+ *
+ * A new filter never costs a received frame (issue 16, defect 7): hal_can_set_filter first
+ * reads every object holding a frame into the software queue, then reprograms the objects
+ * lowest first, each invalidated (MsgVal = 0) before its mask changes as SPRUHM8 requires while
+ * the controller runs. An object whose frame does not fit the queue keeps it, and its old
+ * filter, until can_rx_drain has read it; it is reprogrammed right after.
  */
 #include "hal/hal_can.h"
 
+#include "board_common/can_bit_timing.h"
 #include "board_f28379d/board.h"
 #include "board_f28379d/f28379d_regs.h"
 #include "board_f28379d/ti_shim.h"
@@ -20,11 +29,11 @@
 #define CAN_RX_LAST 17u
 #define CAN_QUEUE 16u
 #define CAN_BUSY_SPINS INT32_C(10000)
-/* 200 MHz / (20 x 20 TQ) = 500 kbit/s: BRP = 20, TSEG1 = 15 TQ, TSEG2 = 4 TQ, SJW = 4 TQ
- * (sample point 80 %). Fields hold value - 1. */
-#define CAN_BTR_VALUE ((UINT32_C(20) - UINT32_C(1)) | ((UINT32_C(4) - UINT32_C(1)) << 6) | ((UINT32_C(15) - UINT32_C(1)) << 8) | ((UINT32_C(4) - UINT32_C(1)) << 12))
 #define CAN_ABO_CYCLES UINT32_C(200000) /* auto bus-on 1 ms after bus-off */
 
+/* SPRUHM8 DCAN bit timing: prescaler BRPE:BRP 1..1024, TSEG1 2..16 tq, TSEG2 1..8 tq (2 here:
+ * the information processing time the manual allows for, 0..2 tq), SJW 1..4 tq. */
+static const can_bit_timing_limits_t k_dcan_limits = {1024u, 2u, 16u, 2u, 8u, 4u};
 typedef struct {
     hal_can_frame_t slot[CAN_QUEUE];
     uint16_t head;
@@ -33,6 +42,9 @@ typedef struct {
 
 static can_queue_t g_tx;
 static can_queue_t g_rx;
+static uint32_t g_rx_match; /* the filter the receive objects are (being) given */
+static uint32_t g_rx_mask;
+static uint32_t g_rx_stale; /* bit obj - 1: still on the previous filter, holding a frame */
 
 static bool q_push(can_queue_t *q, const hal_can_frame_t *f)
 {
@@ -78,9 +90,23 @@ static void can_unpack(uint32_t w, uint16_t *d)
     }
 }
 
-/* Write receive object obj with the filter (IF1). */
+/* CAN_BTR from a timing (SPRUHM8 CAN_BTR: BRP 5:0, SJW 7:6, TSEG1 11:8, TSEG2 14:12, BRPE 19:16;
+ * each field the functional value - 1, BRPE:BRP the prescaler - 1). */
+static uint32_t can_btr(const can_bit_timing_t *t)
+{
+    const uint32_t brp = (uint32_t)t->brp - 1u;
+    return (brp & UINT32_C(0x3F)) | (((uint32_t)t->sjw_tq - 1u) << 6) | (((uint32_t)t->tseg1_tq - 1u) << 8) |
+           (((uint32_t)t->tseg2_tq - 1u) << 12) | (((brp >> 6) & UINT32_C(0xF)) << 16);
+}
+
+/* Program receive object obj with the filter (IF1): first MsgVal = 0 alone (an ARB transfer),
+ * then mask, arbitration and control (NewDat = 0). SPRUHM8 / Bosch D_CAN: Msk, UMask, EoB and
+ * Dir may change only while MsgVal = 0 (or in Init). */
 static void can_rx_object(uint16_t obj, uint32_t match, uint32_t mask)
 {
+    (void)can_wait(CAN_IF1CMD_OFS);
+    CAN_REG(CAN_IF1ARB_OFS) = 0u;
+    CAN_REG(CAN_IF1CMD_OFS) = CAN_IFCMD_DIR | CAN_IFCMD_ARB | obj;
     (void)can_wait(CAN_IF1CMD_OFS);
     CAN_REG(CAN_IF1MSK_OFS) = CAN_IFMSK_MXTD | CAN_IFMSK_MDIR | ((mask & UINT32_C(0x7FF)) << CAN_IFARB_STD_SHIFT);
     CAN_REG(CAN_IF1ARB_OFS) = CAN_IFARB_MSGVAL | ((match & UINT32_C(0x7FF)) << CAN_IFARB_STD_SHIFT);
@@ -121,12 +147,14 @@ static void can_tx_pump(void)
     }
 }
 
-/* Read every receive object holding new data, lowest first (the FIFO's order), into g_rx. */
+/* Read every receive object holding new data, lowest first (the FIFO's order), into g_rx, as
+ * far as g_rx has room; an object left on a previous filter is reprogrammed once read. */
 static void can_rx_drain(void)
 {
     const uint32_t nd = CAN_REG(CAN_NDAT_21_OFS);
     for (uint16_t obj = CAN_RX_FIRST; obj <= CAN_RX_LAST; ++obj) {
-        if ((nd & (UINT32_C(1) << (obj - 1u))) == 0u || g_rx.count >= CAN_QUEUE) {
+        const uint32_t bit = UINT32_C(1) << (obj - 1u);
+        if ((nd & bit) == 0u || g_rx.count >= CAN_QUEUE) {
             continue;
         }
         if (!can_wait(CAN_IF2CMD_OFS)) {
@@ -145,6 +173,10 @@ static void can_rx_drain(void)
         can_unpack(CAN_REG(CAN_IF2DATA_OFS), &f.data[0]);
         can_unpack(CAN_REG(CAN_IF2DATB_OFS), &f.data[4]);
         (void)q_push(&g_rx, &f);
+        if ((g_rx_stale & bit) != 0u) {
+            can_rx_object(obj, g_rx_match, g_rx_mask);
+            g_rx_stale &= ~bit;
+        }
     }
 }
 
@@ -152,6 +184,9 @@ void board_can_init(void)
 {
     F28_EALLOW;
     F28_REG32(CPUSYS_BASE + CPUSYS_PCLKCR10_OFS) |= UINT32_C(0x00000001); /* CAN_A */
+    /* CANABCLKSEL (CLKSRCCTL2 3:2) = 00: the bit clock is PERx.SYSCLK, the clock the timing below
+     * is computed for (the reset value; a boot loader may have chosen the crystal) */
+    F28_REG32(CLKCFG_BASE + CLKCFG_CLKSRCCTL2_OFS) &= ~CLKCFG_CLKSRCCTL2_CANABCLKSEL_MASK;
     F28_EDIS;
     board_gpio_mux(F28_PIN_CANRXA, 1u);
     board_gpio_qual_async(F28_PIN_CANRXA);
@@ -164,16 +199,23 @@ void board_can_init(void)
     for (int32_t i = 0; i < CAN_BUSY_SPINS && (CAN_REG(CAN_RAM_INIT_OFS) & CAN_RAM_INIT_DONE) == 0u; ++i) {
     }
     CAN_REG(CAN_CTL_OFS) = CAN_CTL_INIT | CAN_CTL_CCE | CAN_CTL_PMD_OFF | CAN_CTL_ABO;
-    CAN_REG(CAN_BTR_OFS) = CAN_BTR_VALUE;
+    g_tx.head = 0u;
+    g_tx.count = 0u;
+    g_rx.head = 0u;
+    g_rx.count = 0u;
+    g_rx_match = 0u;
+    g_rx_mask = 0u;
+    g_rx_stale = 0u;
+    can_bit_timing_t t;
+    if (!can_bit_timing_compute((uint32_t)F28_CAN_CLOCK_HZ, BOARD_CAN_BITRATE_BPS, &k_dcan_limits, &t)) {
+        return; /* no exact timing for this clock: stay in Init, off the bus, rather than at a wrong rate */
+    }
+    CAN_REG(CAN_BTR_OFS) = can_btr(&t);
     CAN_REG(CAN_ABOTR_OFS) = CAN_ABO_CYCLES;
     for (uint16_t obj = CAN_RX_FIRST; obj <= CAN_RX_LAST; ++obj) {
         can_rx_object(obj, 0u, 0u); /* accept all until servo_init sets the node's filter */
     }
     CAN_REG(CAN_CTL_OFS) = CAN_CTL_PMD_OFF | CAN_CTL_ABO; /* INIT = CCE = 0: join the bus */
-    g_tx.head = 0u;
-    g_tx.count = 0u;
-    g_rx.head = 0u;
-    g_rx.count = 0u;
 }
 
 bool hal_can_send(const hal_can_frame_t *frame)
@@ -194,10 +236,23 @@ bool hal_can_receive(hal_can_frame_t *frame)
     return q_pop(&g_rx, frame);
 }
 
+/* Lowest object first, each one's NewDat looked at just before it is invalidated: a frame that
+ * arrives meanwhile and passes the new filter is stored in the lowest free valid object, one
+ * already reprogrammed; one that came since the drain keeps its object until read. What is left
+ * is a frame completing in the instant between that look and the invalidation. */
 void hal_can_set_filter(uint32_t match, uint32_t mask)
 {
+    g_rx_match = match;
+    g_rx_mask = mask;
+    can_rx_drain(); /* the frames already received, into g_rx (reprograms objects left stale before) */
     for (uint16_t obj = CAN_RX_FIRST; obj <= CAN_RX_LAST; ++obj) {
-        can_rx_object(obj, match, mask);
+        const uint32_t bit = UINT32_C(1) << (obj - 1u);
+        if ((CAN_REG(CAN_NDAT_21_OFS) & bit) != 0u) {
+            g_rx_stale |= bit; /* g_rx full, or just arrived: the frame stays until can_rx_drain reads it */
+        } else {
+            can_rx_object(obj, match, mask);
+            g_rx_stale &= ~bit;
+        }
     }
 }
 

@@ -219,3 +219,14 @@ bool move_profile_done(const move_profile_t *mp)
     }
     return mp->run_len >= mp->lim.ma_len; /* the whole average window holds p_raw */
 }
+
+float move_profile_stop_point(const move_profile_t *mp)
+{
+    if (move_profile_done(mp)) {
+        return mp->out_mm;
+    }
+    const float u = mp->step_mm + mp->step_lo_mm;
+    const float brake = (u * u) / (2.0f * mp->dstep_mm);
+    const float p = mp->p_raw_mm + mp->p_lo_mm;
+    return (u >= 0.0f) ? (p + brake) : (p - brake);
+}

@@ -45,6 +45,8 @@ static const params_desc_t k_params[] = {
     PI(band_m, "samples", 1.0f, 10000.0f, 5.0f, 0u),
     PI(meter_recentre, "-", 0.0f, 1.0f, 0.0f, 0u),
     PI(q_filter, "-", 0.0f, 4.0f, 0.0f, 0u),
+    /* Half a tick at move_v_max at 100 Hz: a freeze at top speed trips in its first tick. */
+    PF(stall_travel_mm, "mm", 0.0f, 1000.0f, 0.5f, 0u),
 };
 
 #define PARAMS_N ((int32_t)(sizeof k_params / sizeof k_params[0]))
@@ -134,6 +136,10 @@ servo_err_t params_check(const servo_params_t *p)
     }
     if (!(fabsf(p->pos_min_mm) / p->enc_mm_per_count <= PARAMS_COUNTS_MAX) ||
         !(fabsf(p->pos_max_mm) / p->enc_mm_per_count <= PARAMS_COUNTS_MAX)) {
+        return SERVO_E_RANGE;
+    }
+    /* Below 4 counts a healthy axis' count can lag the reference that far (quantisation). */
+    if (!(p->stall_travel_mm == 0.0f || p->stall_travel_mm >= 4.0f * p->enc_mm_per_count)) {
         return SERVO_E_RANGE;
     }
     /* A move at move_v_max must not read as an encoder jump (the interrupt's credible-step check

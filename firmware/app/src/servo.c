@@ -32,7 +32,7 @@ void servo_init(void)
 
 void servo_get_status(servo_status_t *out)
 {
-    servo_link_status_read(out);
+    (void)servo_link_status_read(out); /* false: the last consistent copy, never a torn one */
 }
 
 const servo_params_t *servo_get_params(void)

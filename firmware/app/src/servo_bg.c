@@ -5,6 +5,16 @@
  * the interrupt for every state change (servo_link.h) and never decides one from a snapshot:
  * mode commands go to the interrupt, whose state is authoritative; configuration commands wait
  * until every earlier command has been answered, so the state they check is settled.
+ *
+ * The bus is read at every poll, also while a frame waits (the waiting ones keep their order in
+ * rxq), as long as the answer of a frame read would have room; otherwise frames stay in the
+ * controller (back-pressure: none is lost). KEEPALIVE feeds the watchdog when read. ESTOP and
+ * DISABLE act when read: a request the interrupt takes at its next tick, after that tick's commands.
+ * The mode commands still waiting in rxq were sent before it but would run after it: refused
+ * (SERVO_E_ABORTED). Nothing else leaves rxq until the request is taken and answered (with the state
+ * it left). Answers (REPLY, PARAM_VALUE, GET_STATUS's HEARTBEAT) are never dropped: one the
+ * controller refuses waits in txq and goes first at the next poll; cyclic heartbeats and telemetry
+ * go only when txq is empty (telemetry the controller refuses is dropped).
  */
 #include <stdbool.h>
 #include <stddef.h>
@@ -20,19 +30,49 @@ servo_bg_t g_servo_bg;
 
 typedef enum { SERVO_FRAME_DONE = 0, SERVO_FRAME_DEFER = 1 } servo_frame_t;
 
-static void servo_bg_send(const hal_can_frame_t *f)
+/* Room for one more answer: those in txq and the ESTOP/DISABLE replies owed count. */
+static bool servo_bg_tx_room(void)
 {
-    (void)hal_can_send(f); /* a full queue drops the frame: the next heartbeat repeats the state */
+    const servo_bg_t *g = &g_servo_bg;
+    return g->txq_count + g->estop_due + g->disable_due < SERVO_BG_TXQ;
+}
+
+/* An answer: to the controller when none waits, else behind the waiting ones (order kept). */
+static void servo_bg_answer(const hal_can_frame_t *f)
+{
+    servo_bg_t *g = &g_servo_bg;
+    if (g->txq_count == 0) {
+        if (hal_can_send(f)) {
+            return;
+        }
+    }
+    if (g->txq_count < SERVO_BG_TXQ) { /* always: every answer had room (servo_bg_tx_room) */
+        g->txq[(g->txq_head + g->txq_count) % SERVO_BG_TXQ] = *f;
+        g->txq_count += 1;
+    }
+}
+
+/* The answers that waited, oldest first, while the controller takes them. */
+static void servo_bg_tx_flush(void)
+{
+    servo_bg_t *g = &g_servo_bg;
+    for (int32_t i = 0; i < SERVO_BG_TXQ && g->txq_count > 0; ++i) {
+        if (!hal_can_send(&g->txq[g->txq_head])) {
+            return;
+        }
+        g->txq_head = (g->txq_head + 1) % SERVO_BG_TXQ;
+        g->txq_count -= 1;
+    }
 }
 
 static void servo_bg_reply(uint16_t cmd, servo_err_t reason, uint16_t detail)
 {
     servo_status_t st;
-    servo_link_status_read(&st);
+    (void)servo_link_status_read(&st); /* the state byte: the last consistent copy will do */
     const can_reply_t r = {cmd, (uint16_t)reason, detail, st.state};
     hal_can_frame_t f;
     can_codec_encode_reply(g_servo_bg.node, &r, &f);
-    servo_bg_send(&f);
+    servo_bg_answer(&f);
 }
 
 static uint16_t servo_bg_flags(const servo_status_t *st)
@@ -47,13 +87,21 @@ static uint16_t servo_bg_flags(const servo_status_t *st)
     return (uint16_t)f;
 }
 
-static void servo_bg_heartbeat(const servo_status_t *st)
+/* GET_STATUS's heartbeat is an answer; a cyclic one counts as sent only when the controller took
+ * it (else the next poll tries again). */
+static void servo_bg_heartbeat(const servo_status_t *st, bool answer)
 {
     servo_bg_t *g = &g_servo_bg;
     const can_heartbeat_t hb = {st->state, servo_bg_flags(st), st->faults, st->tick};
     hal_can_frame_t f;
     can_codec_encode_heartbeat(g->node, &hb, &f);
-    servo_bg_send(&f);
+    if (answer) {
+        servo_bg_answer(&f);
+    } else if (!hal_can_send(&f)) {
+        return;
+    } else {
+        /* sent */
+    }
     g->last_hb_tick = st->tick;
     g->hb_sent = 1;
     g->hb_state = hb.state;
@@ -61,17 +109,34 @@ static void servo_bg_heartbeat(const servo_status_t *st)
     g->hb_flags = hb.flags;
 }
 
-/* Results of interrupt commands become REPLY frames. */
+/* Results of interrupt commands become REPLY frames; then the ESTOP and DISABLE the interrupt has
+ * taken (after those commands, so their replies follow). Each waits for room, in that order. */
 static void servo_bg_results(void)
 {
+    servo_bg_t *g = &g_servo_bg;
     mailbox_msg_t m;
-    for (int32_t i = 0; i < MAILBOX_DEPTH && servo_link_result_take(&m); ++i) {
-        g_servo_bg.in_flight -= 1;
+    for (int32_t i = 0; i < MAILBOX_DEPTH; ++i) {
+        if (!servo_bg_tx_room()) {
+            return;
+        }
+        if (!servo_link_result_take(&m)) {
+            break;
+        }
+        g->in_flight -= 1;
         if (m.op == (uint16_t)CAN_CMD_MOVE_TO && m.result == SERVO_OK) {
-            g_servo_bg.move_target_mm = m.value; /* for the soft-limit check of servo_cfg_take */
-            g_servo_bg.move_target_valid = 1;
+            g->move_target_mm = m.value; /* for the soft-limit check of servo_cfg_take */
+            g->move_target_valid = 1;
         }
         servo_bg_reply(m.op, m.result, 0u);
+    }
+    /* Never refused by the transition table: taken is done; the REPLY carries the state it left. */
+    for (int32_t i = 0; i < SERVO_BG_TXQ && g->disable_due > 0 && !servo_link_disable_pending(); ++i) {
+        g->disable_due -= 1;
+        servo_bg_reply((uint16_t)CAN_CMD_DISABLE, SERVO_OK, 0u);
+    }
+    for (int32_t i = 0; i < SERVO_BG_TXQ && g->estop_due > 0 && !servo_link_estop_pending(); ++i) {
+        g->estop_due -= 1;
+        servo_bg_reply((uint16_t)CAN_CMD_ESTOP, SERVO_OK, 0u);
     }
 }
 
@@ -91,14 +156,17 @@ static servo_frame_t servo_bg_to_isr(const can_cmd_t *c)
 }
 
 /* Configuration commands wait until the interrupt has answered every earlier command, so the
- * state they check is settled (the interrupt never enters an enabled state or TRACKING on its own). */
+ * state they check is settled (the interrupt never enters an enabled state or TRACKING on its own),
+ * and until a consistent status can be read: never decided on a torn one. */
 static servo_frame_t servo_bg_local(const can_cmd_t *c)
 {
     if (g_servo_bg.in_flight > 0) {
         return SERVO_FRAME_DEFER;
     }
     servo_status_t st;
-    servo_link_status_read(&st);
+    if (!servo_link_status_read(&st)) {
+        return SERVO_FRAME_DEFER;
+    }
     const servo_err_t err = servo_cfg_command(c, &st);
     if (err == SERVO_OK) {
         servo_link_feed();
@@ -110,15 +178,9 @@ static servo_frame_t servo_bg_local(const can_cmd_t *c)
     return SERVO_FRAME_DONE;
 }
 
+/* A frame of ours in its turn (not KEEPALIVE, ESTOP or DISABLE: servo_bg_take). At most one answer. */
 static servo_frame_t servo_bg_frame(const hal_can_frame_t *f)
 {
-    if (f->id > 0x7FFu || (f->id >> CAN_CODEC_CMD_BITS) != (uint32_t)g_servo_bg.node) {
-        return SERVO_FRAME_DONE; /* not ours (the filter should have dropped it) */
-    }
-    const can_codec_msg_t *m = can_codec_find(f->id & CAN_CODEC_CMD_MASK);
-    if (m != NULL && m->dir == CAN_DIR_TO_HOST) {
-        return SERVO_FRAME_DONE; /* a drive message (ours echoed, or a duplicate node): never answer */
-    }
     can_cmd_t c;
     const servo_err_t err = can_codec_decode(f, &c);
     if (err != SERVO_OK) {
@@ -126,13 +188,12 @@ static servo_frame_t servo_bg_frame(const hal_can_frame_t *f)
         return SERVO_FRAME_DONE;
     }
     switch (c.cmd) {
-    case CAN_CMD_KEEPALIVE:
-        servo_link_feed();
-        return SERVO_FRAME_DONE;
     case CAN_CMD_GET_STATUS: {
         servo_status_t st;
-        servo_link_status_read(&st);
-        servo_bg_heartbeat(&st); /* a read: does not feed the watchdog */
+        if (!servo_link_status_read(&st)) {
+            return SERVO_FRAME_DEFER;
+        }
+        servo_bg_heartbeat(&st, true); /* a read: does not feed the watchdog */
         return SERVO_FRAME_DONE;
     }
     case CAN_CMD_GET_PARAM: {
@@ -142,16 +203,11 @@ static servo_frame_t servo_bg_frame(const hal_can_frame_t *f)
         } else {
             hal_can_frame_t out;
             can_codec_encode_param_value(g_servo_bg.node, c.index, &v, &out);
-            servo_bg_send(&out);
+            servo_bg_answer(&out);
         }
         return SERVO_FRAME_DONE;
     }
-    case CAN_CMD_ESTOP:
-        servo_link_estop(); /* never queued behind anything */
-        servo_bg_reply(c.cmd, SERVO_OK, 0u);
-        return SERVO_FRAME_DONE;
     case CAN_CMD_ENABLE:
-    case CAN_CMD_DISABLE:
     case CAN_CMD_CLEAR_FAULTS:
     case CAN_CMD_SET_MODE:
     case CAN_CMD_MOVE_TO:
@@ -161,63 +217,139 @@ static servo_frame_t servo_bg_frame(const hal_can_frame_t *f)
     }
 }
 
-static void servo_bg_rx(void)
+/* ESTOP or DISABLE: requested at once; the mode commands still waiting were sent before it, and
+ * the interrupt would run them after it: refused instead (answered in their turn). */
+static void servo_bg_stop(uint16_t cmd)
 {
     servo_bg_t *g = &g_servo_bg;
-    for (int32_t i = 0; i < SERVO_POLL_RX_MAX; ++i) {
-        hal_can_frame_t f;
-        if (g->has_deferred != 0) {
-            f = g->deferred;
-        } else if (!hal_can_receive(&f)) {
-            return;
-        } else {
-            /* f holds the frame just received */
+    for (int32_t i = 0; i < g->rxq_count && i < SERVO_BG_RXQ; ++i) {
+        servo_bg_rx_t *e = &g->rxq[(g->rxq_head + i) % SERVO_BG_RXQ];
+        if (e->mode != 0) {
+            e->aborted = 1;
         }
-        if (servo_bg_frame(&f) == SERVO_FRAME_DEFER) {
-            g->deferred = f;
-            g->has_deferred = 1;
-            return;
-        }
-        g->has_deferred = 0;
+    }
+    if (cmd == (uint16_t)CAN_CMD_ESTOP) {
+        servo_link_estop();
+        g->estop_due += 1;
+    } else {
+        servo_link_disable();
+        g->disable_due += 1;
     }
 }
 
+/* A frame just read. Not ours: dropped. KEEPALIVE, ESTOP, DISABLE: at once. The others in their
+ * turn: at once when none waits, else behind the waiting ones, or refused busy when rxq is full
+ * (servo_bg_rx left room for that answer). */
+static void servo_bg_take(const hal_can_frame_t *f)
+{
+    servo_bg_t *g = &g_servo_bg;
+    if (f->id > 0x7FFu || (f->id >> CAN_CODEC_CMD_BITS) != (uint32_t)g->node) {
+        return; /* not ours (the filter should have dropped it) */
+    }
+    const can_codec_msg_t *m = can_codec_find(f->id & CAN_CODEC_CMD_MASK);
+    if (m != NULL && m->dir == CAN_DIR_TO_HOST) {
+        return; /* a drive message (ours echoed, or a duplicate node): never answer */
+    }
+    can_cmd_t c;
+    const bool valid = can_codec_decode(f, &c) == SERVO_OK;
+    if (valid && c.cmd == (uint16_t)CAN_CMD_KEEPALIVE) {
+        servo_link_feed();
+        return;
+    }
+    if (valid && (c.cmd == (uint16_t)CAN_CMD_ESTOP || c.cmd == (uint16_t)CAN_CMD_DISABLE)) {
+        servo_bg_stop(c.cmd);
+        return;
+    }
+    if (g->rxq_count == 0 && g->estop_due == 0 && g->disable_due == 0) {
+        if (servo_bg_frame(f) == SERVO_FRAME_DONE) {
+            return; /* none waits: in its turn now */
+        }
+    }
+    if (g->rxq_count >= SERVO_BG_RXQ) {
+        servo_bg_reply((uint16_t)(f->id & CAN_CODEC_CMD_MASK), SERVO_E_BUSY, 0u);
+        return;
+    }
+    servo_bg_rx_t *e = &g->rxq[(g->rxq_head + g->rxq_count) % SERVO_BG_RXQ];
+    e->frame = *f;
+    const bool mode = c.cmd == (uint16_t)CAN_CMD_ENABLE || c.cmd == (uint16_t)CAN_CMD_CLEAR_FAULTS ||
+                      c.cmd == (uint16_t)CAN_CMD_SET_MODE || c.cmd == (uint16_t)CAN_CMD_MOVE_TO;
+    e->mode = (valid && mode) ? 1 : 0;
+    e->aborted = 0;
+    g->rxq_count += 1;
+}
+
+/* The waiting frames in order (none while an ESTOP or DISABLE is owed its answer: they come after
+ * it), then the bus while an answer would have room. */
+static void servo_bg_rx(void)
+{
+    servo_bg_t *g = &g_servo_bg;
+    for (int32_t i = 0; i < SERVO_BG_RXQ && g->rxq_count > 0 && servo_bg_tx_room(); ++i) {
+        if (g->estop_due > 0 || g->disable_due > 0) {
+            break;
+        }
+        const servo_bg_rx_t *e = &g->rxq[g->rxq_head];
+        if (e->aborted != 0) {
+            servo_bg_reply((uint16_t)(e->frame.id & CAN_CODEC_CMD_MASK), SERVO_E_ABORTED, 0u);
+        } else if (servo_bg_frame(&e->frame) == SERVO_FRAME_DEFER) {
+            break;
+        } else {
+            /* done */
+        }
+        g->rxq_head = (g->rxq_head + 1) % SERVO_BG_RXQ;
+        g->rxq_count -= 1;
+    }
+    for (int32_t i = 0; i < SERVO_POLL_RX_MAX && servo_bg_tx_room(); ++i) {
+        hal_can_frame_t f;
+        if (!hal_can_receive(&f)) {
+            return;
+        }
+        servo_bg_take(&f);
+    }
+}
+
+/* Cyclic heartbeats and telemetry give way to answers: sent only when none waits. A non-zero
+ * period is at least one tick (at most one of each per tick however often the loop polls). */
 static void servo_bg_periodic(const servo_status_t *st)
 {
     servo_bg_t *g = &g_servo_bg;
     if (hal_can_bus_off()) {
         g->bus_off_seen = 1;
     }
+    if (g->txq_count > 0) {
+        return;
+    }
     const uint16_t flags = servo_bg_flags(st);
-    const int32_t hb_ticks = servo_derive_ticks(g->master.hb_period_s, g->rt.ts_s);
+    const int32_t hb_ticks = servo_derive_timeout_ticks(g->master.hb_period_s, g->rt.ts_s);
     const bool changed = st->state != g->hb_state || st->faults != g->hb_faults ||
                          ((flags ^ g->hb_flags) & (SERVO_FLAG_BAND | SERVO_FLAG_SMRC | SERVO_FLAG_MOVE_DONE)) != 0u;
     if (g->hb_sent == 0 || changed || (int32_t)(st->tick - g->last_hb_tick) >= hb_ticks) {
-        servo_bg_heartbeat(st);
+        servo_bg_heartbeat(st, false);
     }
-    const int32_t tl_ticks = servo_derive_ticks(g->master.telem_period_s, g->rt.ts_s);
-    if (g->master.telem_period_s > 0.0f && (int32_t)(st->tick - g->last_telem_tick) >= tl_ticks) {
+    const int32_t tl_ticks = servo_derive_timeout_ticks(g->master.telem_period_s, g->rt.ts_s);
+    if (tl_ticks > 0 && (int32_t)(st->tick - g->last_telem_tick) >= tl_ticks) {
         g->last_telem_tick = st->tick;
         hal_can_frame_t f;
         const uint16_t node = g->node;
+        /* a frame the controller refuses is dropped: the next period repeats the values */
         can_codec_encode_f32_pair(node, CAN_CMD_TELEM_POS, st->pos_mm, st->err_mm, &f);
-        servo_bg_send(&f);
+        (void)hal_can_send(&f);
         can_codec_encode_f32_pair(node, CAN_CMD_TELEM_CTRL, st->s_mm, st->cmd_v, &f);
-        servo_bg_send(&f);
+        (void)hal_can_send(&f);
         can_codec_encode_f32_pair(node, CAN_CMD_TELEM_BAND, st->band_mm, g->meter_band_mm, &f);
-        servo_bg_send(&f);
+        (void)hal_can_send(&f);
         can_codec_encode_f32_pair(node, CAN_CMD_TELEM_METER, st->meter_delta_mm, st->meter_mid_mm, &f);
-        servo_bg_send(&f);
+        (void)hal_can_send(&f);
     }
 }
 
 void servo_poll(void)
 {
+    servo_bg_tx_flush();
     servo_bg_results();
     servo_cfg_publish();
     servo_bg_rx();
     servo_status_t st;
-    servo_link_status_read(&st);
+    (void)servo_link_status_read(&st); /* the last consistent copy will do for the cyclic frames */
     servo_cfg_meter(&st);
     servo_bg_periodic(&st);
 }

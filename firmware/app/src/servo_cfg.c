@@ -70,10 +70,15 @@ static servo_err_t servo_cfg_recheck_trk(const servo_params_t *cand, const servo
     return SERVO_OK;
 }
 
-/* While enabled, new soft limits must keep the position, the reference and, positioning, the
- * target of the running move inside them: otherwise the interrupt latches SOFT_LIMIT at once, or
- * when the move reaches the new limit, and switches the amplifier off at speed. Refused (state),
- * as a change that no longer fits the running tracking path is. */
+/* While enabled, new soft limits must keep every point the reference can still reach inside them:
+ * otherwise the interrupt latches SOFT_LIMIT at once, or when the reference reaches the new limit,
+ * and switches the amplifier off at speed. Widening never moves a reachable point out. Narrowing
+ * is taken only where that set is known here: a reference at rest (HOLD, POSITIONING: the position,
+ * the reference and the running target inside) or on the tracking path (position and reference
+ * inside; servo_cfg_recheck_trk then checks the path's reach, trk_ref_stop_reach, under the new
+ * limits). While the reference moves otherwise (a move, its approach, a stop) the point where it
+ * comes to rest depends on the profile's averaging window, which the interrupt owns: refused
+ * (state); narrow once it has come to rest. */
 static bool servo_cfg_limits_keep(const servo_params_t *cand, const servo_status_t *st)
 {
     if (!servo_mode_enabled((servo_state_t)st->state)) {
@@ -81,6 +86,14 @@ static bool servo_cfg_limits_keep(const servo_params_t *cand, const servo_status
     }
     const float lo = cand->pos_min_mm;
     const float hi = cand->pos_max_mm;
+    if (lo <= g_servo_bg.master.pos_min_mm && hi >= g_servo_bg.master.pos_max_mm) {
+        return true; /* widened or unchanged */
+    }
+    const bool tracking = st->state == (uint16_t)SERVO_STATE_TRACKING;
+    if (st->state == (uint16_t)SERVO_STATE_STOPPING || (tracking && st->on_path == 0u) ||
+        (!tracking && st->ref_rest == 0u)) {
+        return false;
+    }
     bool keep = st->pos_mm >= lo && st->pos_mm <= hi && st->ref_mm >= lo && st->ref_mm <= hi;
     if (st->state == (uint16_t)SERVO_STATE_POSITIONING && g_servo_bg.move_target_valid != 0) {
         keep = keep && g_servo_bg.move_target_mm >= lo && g_servo_bg.move_target_mm <= hi;
@@ -223,8 +236,12 @@ void servo_cfg_apply_board(void)
 {
     servo_bg_t *g = &g_servo_bg;
     const int32_t rate = servo_derive_rate_hz(&g->master, g->nominal_rate_hz);
-    g->node = (uint16_t)g->master.node_id;
-    hal_can_set_filter((uint32_t)g->node << CAN_CODEC_CMD_BITS, CAN_CODEC_NODE_MASK);
+    if ((uint16_t)g->master.node_id != g->node) {
+        /* Only a new node ID moves the filter: reprogramming the receive objects is not free on
+         * every port (the F28379D's DCAN rewrites 16 objects), and nothing else changes it. */
+        g->node = (uint16_t)g->master.node_id;
+        hal_can_set_filter((uint32_t)g->node << CAN_CODEC_CMD_BITS, CAN_CODEC_NODE_MASK);
+    }
     if (rate != g->rt.rate_hz) {
         /* A new rate only with the interrupt stopped (the rate is a disabled-only parameter):
          * the first tick at the new rate takes the configuration derived for it. */

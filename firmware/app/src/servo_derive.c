@@ -11,6 +11,7 @@
 
 #define SERVO_DERIVE_N_TOL_REL 2.0e-5f /* 1/(f Ts) within 20 ppm of an integer */
 #define SERVO_DERIVE_TICKS_SAT 2000000000
+#define SERVO_DERIVE_BRAKE_S 0.05f /* feedback-loss stop: zero command, amplifier on */
 
 int32_t servo_derive_rate_hz(const servo_params_t *p, int32_t nominal_hz)
 {
@@ -70,6 +71,20 @@ void servo_derive_limit_counts(const servo_params_t *p, int32_t *min_counts, int
 {
     *min_counts = servo_derive_count_at(p->pos_min_mm, p->enc_mm_per_count, 1);
     *max_counts = servo_derive_count_at(p->pos_max_mm, p->enc_mm_per_count, 0);
+}
+
+float servo_derive_limit_guard_mm(const servo_params_t *p)
+{
+    const float g = servo_derive_band(p, p->big_delta1_mm) / (1.0f - fabsf(p->c1));
+    return (g < p->follow_err_max_mm) ? g : p->follow_err_max_mm;
+}
+
+/* The guarded limit in counts, clamped to the counts a float holds exactly (params.h). */
+static int32_t servo_derive_trip_count(float mm, float res, int32_t low)
+{
+    const float lim = PARAMS_COUNTS_MAX * res;
+    const float c = (mm > lim) ? lim : ((mm < -lim) ? -lim : mm);
+    return servo_derive_count_at(c, res, low);
 }
 
 servo_err_t servo_derive_check(const servo_params_t *p, int32_t rate_hz)
@@ -137,6 +152,11 @@ servo_err_t servo_derive_tracking(const servo_params_t *p, int32_t rate_hz, floa
     if (err != SERVO_OK) {
         return (err == SERVO_E_N_RANGE) ? SERVO_E_N_RANGE : SERVO_E_RANGE;
     }
+    /* Leaving the path (quick stop, HOLD, MOVE_TO) from any sample must come to rest inside. */
+    const float reach = trk_ref_stop_reach(&path, ts, p->move_a_max_mm_s2, servo_derive_ticks(p->move_jerk_time_s, ts));
+    if (!(reach >= 0.0f) || !(offset_mm - reach >= p->pos_min_mm) || !(offset_mm + reach <= p->pos_max_mm)) {
+        return SERVO_E_RANGE;
+    }
     out->ready = 1;
     out->amp_mm = amp_mm;
     out->offset_mm = offset_mm;
@@ -156,6 +176,9 @@ void servo_derive(const servo_params_t *p, const servo_trk_req_t *trk, int32_t r
     rt->cmd_limit_v = p->cmd_limit_v;
     rt->mm_per_count = p->enc_mm_per_count;
     servo_derive_limit_counts(p, &rt->pos_min_counts, &rt->pos_max_counts);
+    const float guard = servo_derive_limit_guard_mm(p);
+    rt->trip_min_counts = servo_derive_trip_count(p->pos_min_mm - guard, p->enc_mm_per_count, 1);
+    rt->trip_max_counts = servo_derive_trip_count(p->pos_max_mm + guard, p->enc_mm_per_count, 0);
     rt->pos_min_mm = p->pos_min_mm;
     rt->pos_max_mm = p->pos_max_mm;
     rt->prof.v_max_mm_s = p->move_v_max_mm_s;
@@ -172,6 +195,8 @@ void servo_derive(const servo_params_t *p, const servo_trk_req_t *trk, int32_t r
     rt->band_m = p->band_m;
     rt->meter_window = (trk->ready != 0) ? trk->n : rate_hz;
     rt->trk_req = *trk;
+    rt->stall_travel_mm = p->stall_travel_mm;
+    rt->brake_ticks = servo_derive_timeout_ticks(SERVO_DERIVE_BRAKE_S, rt->ts_s);
     if (trk->ready == 0) {
         rt->trk_req.n = 1;
     }

@@ -13,6 +13,7 @@ const char *servo_fault_name(uint16_t bit)
     case SERVO_FAULT_AMPLIFIER: return "amplifier";
     case SERVO_FAULT_PARAM_CRC: return "param_crc";
     case SERVO_FAULT_ESTOP: return "estop";
+    case SERVO_FAULT_STALL: return "stall";
     default: return "?";
     }
 }

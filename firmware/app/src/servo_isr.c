@@ -46,10 +46,12 @@ static void servo_isr_apply_laws(servo_isr_t *z)
     z->laws_need_cfg = deferred;
 }
 
-/* The safe point: a new configuration is taken whole at the start of a tick. */
+/* The safe point: a new configuration is taken whole at the start of a tick; its gains are
+ * published then (only then: a tick without a swap writes nothing). */
 static void servo_isr_swap(servo_isr_t *z)
 {
     if (servo_link_config_take(&z->act)) {
+        servo_link_gains_publish(&z->act.trk.gains);
         z->band.m = (z->act.band_m < 1) ? 1 : z->act.band_m;
         if (z->meter.window != z->act.meter_window) {
             dist_meter_set_window(&z->meter, z->act.meter_window);
@@ -66,7 +68,7 @@ static void servo_isr_fault(servo_isr_t *z, uint16_t bits)
     (void)servo_mode_event(z, SERVO_EV_FAULT, bits, 0.0f);
 }
 
-/* Overrun, encoder (status and credible step), amplifier, emergency stop. */
+/* Overrun, encoder (status and credible step), amplifier (the emergency stop: servo_isr_commands). */
 static void servo_isr_sense(servo_isr_t *z)
 {
     if (hal_timer_take_overrun()) {
@@ -92,9 +94,6 @@ static void servo_isr_sense(servo_isr_t *z)
     }
     if (hal_drive_fault()) {
         servo_isr_fault(z, SERVO_FAULT_AMPLIFIER);
-    }
-    if (servo_link_estop_take()) {
-        servo_isr_fault(z, SERVO_FAULT_ESTOP);
     }
 }
 
@@ -142,7 +141,9 @@ static servo_err_t servo_isr_command(servo_isr_t *z, const mailbox_msg_t *m)
     }
 }
 
-/* At most MAILBOX_DEPTH commands per tick, each answered. */
+/* At most MAILBOX_DEPTH commands per tick, each answered; then the DISABLE and ESTOP requests,
+ * last, so that no command handed over before them undoes them in this tick (the background
+ * refuses the ones it still holds and hands none over until these are taken). */
 static void servo_isr_commands(servo_isr_t *z)
 {
     mailbox_msg_t m;
@@ -152,6 +153,14 @@ static void servo_isr_commands(servo_isr_t *z)
             z->host_silent = 0; /* an accepted command feeds the watchdog; a refused one does not */
         }
         servo_link_result_post(&m);
+    }
+    if (servo_link_disable_take()) {
+        if (servo_mode_event(z, SERVO_EV_DISABLE, 0u, 0.0f) == SERVO_OK) {
+            z->host_silent = 0; /* accepted, as the DISABLE command was */
+        }
+    }
+    if (servo_link_estop_take()) {
+        servo_isr_fault(z, SERVO_FAULT_ESTOP);
     }
 }
 
@@ -179,11 +188,58 @@ static void servo_isr_monitors(servo_isr_t *z, const smrc_arx_t *law, uint16_t l
     }
 }
 
+void servo_isr_stall_reset(servo_isr_t *z)
+{
+    z->stall_counts = z->counts;
+    z->stall_ref_mm = z->ref_k;
+}
+
+/* Stall monitor (feedback lost with the encoder's status OK). A healthy axis follows its
+ * reference, so while the reference moves its count changes: between two changes the reference
+ * can move about a count plus the change of the following error. When the reference has moved more
+ * than stall_travel_mm (>= 4 counts; default 0.5 mm, half a tick at 100 mm/s and 100 Hz) since the
+ * count last changed, the count is frozen (or the axis blocked): the motion the law demands is not
+ * seen. At the default, a freeze at top speed trips in its first tick. A reference at rest never trips it (a hold against static
+ * friction), nor a slow move (its count changes every count of travel). Returns true when tripped
+ * (the zero-command stop has started: SERVO_EV_STALL). */
+static bool servo_isr_stall(servo_isr_t *z)
+{
+    if (z->counts != z->stall_counts) {
+        z->stall_counts = z->counts;
+        z->stall_ref_mm = z->ref_k;
+        return false;
+    }
+    if (z->act.stall_travel_mm > 0.0f && fabsf(z->ref_k - z->stall_ref_mm) > z->act.stall_travel_mm) {
+        (void)servo_mode_event(z, SERVO_EV_STALL, SERVO_FAULT_STALL, 0.0f);
+        return true;
+    }
+    return false;
+}
+
+/* The feedback-loss stop: zero command, no law, until it ends in FAULT. */
+static void servo_isr_brake(servo_isr_t *z)
+{
+    z->u_v = 0.0f;
+    hal_drive_set_command(0.0f);
+    z->brake_left -= 1;
+    if (z->brake_left <= 0) {
+        (void)servo_mode_event(z, SERVO_EV_STOPPED, 0u, 0.0f);
+    }
+}
+
 /* Reference, law, clamp, command, record, monitors. */
 static void servo_isr_control(servo_isr_t *z)
 {
-    if (z->counts < z->act.pos_min_counts || z->counts > z->act.pos_max_counts) {
+    if (z->brake_left > 0) {
+        servo_isr_brake(z);
+        return;
+    }
+    if (z->counts < z->act.trip_min_counts || z->counts > z->act.trip_max_counts) {
         servo_isr_fault(z, SERVO_FAULT_SOFT_LIMIT);
+        return;
+    }
+    if (servo_isr_stall(z)) {
+        servo_isr_brake(z);
         return;
     }
     const int32_t tracking = (z->state == SERVO_STATE_TRACKING) ? 1 : 0;
@@ -279,6 +335,10 @@ static void servo_isr_publish(const servo_isr_t *z)
     s->meter_law = z->meter_law;
     s->meter_seq = z->meter.seq;
     s->band_events = z->band.events;
+    s->ref_rest = (uint16_t)((z->state == SERVO_STATE_HOLD || z->state == SERVO_STATE_POSITIONING ||
+                              z->state == SERVO_STATE_STOPPING) &&
+                             z->brake_left == 0 && move_profile_done(&z->prof) && z->ref_k == z->ref_next);
+    s->on_path = (uint16_t)(z->state == SERVO_STATE_TRACKING && trk_ref_on_path(&z->tref));
     servo_link_status_end();
 }
 
@@ -309,6 +369,7 @@ void servo_isr_init(const servo_rt_t *rt, uint16_t boot_faults)
     servo_isr_t *z = &g_isr;
     *z = k_isr_zero;
     z->act = *rt;
+    servo_link_gains_publish(&z->act.trk.gains);
     uint16_t faults = boot_faults;
     if (smrc_arx_init(&z->smc, &z->act.smc, g_smc_store, SERVO_SMC_FLOATS) != SERVO_OK ||
         smrc_arx_init(&z->trk, &z->act.trk, g_trk_store, SERVO_TRK_FLOATS) != SERVO_OK) {
@@ -324,9 +385,9 @@ void servo_isr_init(const servo_rt_t *rt, uint16_t boot_faults)
     servo_isr_publish(z);
 }
 
-void servo_get_active_gains(smrc_gains_t *out)
+bool servo_get_active_gains(smrc_gains_t *out)
 {
-    *out = g_isr.act.trk.gains;
+    return servo_link_gains_read(out); /* the copy published at the last swap, not g_isr itself */
 }
 
 #ifdef SERVO_APP_FAULT_INJECTION

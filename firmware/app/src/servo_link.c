@@ -1,5 +1,6 @@
 /* SPDX-License-Identifier: MIT */
-/* The cross-context handover (servo_link.h): background-side functions. */
+/* The cross-context handover (servo_link.h): background-side functions (and servo_link_init, at
+ * boot). Background context throughout; the interrupt's side is inline in the header. */
 #include "servo/app/servo_link.h"
 
 #define SERVO_LINK_SNAP_TRIES 4 /* seqlock read attempts */
@@ -11,7 +12,9 @@ void servo_link_init(void)
     g_servo_link.shadow_ready = 0;
     g_servo_link.feed_seq = 0u;
     g_servo_link.estop = 0;
+    g_servo_link.disable = 0;
     g_servo_link.snap_seq = 0u;
+    g_servo_link.gains_seq = 0u;
     mailbox_init(&g_servo_link.cmd);
     mailbox_init(&g_servo_link.res);
 }
@@ -59,7 +62,22 @@ void servo_link_estop(void)
     g_servo_link.estop = 1;
 }
 
-void servo_link_status_read(servo_status_t *out)
+void servo_link_disable(void)
+{
+    g_servo_link.disable = 1;
+}
+
+bool servo_link_estop_pending(void)
+{
+    return g_servo_link.estop != 0;
+}
+
+bool servo_link_disable_pending(void)
+{
+    return g_servo_link.disable != 0;
+}
+
+bool servo_link_status_read(servo_status_t *out)
 {
     for (int32_t i = 0; i < SERVO_LINK_SNAP_TRIES; ++i) {
         const uint32_t s1 = g_servo_link.snap_seq;
@@ -67,8 +85,25 @@ void servo_link_status_read(servo_status_t *out)
         *out = g_servo_link.snap;
         hal_board_barrier();
         if ((s1 & 1u) == 0u && s1 == g_servo_link.snap_seq) {
-            return;
+            g_servo_link.snap_last = *out;
+            return true;
         }
     }
-    /* Torn every time (cannot happen on one core: the interrupt never nests): keep the last copy. */
+    *out = g_servo_link.snap_last; /* every try torn: never hand out a torn copy */
+    return false;
+}
+
+bool servo_link_gains_read(smrc_gains_t *out)
+{
+    for (int32_t i = 0; i < SERVO_LINK_SNAP_TRIES; ++i) {
+        const uint32_t s1 = g_servo_link.gains_seq;
+        hal_board_barrier();
+        const smrc_gains_t copy = g_servo_link.gains;
+        hal_board_barrier();
+        if ((s1 & 1u) == 0u && s1 == g_servo_link.gains_seq) {
+            *out = copy;
+            return true;
+        }
+    }
+    return false;
 }

@@ -36,11 +36,47 @@ static float servo_mode_ref_velocity(const servo_isr_t *z)
     return (z->ref_k - z->ref_prev) / z->act.ts_s;
 }
 
-/* A fresh move profile from the reference's present position and velocity (bumpless). */
+/* A fresh move profile from the reference's present position and velocity (bumpless), with the
+ * present limits. Used only where the reference is a sample of the tracking path, whose reach
+ * from every sample servo_derive_tracking checked against the soft limits (trk_ref_stop_reach). */
 static void servo_mode_profile_from_ref(servo_isr_t *z)
 {
     const float v0 = servo_mode_ref_velocity(z);
     z->ref_k = move_profile_start(&z->prof, &z->act.prof, z->ref_k, v0);
+    z->prof_lim = z->act.prof;
+}
+
+/* Leaving TRACKING: on the path, a fresh profile from the path sample; during the approach the
+ * running profile already is the reference (trk_ref runs the approach on z->prof) and continues,
+ * so its stopping point stays where it was. */
+static void servo_mode_leave_tracking(servo_isr_t *z)
+{
+    if (z->state == SERVO_STATE_TRACKING && trk_ref_on_path(&z->tref)) {
+        servo_mode_profile_from_ref(z);
+    }
+}
+
+static bool servo_mode_same_limits(const move_profile_limits_t *a, const move_profile_limits_t *b)
+{
+    return a->v_max_mm_s == b->v_max_mm_s && a->a_max_mm_s2 == b->a_max_mm_s2 && a->ma_len == b->ma_len &&
+           a->ts_s == b->ts_s;
+}
+
+/* Motion limits changed while enabled apply from the next command at rest: a restart at rest is
+ * exact (the output stays on its point), while a restart from a moving output with new limits
+ * could brake farther than the running profile would (and past a soft limit). */
+static void servo_mode_limits_at_rest(servo_isr_t *z)
+{
+    if (z->state != SERVO_STATE_TRACKING && move_profile_done(&z->prof) &&
+        !servo_mode_same_limits(&z->prof_lim, &z->act.prof)) {
+        z->ref_k = move_profile_start(&z->prof, &z->act.prof, z->ref_k, 0.0f);
+        z->prof_lim = z->act.prof;
+    }
+}
+
+static bool servo_mode_inside(const servo_isr_t *z, float mm)
+{
+    return mm >= z->act.pos_min_mm && mm <= z->act.pos_max_mm;
 }
 
 static servo_err_t act_enable(servo_isr_t *z, uint16_t bits, float target_mm)
@@ -55,6 +91,7 @@ static servo_err_t act_enable(servo_isr_t *z, uint16_t bits, float target_mm)
     smrc_arx_reset(&z->smc);
     smrc_arx_reset(&z->trk);
     z->ref_k = move_profile_start(&z->prof, &z->act.prof, z->y_mm, 0.0f);
+    z->prof_lim = z->act.prof;
     z->ref_prev = z->ref_k;
     z->ref_next = z->ref_k;
     z->ref_k_on_path = 0;
@@ -62,6 +99,8 @@ static servo_err_t act_enable(servo_isr_t *z, uint16_t bits, float target_mm)
     z->target_valid = 0;
     z->follow_count = 0;
     z->host_silent = 0;
+    z->brake_left = 0;
+    servo_isr_stall_reset(z);
     band_monitor_reset(&z->band);
     dist_meter_restart(&z->meter);
     hal_drive_set_command(0.0f);
@@ -93,6 +132,7 @@ static servo_err_t act_fault(servo_isr_t *z, uint16_t bits, float target_mm)
     (void)target_mm;
     z->faults = (uint16_t)(z->faults | bits | z->pending_faults);
     z->pending_faults = 0u;
+    z->brake_left = 0;
     z->u_v = 0.0f;
     servo_mode_amp_off();
     return SERVO_OK;
@@ -102,20 +142,22 @@ static servo_err_t act_hold(servo_isr_t *z, uint16_t bits, float target_mm)
 {
     (void)bits;
     (void)target_mm;
-    if (z->state == SERVO_STATE_TRACKING) {
-        servo_mode_profile_from_ref(z);
-    }
+    servo_mode_leave_tracking(z);
     move_profile_stop(&z->prof);
     return SERVO_OK;
 }
 
+/* SET_MODE 2 resumes the last MOVE_TO target: only while it lies inside the present soft limits
+ * (they may have been narrowed since it was accepted). */
 static servo_err_t act_position(servo_isr_t *z, uint16_t bits, float target_mm)
 {
     (void)bits;
     (void)target_mm;
-    if (z->state == SERVO_STATE_TRACKING) {
-        servo_mode_profile_from_ref(z);
+    if (z->target_valid != 0 && !servo_mode_inside(z, z->target_mm)) {
+        return SERVO_E_RANGE;
     }
+    servo_mode_leave_tracking(z);
+    servo_mode_limits_at_rest(z);
     if (z->target_valid != 0) {
         move_profile_set_target(&z->prof, z->target_mm);
     } else {
@@ -127,18 +169,19 @@ static servo_err_t act_position(servo_isr_t *z, uint16_t bits, float target_mm)
 static servo_err_t act_move(servo_isr_t *z, uint16_t bits, float target_mm)
 {
     (void)bits;
-    if (!(target_mm >= z->act.pos_min_mm && target_mm <= z->act.pos_max_mm)) {
+    if (!servo_mode_inside(z, target_mm)) {
         return SERVO_E_RANGE;
     }
-    if (z->state == SERVO_STATE_TRACKING) {
-        servo_mode_profile_from_ref(z);
-    }
+    servo_mode_leave_tracking(z);
+    servo_mode_limits_at_rest(z);
     z->target_mm = target_mm;
     z->target_valid = 1;
     move_profile_set_target(&z->prof, target_mm);
     return SERVO_OK;
 }
 
+/* The approach continues the running profile (trk_ref_enter_moving): no restart, so it reaches no
+ * farther than that profile's stopping point or the entry point, both inside the limits. */
 static servo_err_t act_track(servo_isr_t *z, uint16_t bits, float target_mm)
 {
     (void)bits;
@@ -149,8 +192,8 @@ static servo_err_t act_track(servo_isr_t *z, uint16_t bits, float target_mm)
         return SERVO_E_STATE;
     }
     const trk_path_t path = {q->offset_mm, q->amp_mm, q->n, q->frac_q8};
-    const float v0 = servo_mode_ref_velocity(z);
-    z->ref_k = trk_ref_enter(&z->tref, &path, &z->act.prof, z->ref_k, v0);
+    servo_mode_limits_at_rest(z);
+    z->ref_k = trk_ref_enter_moving(&z->tref, &z->prof, &path);
     z->ref_k_on_path = trk_ref_on_path(&z->tref) ? 1 : 0; /* at rest on the entry point: at once */
     smrc_arx_mark(&z->trk); /* lag N only on a period recorded on the path (servo_isr_control) */
     return SERVO_OK;
@@ -160,12 +203,23 @@ static servo_err_t act_track(servo_isr_t *z, uint16_t bits, float target_mm)
 static servo_err_t act_quick_stop(servo_isr_t *z, uint16_t bits, float target_mm)
 {
     (void)target_mm;
-    if (z->state == SERVO_STATE_TRACKING) {
-        servo_mode_profile_from_ref(z);
-    }
+    servo_mode_leave_tracking(z);
     move_profile_stop(&z->prof);
     z->pending_faults = (uint16_t)(z->pending_faults | bits);
     z->stop_settle = 0;
+    return SERVO_OK;
+}
+
+/* Feedback lost (the stall monitor): the position can no longer be controlled, so no law runs;
+ * zero command with the amplifier on for brake_ticks (a velocity-mode amplifier brakes on its own
+ * velocity loop; in current mode zero is a coast, as off is), then FAULT with the bits. */
+static servo_err_t act_brake(servo_isr_t *z, uint16_t bits, float target_mm)
+{
+    (void)target_mm;
+    z->pending_faults = (uint16_t)(z->pending_faults | bits);
+    z->brake_left = (z->act.brake_ticks < 1) ? 1 : z->act.brake_ticks;
+    z->u_v = 0.0f;
+    hal_drive_set_command(0.0f);
     return SERVO_OK;
 }
 
@@ -173,29 +227,32 @@ static servo_err_t act_quick_stop(servo_isr_t *z, uint16_t bits, float target_mm
 #define STAY_ {SERVO_STAY, NULL, SERVO_OK}
 #define NO_ {SERVO_STAY, NULL, SERVO_E_STATE}
 
-/* [state][event]: ENABLE DISABLE CLEAR HOLD POSITION TRACK MOVE FAULT HOST_LOST STOPPED */
+/* [state][event]: ENABLE DISABLE CLEAR HOLD POSITION TRACK MOVE FAULT HOST_LOST STOPPED STALL */
 static const servo_transition_t k_table[SERVO_N_STATES][SERVO_EV_COUNT] = {
     /* DISABLED */
     {T_(SERVO_STATE_HOLD, act_enable), STAY_, STAY_, NO_, NO_, NO_, NO_, T_(SERVO_STATE_FAULT, act_fault),
-     STAY_, STAY_},
+     STAY_, STAY_, STAY_},
     /* HOLD */
     {STAY_, T_(SERVO_STATE_DISABLED, act_disable), STAY_, STAY_, T_(SERVO_STATE_POSITIONING, act_position),
      T_(SERVO_STATE_TRACKING, act_track), T_(SERVO_STATE_POSITIONING, act_move),
-     T_(SERVO_STATE_FAULT, act_fault), T_(SERVO_STATE_STOPPING, act_quick_stop), STAY_},
+     T_(SERVO_STATE_FAULT, act_fault), T_(SERVO_STATE_STOPPING, act_quick_stop), STAY_,
+     T_(SERVO_STATE_STOPPING, act_brake)},
     /* POSITIONING */
     {STAY_, T_(SERVO_STATE_DISABLED, act_disable), STAY_, T_(SERVO_STATE_HOLD, act_hold), STAY_,
      T_(SERVO_STATE_TRACKING, act_track), T_(SERVO_STATE_POSITIONING, act_move),
-     T_(SERVO_STATE_FAULT, act_fault), T_(SERVO_STATE_STOPPING, act_quick_stop), STAY_},
+     T_(SERVO_STATE_FAULT, act_fault), T_(SERVO_STATE_STOPPING, act_quick_stop), STAY_,
+     T_(SERVO_STATE_STOPPING, act_brake)},
     /* TRACKING */
     {STAY_, T_(SERVO_STATE_DISABLED, act_disable), STAY_, T_(SERVO_STATE_HOLD, act_hold),
      T_(SERVO_STATE_POSITIONING, act_position), STAY_, T_(SERVO_STATE_POSITIONING, act_move),
-     T_(SERVO_STATE_FAULT, act_fault), T_(SERVO_STATE_STOPPING, act_quick_stop), STAY_},
+     T_(SERVO_STATE_FAULT, act_fault), T_(SERVO_STATE_STOPPING, act_quick_stop), STAY_,
+     T_(SERVO_STATE_STOPPING, act_brake)},
     /* STOPPING: the reaction ends in FAULT whatever the host sends; DISABLE only ends it sooner */
     {NO_, T_(SERVO_STATE_FAULT, act_fault), NO_, NO_, NO_, NO_, NO_, T_(SERVO_STATE_FAULT, act_fault), STAY_,
-     T_(SERVO_STATE_FAULT, act_fault)},
+     T_(SERVO_STATE_FAULT, act_fault), T_(SERVO_STATE_STOPPING, act_brake)},
     /* FAULT */
     {NO_, STAY_, T_(SERVO_STATE_DISABLED, act_clear), NO_, NO_, NO_, NO_, T_(SERVO_STATE_FAULT, act_fault),
-     STAY_, STAY_},
+     STAY_, STAY_, STAY_},
 };
 
 bool servo_mode_enabled(servo_state_t st)

@@ -80,13 +80,14 @@ servo_err_t trk_ref_path_fits(const trk_path_t *path, float ts_s, float v_max_mm
     return SERVO_OK;
 }
 
-float trk_ref_enter(trk_ref_t *t, const trk_path_t *path, const move_profile_limits_t *lim,
-                    float p0_mm, float v0_mm_s)
+/* Quarter-turn phase of the chosen extreme and the path's shape; shared by both entries. */
+static void trk_ref_setup(trk_ref_t *t, move_profile_t *prof, const trk_path_t *path, float p_stop_mm)
 {
     const int32_t n = trk_ref_clamp_n(path->period_n);
     int32_t p_sub = n;
     int32_t step = 1;
     trk_ref_units(path, n, &p_sub, &step);
+    t->approach = prof;
     t->offset_mm = path->offset_mm;
     t->amp_mm = path->amp_mm;
     t->period_n = n;
@@ -94,6 +95,28 @@ float trk_ref_enter(trk_ref_t *t, const trk_path_t *path, const move_profile_lim
     t->sub_step = step;
     t->phase = 0;
     t->path_ticks = 0;
+    const float crest = trk_ref_base_q(t->offset_mm, t->amp_mm, p_sub, p_sub, 0);
+    const float trough = trk_ref_base_q(t->offset_mm, t->amp_mm, p_sub, 3 * p_sub, 0);
+    const bool use_trough = fabsf(p_stop_mm - trough) < fabsf(p_stop_mm - crest); /* ties: crest */
+    t->quarter_q = use_trough ? 3 * p_sub : p_sub;
+    t->entry_mm = use_trough ? trough : crest;
+}
+
+/* At rest exactly on the entry point: the present output is base(0), the path runs at once. */
+static bool trk_ref_start_on_path(trk_ref_t *t, float p0_mm, bool at_rest)
+{
+    if (!(at_rest && p0_mm == t->entry_mm)) {
+        return false;
+    }
+    t->mode = TRK_REF_PATH;
+    t->path_ticks = 1;
+    t->out_mm = t->entry_mm;
+    return true;
+}
+
+float trk_ref_enter(trk_ref_t *t, move_profile_t *prof, const trk_path_t *path,
+                    const move_profile_limits_t *lim, float p0_mm, float v0_mm_s)
+{
     /* Where braking from v0 at a_max would stop: the S-curve's inner trapezoid leads the output
      * by v0 Ts (ma_len-1)/2, then needs v0 |v0| / (2 a_max). Enter at the extreme nearer to it. */
     float p_stop = p0_mm;
@@ -102,23 +125,63 @@ float trk_ref_enter(trk_ref_t *t, const trk_path_t *path, const move_profile_lim
                         : ((lim->ma_len > MOVE_PROFILE_MA_MAX) ? MOVE_PROFILE_MA_MAX : lim->ma_len);
         p_stop += v0_mm_s * (lim->ts_s * 0.5f * (float)(m - 1) + fabsf(v0_mm_s) / (2.0f * lim->a_max_mm_s2));
     }
-    const float crest = trk_ref_base_q(t->offset_mm, t->amp_mm, p_sub, p_sub, 0);
-    const float trough = trk_ref_base_q(t->offset_mm, t->amp_mm, p_sub, 3 * p_sub, 0);
-    const bool use_trough = fabsf(p_stop - trough) < fabsf(p_stop - crest); /* ties: crest */
-    t->quarter_q = use_trough ? 3 * p_sub : p_sub;
-    t->entry_mm = use_trough ? trough : crest;
-    if (p0_mm == t->entry_mm && v0_mm_s == 0.0f) {
-        t->mode = TRK_REF_PATH; /* already there at rest: the present output is base(0) */
-        t->path_ticks = 1;
-        t->out_mm = t->entry_mm;
+    trk_ref_setup(t, prof, path, p_stop);
+    if (trk_ref_start_on_path(t, p0_mm, v0_mm_s == 0.0f)) {
         return t->out_mm;
     }
     /* The profile lands bit for bit on its target (move_profile.h), so once it is done its
      * output is the entry point itself. */
     t->mode = TRK_REF_APPROACH;
-    t->out_mm = move_profile_start(&t->approach, lim, p0_mm, v0_mm_s);
-    move_profile_set_target(&t->approach, t->entry_mm);
+    t->out_mm = move_profile_start(prof, lim, p0_mm, v0_mm_s);
+    move_profile_set_target(prof, t->entry_mm);
     return t->out_mm;
+}
+
+float trk_ref_enter_moving(trk_ref_t *t, move_profile_t *prof, const trk_path_t *path)
+{
+    const float p0 = prof->out_mm;
+    trk_ref_setup(t, prof, path, move_profile_stop_point(prof));
+    if (trk_ref_start_on_path(t, p0, move_profile_done(prof))) {
+        return t->out_mm;
+    }
+    t->mode = TRK_REF_APPROACH;
+    t->out_mm = p0;
+    move_profile_set_target(prof, t->entry_mm);
+    return t->out_mm;
+}
+
+/* TRK_REF_REACH_GRID points on [0, pi] (see trk_ref_stop_reach). */
+#define TRK_REF_REACH_GRID 256
+
+float trk_ref_stop_reach(const trk_path_t *path, float ts_s, float a_max_mm_s2, int32_t ma_len)
+{
+    if (path == NULL || !fmath_is_finite(path->amp_mm) || !(path->amp_mm >= 0.0f) || !fmath_is_finite(ts_s) ||
+        !(ts_s > 0.0f) || !fmath_is_finite(a_max_mm_s2) || !(a_max_mm_s2 > 0.0f) || path->period_n < 2) {
+        return -1.0f;
+    }
+    const int32_t m = (ma_len < 1) ? 1 : ((ma_len > MOVE_PROFILE_MA_MAX) ? MOVE_PROFILE_MA_MAX : ma_len);
+    const float amp = path->amp_mm;
+    const float n_f = (float)path->period_n + ((float)path->frac_q8 / (float)TRK_REF_SUB);
+    const float half_phi = 0.5f / n_f; /* phi / 2 in turns */
+    const float sh = fmath_sin_turns(half_phi);
+    const float ch = fmath_sin_turns(0.25f - half_phi);
+    const float v_peak = 2.0f * amp * sh / ts_s;
+    const float alpha = amp * ch;
+    const float beta = (amp * sh) + (v_peak * ts_s * 0.5f * (float)(m - 1));
+    const float gamma = (v_peak * v_peak) / (2.0f * a_max_mm_s2);
+    float g_max = alpha; /* psi = 0 */
+    for (int32_t i = 1; i <= TRK_REF_REACH_GRID; ++i) {
+        const float turns = 0.5f * (float)i / (float)TRK_REF_REACH_GRID; /* psi in [0, pi] */
+        const float sp = fmath_sin_turns(turns);
+        const float cp = fmath_sin_turns(0.25f - turns);
+        const float g = (alpha * cp) + (beta * sp) + (gamma * sp * sp);
+        g_max = (g > g_max) ? g : g_max;
+    }
+    /* Between grid points g lies below its chord plus |g''|max h^2 / 8, |g''| <= alpha + beta + 2 gamma. */
+    const float h = 3.14159265f / (float)TRK_REF_REACH_GRID;
+    const float interp = (alpha + beta + 2.0f * gamma) * h * h * 0.125f;
+    const float reach = g_max + interp + 1.0e-5f * (amp + beta + gamma);
+    return (reach > amp) ? reach : amp;
 }
 
 bool trk_ref_on_path(const trk_ref_t *t)
@@ -139,8 +202,8 @@ int32_t trk_ref_phase(const trk_ref_t *t)
 float trk_ref_step(trk_ref_t *t)
 {
     if (t->mode == TRK_REF_APPROACH) {
-        if (!move_profile_done(&t->approach)) {
-            t->out_mm = move_profile_step(&t->approach);
+        if (!move_profile_done(t->approach)) {
+            t->out_mm = move_profile_step(t->approach);
             return t->out_mm;
         }
         /* The profile's output rested on the entry point last tick: the path starts at j = 0. */

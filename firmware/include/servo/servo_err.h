@@ -35,7 +35,8 @@ typedef enum {
     SERVO_E_NO_RESULT = 18,    /**< a search found no admissible value */
     SERVO_E_BUSY = 19,         /**< a resource is in use (mailbox full, history being rebuilt); retry */
     SERVO_E_TYPE = 20,         /**< value type differs from the parameter's type */
-    SERVO_E_NVM = 21           /**< non-volatile storage read or write failed */
+    SERVO_E_NVM = 21,          /**< non-volatile storage read or write failed */
+    SERVO_E_ABORTED = 22       /**< superseded by a later ESTOP or DISABLE before it was run */
 } servo_err_t;
 
 /** Short, stable, human-readable name of a reason code ("rho_range", ...). Any context. */

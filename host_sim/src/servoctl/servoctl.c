@@ -29,6 +29,7 @@
 #define SERVOCTL_LIVE_PERIOD_US 100000 /* the live log line: ten refreshes a second */
 #define SERVOCTL_GAIN_MAX (16777215.0 * 1e-6) /* u24 x 1e-6 mm: the largest eps/delta SET_GAINS carries */
 #define SERVOCTL_RHO_MAX (65535.0 * 1e-4)     /* u16 x 1e-4: the largest rho SET_GAINS carries */
+#define SERVOCTL_DRAIN_MAX 4096 /* frames read before a GET_STATUS: more than a socket's receive queue holds */
 
 typedef enum {
     SERVOCTL_ENABLE,
@@ -642,8 +643,49 @@ static void servoctl_put_words(FILE *f, uint16_t bits, int32_t nbits, const char
     }
 }
 
+/* Tick a came before tick b (the drive's tick counter wraps: compared modulo 2^32). */
+static bool servoctl_tick_before(uint32_t a, uint32_t b)
+{
+    return (uint32_t)(a - b) > UINT32_C(0x7FFFFFFF);
+}
+
+/* Read every frame already waiting (0 ms waits, at most SERVOCTL_DRAIN_MAX): none of them can
+ * answer a request sent after. *heard, *tick: the last heartbeat of the node among them; frames
+ * arrive in the order the drive sent them, so the last is its newest, even across a restart.
+ * 0, or -1 on a transport failure (printed). */
+static int servoctl_drain(servoctl_session_t *s, bool *heard, uint32_t *tick)
+{
+    hal_can_frame_t f;
+    for (int32_t i = 0; i < SERVOCTL_DRAIN_MAX; ++i) {
+        const int r = s->io->recv(s->io->ctx, &f, 0);
+        if (r < 0) {
+            servoctl_where(s->env->err, s->line);
+            fprintf(s->env->err, "receive failed on %s\n", s->iface);
+            return -1;
+        }
+        if (r == 0) {
+            break;
+        }
+        if (f.id <= 0x7FFu && (f.id >> CAN_CODEC_CMD_BITS) == s->node && (f.id & CAN_CODEC_CMD_MASK) == CAN_CMD_HEARTBEAT) {
+            can_heartbeat_t hb;
+            can_codec_decode_heartbeat(&f, &hb);
+            *heard = true;
+            *tick = hb.tick;
+        }
+    }
+    return 0;
+}
+
+/* GET_STATUS is answered by a heartbeat. Not an answer: anything queued before the request
+ * (drained first), a heartbeat older than the last one drained (a frame held back on the way),
+ * and a TELEM_POS that comes before the answer (it describes an earlier tick). */
 static int servoctl_status(servoctl_session_t *s)
 {
+    bool heard = false;
+    uint32_t heard_tick = 0u;
+    if (servoctl_drain(s, &heard, &heard_tick) < 0) {
+        return SERVOCTL_EXIT_NO_ANSWER;
+    }
     const can_cmd_t c = {.cmd = CAN_CMD_GET_STATUS};
     if (!servoctl_send(s, &c)) {
         return SERVOCTL_EXIT_NO_ANSWER;
@@ -656,10 +698,10 @@ static int servoctl_status(servoctl_session_t *s)
     int got = 0;
     while (!(have_hb && have_pos) && (got = servoctl_recv(s, deadline, &f)) > 0) {
         const uint32_t cmd = f.id & CAN_CODEC_CMD_MASK;
-        if (cmd == CAN_CMD_HEARTBEAT) {
+        if (cmd == CAN_CMD_HEARTBEAT && !have_hb) {
             can_codec_decode_heartbeat(&f, &hb);
-            have_hb = true;
-        } else if (cmd == CAN_CMD_TELEM_POS) {
+            have_hb = !(heard && servoctl_tick_before(hb.tick, heard_tick));
+        } else if (cmd == CAN_CMD_TELEM_POS && have_hb) {
             can_codec_decode_f32_pair(&f, &pos_mm, &err_mm);
             have_pos = true;
         }

@@ -90,8 +90,22 @@ bool hal_can_send(const hal_can_frame_t *frame)
     if (hal_fake.tx_count >= HAL_FAKE_FRAMES) {
         return false;
     }
+    if (hal_fake.tx_capacity > 0 && hal_fake_tx_waiting() >= hal_fake.tx_capacity) {
+        return false; /* the transmit queue is full */
+    }
     hal_fake.tx[hal_fake.tx_count++] = *frame;
     return true;
+}
+
+void hal_fake_can_transmit(int32_t n)
+{
+    const int32_t sent = hal_fake.tx_sent + n;
+    hal_fake.tx_sent = (sent < hal_fake.tx_count) ? sent : hal_fake.tx_count;
+}
+
+int32_t hal_fake_tx_waiting(void)
+{
+    return hal_fake.tx_count - hal_fake.tx_sent;
 }
 
 bool hal_can_receive(hal_can_frame_t *frame)

@@ -35,7 +35,12 @@ typedef struct {
     bool enabled;
     int32_t enable_calls;
     hal_can_frame_t tx[HAL_FAKE_FRAMES];
-    int32_t tx_count;
+    int32_t tx_count;            /* frames hal_can_send accepted, in transmit order */
+    int32_t tx_capacity;         /* the controller's transmit queue: 0 (the reset value) =
+                                    never full; else hal_can_send refuses while
+                                    tx_count - tx_sent frames wait in it */
+    int32_t tx_sent;             /* of tx[0..tx_count), those the bus has transmitted
+                                    (hal_fake_can_transmit); only counted when tx_capacity > 0 */
     hal_can_frame_t rx[HAL_FAKE_FRAMES];
     int32_t rx_head, rx_count;
     uint32_t filter_match, filter_mask;
@@ -82,6 +87,12 @@ bool hal_fake_rx(const hal_can_frame_t *frame);
 
 /** Queue a frame past the acceptance filter (a controller whose filter is wider than asked). */
 bool hal_fake_rx_unfiltered(const hal_can_frame_t *frame);
+
+/** The bus transmits the n oldest frames waiting in the transmit queue (see tx_capacity). */
+void hal_fake_can_transmit(int32_t n);
+
+/** Frames waiting in the transmit queue (accepted, not yet transmitted). */
+int32_t hal_fake_tx_waiting(void);
 
 #ifdef __cplusplus
 }

@@ -16,7 +16,9 @@
 #define G4_PLLN 85u                      /* VCO 340 MHz (96..344 MHz) */
 #define G4_FLASH_LATENCY_170MHZ 4u       /* RM0440 table 9: 4 WS for HCLK <= 170 MHz, range 1 boost */
 #define G4_NOMINAL_RATE_HZ 100           /* the paper's Ts = 10 ms; ctrl_rate_hz selects 1..40000 Hz */
-#define G4_CAN_BITRATE INT32_C(1000000)
+/* FDCAN1's kernel clock: PCLK1 = SYSCLK (RCC_CCIPR.FDCANSEL = 10, APB1 /1, CKDIV /1). The bit
+ * rate is the bus's, BOARD_CAN_BITRATE_BPS (boards/common/include/board_common/can_bit_timing.h). */
+#define G4_CAN_CLOCK_HZ G4_SYSCLK_HZ
 
 /* Pins (NUCLEO-G474RE; check against its user manual UM2505 before wiring). */
 #define G4_PIN_ENC_A 0u                  /* PA0, AF1: TIM2_CH1 (Arduino A0) */

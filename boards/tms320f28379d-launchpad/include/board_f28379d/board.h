@@ -21,7 +21,9 @@
 #define F28_FLASH_RWAIT_200MHZ 3u  /* F2837xD data sheet: 3 wait states up to 200 MHz */
 #define F28_NOMINAL_RATE_HZ 100    /* the paper's Ts = 10 ms, which the default law model was
                                       identified at; ctrl_rate_hz selects 1..40000 Hz */
-#define F28_CAN_BITRATE INT32_C(500000)
+/* DCAN A's bit clock: PERx.SYSCLK (board_can_init sets CLKSRCCTL2.CANABCLKSEL = 00). The bit
+ * rate is the bus's, BOARD_CAN_BITRATE_BPS (boards/common/include/board_common/can_bit_timing.h). */
+#define F28_CAN_CLOCK_HZ F28_SYSCLK_HZ
 
 /* Pins (LaunchPad LAUNCHXL-F28379D; check against its user's guide SPRUI77 before wiring). */
 #define F28_PIN_ENABLE 14u         /* GPIO14, output, high = amplifier enabled */

@@ -26,11 +26,14 @@
 #include <stdint.h>
 
 #if defined(F28_HOST_REGS)
-/* Host test only (tests/cross/test_c2000_port_host.c): the address space is an array of words,
- * a 32-bit register two of them, low word first as on C28x (and on a little-endian host). */
+/* Host tests only (tests/cross/f28_host_regs.c): the address space is an array of words, a
+ * 32-bit register two of them, low word first as on C28x (and on a little-endian host). Every
+ * 32-bit access goes through f28_host_reg32, where the tests' model of DCAN A's message objects
+ * does the interface transfers the port asked for before the access. */
 extern uint16_t f28_host_mem[];
+volatile uint32_t *f28_host_reg32(uint32_t addr);
 #define F28_REG16(addr) (*(volatile uint16_t *)&f28_host_mem[(addr)])
-#define F28_REG32(addr) (*(volatile uint32_t *)(void *)&f28_host_mem[(addr)])
+#define F28_REG32(addr) (*f28_host_reg32(addr))
 #else
 #define F28_REG16(addr) (*(volatile uint16_t *)(uintptr_t)(addr))
 #define F28_REG32(addr) (*(volatile uint32_t *)(uintptr_t)(addr))
@@ -94,6 +97,7 @@ extern uint16_t f28_host_mem[];
 #define CLKCFG_SYSPLLCTL1_PLLEN 0x0001u
 #define CLKCFG_SYSPLLCTL1_PLLCLKEN 0x0002u
 #define CLKCFG_SYSPLLSTS_LOCKS 0x0001u
+#define CLKCFG_CLKSRCCTL2_CANABCLKSEL_MASK UINT32_C(0x0000000C) /* 3:2, 00 = PERx.SYSCLK */
 
 /* ---- Peripheral clock gates (SPRUHM8 CPU_SYS_REGS; hw_sysctl.h) ---- */
 #define CPUSYS_PCLKCR0_OFS 0x0022u  /* bit 3: CPUTIMER0 */

@@ -120,6 +120,16 @@ float move_profile_step(move_profile_t *mp);
  */
 bool move_profile_done(const move_profile_t *mp);
 
+/**
+ * Where the output comes to rest if the profile is stopped now (move_profile_stop): at rest, the
+ * present output; moving, the inner trapezoid's position plus its braking distance at a_max from
+ * its present step u, bounded above by u^2 / (2 a_max Ts^2) (the discrete trapezoid covers
+ * (n+1) u - du n (n+1) / 2 <= u^2 / (2 du) from a step u in [n du, (n+1) du]). Every output of the
+ * stop lies between the present output and this point, or inside the range of the averaging
+ * window's values. Any context (reads only), O(1).
+ */
+float move_profile_stop_point(const move_profile_t *mp);
+
 #ifdef __cplusplus
 }
 #endif

@@ -50,6 +50,8 @@ typedef struct {
     int32_t q_filter;            /**< smrc_q_t on the tracking law's period memory: 0 off (the
                                       paper's law), 1 fir3, 2 fir5, 3 fir9, 4 fir13; not while
                                       TRACKING */
+    float stall_travel_mm;       /**< stall monitor: reference travel with a standing encoder count
+                                      that trips STALL (0 = off; else >= 4 counts) */
 } servo_params_t;
 
 /**

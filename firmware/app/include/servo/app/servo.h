@@ -16,6 +16,7 @@
 #ifndef SERVO_APP_SERVO_H
 #define SERVO_APP_SERVO_H
 
+#include <stdbool.h>
 #include <stdint.h>
 
 #include "servo/app/params.h"
@@ -67,6 +68,9 @@ typedef struct {
     uint16_t meter_law;   /**< law of that result */
     uint32_t meter_seq;   /**< results so far */
     uint32_t band_events; /**< rising edges of the band flag */
+    uint16_t ref_rest;    /**< 1: the reference rests and stays until a command moves it (HOLD,
+                               POSITIONING or STOPPING with the profile done) */
+    uint16_t on_path;     /**< 1: TRACKING on the periodic path (0 during its approach) */
 } servo_status_t;
 
 /** Boot: board, parameters from NVM (defaults + PARAM_CRC fault if corrupt), timer, CAN filter. */
@@ -78,14 +82,17 @@ void servo_isr(void);
 /** The background loop: CAN receive/decode/answer, parameters, NVM, cyclic frames. Background context. */
 void servo_poll(void);
 
-/** A consistent copy of the interrupt's latest status. Background context. */
+/** A consistent copy of the interrupt's latest status (if every read overlapped a write, the last
+ *  consistent one: never a torn copy). Background context. */
 void servo_get_status(servo_status_t *out);
 
 /** The parameters as the background holds them (the interrupt gets them at its next safe point). */
 const servo_params_t *servo_get_params(void);
 
-/** The reaching-law gains and d* the interrupt is using now (for tests and diagnostics). Any context. */
-void servo_get_active_gains(smrc_gains_t *out);
+/** The reaching-law gains and d* the interrupt took at its last configuration swap (for tests and
+ *  diagnostics), through the seqlock it writes at a swap (servo_link.h): true; false, *out
+ *  untouched, when no consistent copy could be read. Background context. */
+bool servo_get_active_gains(smrc_gains_t *out);
 
 /** The next tick's law input is NaN (exercises the NOT_FINITE path). Defined only in the
  *  test build servo_app_inject; a production image that calls it fails to link. */

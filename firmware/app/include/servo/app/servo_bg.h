@@ -21,6 +21,19 @@
 extern "C" {
 #endif
 
+/** Frames waiting their turn in the background (order kept); one more is refused busy. */
+#define SERVO_BG_RXQ 16
+/** Answers (REPLY, PARAM_VALUE, GET_STATUS's HEARTBEAT) owed and not yet taken by the controller;
+ *  at this many the background reads no more frames. */
+#define SERVO_BG_TXQ 8
+
+/** A frame waiting its turn. */
+typedef struct {
+    hal_can_frame_t frame;
+    int32_t mode;    /**< a mode command (ENABLE, CLEAR_FAULTS, SET_MODE, MOVE_TO) */
+    int32_t aborted; /**< an ESTOP or DISABLE came after it: refused (SERVO_E_ABORTED) */
+} servo_bg_rx_t;
+
 /** The background's state. */
 typedef struct {
     servo_params_t master;    /**< the parameters (what SAVE writes) */
@@ -29,8 +42,12 @@ typedef struct {
     int32_t nominal_rate_hz;  /**< the board's */
     int32_t dirty;            /**< master or trk changed since the last hand-over */
     int32_t in_flight;        /**< commands queued to the interrupt, not yet answered */
-    hal_can_frame_t deferred; /**< a frame that must wait (ordering) */
-    int32_t has_deferred;
+    servo_bg_rx_t rxq[SERVO_BG_RXQ]; /**< frames that must wait (ordering), oldest at rxq_head */
+    int32_t rxq_head, rxq_count;
+    hal_can_frame_t txq[SERVO_BG_TXQ]; /**< answers the controller refused, oldest at txq_head */
+    int32_t txq_head, txq_count;
+    int32_t estop_due;        /**< ESTOPs read, answered once the interrupt has taken the request */
+    int32_t disable_due;      /**< DISABLEs read, likewise */
     int32_t defaults_loaded;
     int32_t bus_off_seen;
     uint16_t node;

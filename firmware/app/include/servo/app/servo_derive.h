@@ -41,6 +41,8 @@ typedef struct {
     float mm_per_count;       /**< encoder resolution */
     int32_t pos_min_counts;   /**< soft limits in counts, inclusive: c is inside when */
     int32_t pos_max_counts;   /**< (float)c * mm_per_count lies in [pos_min_mm, pos_max_mm] */
+    int32_t trip_min_counts;  /**< SOFT_LIMIT outside [trip_min, trip_max]: the limits widened */
+    int32_t trip_max_counts;  /**< by servo_derive_limit_guard_mm (the reference stays inside) */
     float pos_min_mm, pos_max_mm; /**< soft limits for targets (mm, as commanded) */
     move_profile_limits_t prof;   /**< positioning and tracking-approach limits */
     float follow_max_mm;      /**< following-error window */
@@ -52,6 +54,8 @@ typedef struct {
     int32_t band_m;           /**< samples above the band before the flag */
     int32_t meter_window;     /**< disturbance-meter window (N when tracking is configured) */
     servo_trk_req_t trk_req;  /**< the tracking path */
+    float stall_travel_mm;    /**< reference travel with a standing count that trips STALL (0: off) */
+    int32_t brake_ticks;      /**< length of the feedback-loss stop (zero command, amplifier on) */
 } servo_rt_t;
 
 /** The control rate the parameters select on a board whose nominal rate is nominal_hz (> 0). */
@@ -65,6 +69,14 @@ int32_t servo_derive_timeout_ticks(float seconds, float ts_s);
 
 /** Delta_QSM (11) of the parameters' reaching law for a disturbance bound big_delta_mm (0 if none). */
 float servo_derive_band(const servo_params_t *p, float big_delta_mm);
+
+/**
+ * How far the measured position may leave the soft limits before SOFT_LIMIT latches: the
+ * reference never leaves them, and a healthy axis follows it within the SMC's error bound
+ * Delta_QSM(Delta1) / (1 - |c1|) (|s| <= Delta_QSM in the band, s = e[k] + c1 e[k-1]); 0.488 mm
+ * at the defaults. At most follow_err_max_mm (beyond it the following monitor judges).
+ */
+float servo_derive_limit_guard_mm(const servo_params_t *p);
 
 /** Inclusive soft limits in counts (see servo_rt_t); p must pass params_check. */
 void servo_derive_limit_counts(const servo_params_t *p, int32_t *min_counts, int32_t *max_counts);

@@ -22,6 +22,7 @@ extern "C" {
 #define SERVO_FAULT_AMPLIFIER 0x0040u  /**< amplifier fault input */
 #define SERVO_FAULT_PARAM_CRC 0x0080u  /**< parameter block corrupt at boot: defaults loaded */
 #define SERVO_FAULT_ESTOP 0x0100u      /**< ESTOP command */
+#define SERVO_FAULT_STALL 0x0200u      /**< feedback lost: the count stood while the model said the axis moved */
 
 /** Stable lower-case name of one fault bit ("following", ...), "?" for others. Any context. */
 const char *servo_fault_name(uint16_t bit);

@@ -33,7 +33,7 @@ typedef struct {
     uint32_t tick;
     smrc_arx_t smc, trk;     /**< the SMC (N = 1) and the tracking law; both record every enabled tick */
     int32_t laws_need_cfg;   /**< the swap's gains are not yet in the laws */
-    move_profile_t prof;     /**< HOLD, POSITIONING, STOPPING reference */
+    move_profile_t prof;     /**< HOLD, POSITIONING, STOPPING reference; runs TRACKING's approach */
     trk_ref_t tref;          /**< TRACKING reference: approach, then the path */
     float ref_prev, ref_k, ref_next; /**< r[k-1], r[k], r[k+1] (mm) */
     int32_t ref_k_on_path;   /**< r[k] is a sample of the tracking path */
@@ -53,6 +53,10 @@ typedef struct {
     uint16_t meter_law;      /**< law that produced the meter's last result */
     int32_t stop_settle;
     int32_t inject_nan;
+    move_profile_limits_t prof_lim; /**< the limits prof was last started with */
+    int32_t brake_left;      /**< > 0: the feedback-loss stop runs (zero command), ticks left */
+    int32_t stall_counts;    /**< the count when it last changed */
+    float stall_ref_mm;      /**< r[k] when the count last changed */
 } servo_isr_t;
 
 /** Events of the mode state machine (servo_mode.c). */
@@ -66,7 +70,8 @@ typedef enum {
     SERVO_EV_MOVE,       /**< MOVE_TO target */
     SERVO_EV_FAULT,      /**< fault bits detected: disable now */
     SERVO_EV_HOST_LOST,  /**< the watchdog expired: the fault reaction (quick stop) */
-    SERVO_EV_STOPPED,    /**< the quick stop has come to rest */
+    SERVO_EV_STOPPED,    /**< the quick stop has come to rest (or the feedback-loss stop ended) */
+    SERVO_EV_STALL,      /**< the stall monitor: feedback lost, the zero-command stop */
     SERVO_EV_COUNT
 } servo_event_t;
 
@@ -82,6 +87,9 @@ servo_state_t servo_mode_next(servo_state_t st, servo_event_t ev);
 
 /** True in the states where the amplifier is on. Any context. */
 bool servo_mode_enabled(servo_state_t st);
+
+/** Restart the stall monitor's history at the present reading (ENABLE). Interrupt context. */
+void servo_isr_stall_reset(servo_isr_t *z);
 
 /**
  * Boot: bind the laws to their rings, configure everything from rt, publish the first status;

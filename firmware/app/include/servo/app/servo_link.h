@@ -10,11 +10,15 @@
  *   commands       background -> interrupt   mailbox (mode changes, moves: the interrupt decides)
  *   results        interrupt -> background   mailbox (one per command: the REPLY's reason)
  *   watchdog feed  background -> interrupt   a counter the background increments
- *   emergency stop background -> interrupt   a flag the background sets and the interrupt clears
- *   status         interrupt -> background   seqlock: odd while the interrupt writes
+ *   ESTOP, DISABLE background -> interrupt   a flag each, the background sets and the interrupt
+ *                                            clears when it takes it, after the tick's commands
+ *   status         interrupt -> background   seqlock: odd while the interrupt writes (every tick)
+ *   active gains   interrupt -> background   seqlock, written at a configuration swap only
  *
- * The background never writes the interrupt's state or a law's ring; it asks. Functions say which
- * context may call them; the ones on the interrupt's path are inline.
+ * A seqlock read that never finds a quiet moment reports it: the status read then gives the last
+ * consistent copy (kept by the background), the gains read writes nothing. The background never
+ * writes the interrupt's state or a law's ring; it asks. Functions say which context may call
+ * them; the ones on the interrupt's path are inline.
  */
 #ifndef SERVO_APP_SERVO_LINK_H
 #define SERVO_APP_SERVO_LINK_H
@@ -37,10 +41,14 @@ typedef struct {
     volatile int32_t shadow_ready; /**< background sets, interrupt clears */
     volatile uint32_t feed_seq;    /**< background increments: a valid host command was seen */
     volatile int32_t estop;        /**< background sets, interrupt clears */
+    volatile int32_t disable;      /**< background sets, interrupt clears */
     mailbox_t cmd;                 /**< background -> interrupt */
     mailbox_t res;                 /**< interrupt -> background */
     volatile uint32_t snap_seq;    /**< interrupt: odd while it writes snap */
     servo_status_t snap;           /**< interrupt writes */
+    servo_status_t snap_last;      /**< background: the last consistent copy it read */
+    volatile uint32_t gains_seq;   /**< interrupt: odd while it writes gains */
+    smrc_gains_t gains;            /**< interrupt writes at a configuration swap: the gains in use */
 } servo_link_t;
 
 extern servo_link_t g_servo_link;
@@ -68,11 +76,33 @@ bool servo_link_result_take(mailbox_msg_t *m);
 /** A valid host command was seen: feed the watchdog. Background context. */
 void servo_link_feed(void);
 
-/** Request the emergency stop (never queued behind anything). Background context. */
+/** Request the emergency stop: the interrupt latches ESTOP at its next tick, after that tick's
+ *  commands (so none of them can undo it). Background context. */
 void servo_link_estop(void);
 
-/** A consistent copy of the interrupt's latest status. Background context. */
-void servo_link_status_read(servo_status_t *out);
+/** Request DISABLE, taken as the emergency stop is. Background context. */
+void servo_link_disable(void);
+
+/** True while a requested emergency stop has not yet been taken. Background context. */
+bool servo_link_estop_pending(void);
+
+/** True while a requested DISABLE has not yet been taken. Background context. */
+bool servo_link_disable_pending(void);
+
+/**
+ * A consistent copy of the interrupt's latest status: true. False when every try overlapped a
+ * write (not on one core, where the interrupt never nests, unless something preempts the reader for
+ * ticks): *out is then the last consistent copy read, which may be stale. Background context.
+ */
+bool servo_link_status_read(servo_status_t *out);
+
+/**
+ * A consistent copy of the gains the interrupt took at its last configuration swap: true. False,
+ * *out untouched, when every try overlapped a write: not from the background, whose read overlaps
+ * at most one swap (only the background hands configurations over). Background context, or the
+ * interrupt itself; never a context that can preempt the interrupt.
+ */
+bool servo_link_gains_read(smrc_gains_t *out);
 
 /* ---- interrupt side (inline: the control path) ---- */
 
@@ -105,6 +135,16 @@ static inline bool servo_link_estop_take(void)
     return true;
 }
 
+/** True once per DISABLE request. Interrupt context. */
+static inline bool servo_link_disable_take(void)
+{
+    if (g_servo_link.disable == 0) {
+        return false;
+    }
+    g_servo_link.disable = 0;
+    return true;
+}
+
 /** The next command; false when none. Interrupt context. */
 static inline bool servo_link_cmd_take(mailbox_msg_t *m)
 {
@@ -130,6 +170,17 @@ static inline void servo_link_status_end(void)
 {
     hal_board_barrier();
     g_servo_link.snap_seq = g_servo_link.snap_seq + 1u;
+}
+
+/** Publish the gains a configuration swap put in use (a swap only: nothing per tick). Interrupt
+ *  context (or boot). */
+static inline void servo_link_gains_publish(const smrc_gains_t *g)
+{
+    g_servo_link.gains_seq = g_servo_link.gains_seq + 1u;
+    hal_board_barrier();
+    g_servo_link.gains = *g;
+    hal_board_barrier();
+    g_servo_link.gains_seq = g_servo_link.gains_seq + 1u;
 }
 
 #ifdef __cplusplus

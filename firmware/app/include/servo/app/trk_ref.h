@@ -23,10 +23,18 @@
  * Limits. On the path, the largest discrete velocity |r[k+1]-r[k]|/Ts is 2 A sin(pi/N)/Ts and the
  * largest |r[k+1]-2r[k]+r[k-1]|/Ts^2 is 4 A sin^2(pi/N)/Ts^2 (both at most A w, A w^2); the one
  * junction second difference is half the path's value at the extreme. trk_ref_path_fits checks
- * those and the range offset +- A before a path is accepted. The approach moves within the hull of
- * p0, the entry point and the point where braking from v0 at a_max stops (plus the averaging lead
- * v0 Ts (ma_len-1)/2): it stays within the soft limits whenever the path does and (p0, v0) can be
- * stopped within them, which holds for any state of a reference that itself respects them.
+ * those and the range offset +- A before a path is accepted. That range is not where the axis
+ * comes to rest when the path is left: a quick stop (or HOLD, or a MOVE_TO) from a path sample
+ * starts a fresh S-curve at (r, v), whose inner trapezoid leads r by v Ts (ma_len-1)/2 and then
+ * brakes over at most v^2/(2 a_max); trk_ref_stop_reach bounds the farthest such point over the
+ * whole path, and the drive accepts a path only when offset +- that reach lies inside the soft
+ * limits (servo_derive_tracking).
+ *
+ * Approach. trk_ref_enter starts the caller's profile afresh at (p0, v0); trk_ref_enter_moving
+ * continues the caller's running profile (no restart: its stopping point, its averaging window and
+ * its limits are kept), so the approach never reaches farther than where that profile would have
+ * stopped or the entry point. The drive uses the latter: a fresh start from a moving output can
+ * overshoot the running profile's own stopping point (the output lags the inner trapezoid).
  *
  * Repetitive law: trk_ref_path_ticks counts the path samples output so far, the present one
  * included; r[k] and r[k-N] both lie on the path once it exceeds N.
@@ -83,7 +91,7 @@ typedef struct {
     int32_t path_ticks;  /**< path samples output, present one included (saturating) */
     trk_ref_mode_t mode;
     float entry_mm;      /**< base(0): target of the approach */
-    move_profile_t approach;
+    move_profile_t *approach; /**< the caller's profile that runs the approach */
     float out_mm;        /**< present r[k] */
 } trk_ref_t;
 
@@ -94,21 +102,44 @@ typedef struct {
  * <= v_max, its discrete acceleration 4 A sin^2(pi/N)/Ts^2 <= a_max and offset - A >= pos_min,
  * offset + A <= pos_max. Otherwise SERVO_E_NULL (path NULL), SERVO_E_NOT_FINITE (a NaN or Inf),
  * SERVO_E_N_RANGE (N) or SERVO_E_RANGE (A < 0, ts, v_max or a_max <= 0, a limit exceeded).
- * The approach needs no check: it keeps the limits from any start (see the file comment).
+ * The approach needs no check of its own when entered with trk_ref_enter_moving from a profile
+ * whose stopping point lies inside the limits (see the file comment).
  * Any context, O(1).
  */
 servo_err_t trk_ref_path_fits(const trk_path_t *path, float ts_s, float v_max_mm_s,
                               float a_max_mm_s2, float pos_min_mm, float pos_max_mm);
 
 /**
- * Enter the path from the axis reference state: p0 the present reference position (mm), v0 its
- * velocity (mm/s), lim the move limits (the same as the positioning profile's, ts_s the tick).
- * Returns r[k] = p0; trk_ref_step gives r[k+1], ... The path should have passed
+ * Half-width G of the band offset +- G that holds the path and every point where the output comes
+ * to rest when a fresh S-curve (limits a_max, ma_len, ts_s) is started at a path sample and
+ * stopped or sent to a target inside the band: the maximum over the path of
+ * |r - offset| + |v| Ts (ma_len-1)/2 + v^2/(2 a_max), v the sample's discrete velocity. On the
+ * path r - offset = A cos(psi - phi/2) and v = V sin psi (phi = 2 pi / N, V = 2 A sin(phi/2)/Ts),
+ * so the quantity is g(psi) = alpha cos psi + beta sin psi + gamma sin^2 psi with alpha =
+ * A cos(phi/2), beta = A sin(phi/2) + V Ts (ma_len-1)/2, gamma = V^2/(2 a_max); G is its maximum
+ * on a 256-point grid of [0, pi] plus the interpolation bound (alpha + beta + 2 gamma) h^2/8 and a
+ * relative 1e-5 for float rounding: never below the true maximum. >= A. Negative on bad input
+ * (non-finite, A < 0, ts_s or a_max <= 0, N < 2). Background context (256 sines), O(1).
+ */
+float trk_ref_stop_reach(const trk_path_t *path, float ts_s, float a_max_mm_s2, int32_t ma_len);
+
+/**
+ * Enter the path from the axis reference state with a fresh approach: prof (the caller's, it
+ * runs the approach) is started at p0 (the present reference, mm) with velocity v0 (mm/s) and the
+ * move limits lim. Returns r[k] = p0; trk_ref_step gives r[k+1], ... The path should have passed
  * trk_ref_path_fits with these limits; p0 and v0 must be finite. N is clamped into
  * 2..TRK_REF_N_MAX. Interrupt context; bounded (move_profile_start: ma_len).
  */
-float trk_ref_enter(trk_ref_t *t, const trk_path_t *path, const move_profile_limits_t *lim,
-                    float p0_mm, float v0_mm_s);
+float trk_ref_enter(trk_ref_t *t, move_profile_t *prof, const trk_path_t *path,
+                    const move_profile_limits_t *lim, float p0_mm, float v0_mm_s);
+
+/**
+ * Enter the path by continuing prof, the caller's running profile whose last output is the present
+ * reference r[k] (returned): no restart, no bump; the entry extreme is the one nearer to
+ * move_profile_stop_point(prof), and prof is sent there with its own limits. At rest exactly on
+ * that extreme the path starts at once. Interrupt context, O(1).
+ */
+float trk_ref_enter_moving(trk_ref_t *t, move_profile_t *prof, const trk_path_t *path);
 
 /**
  * Advance one tick; returns r[k+1]. During the approach the S-curve's output; from the tick after
