@@ -242,6 +242,10 @@ std::string run_session(Drive &d, Rng &rng, int ticks, SessionStats &stats)
         host_hal_can_inject(&f);
         stats.commands += 1;
     };
+    if (rng.chance(0.3)) {
+        // The encoder's credible speed at the least admissible margin over the fastest move below.
+        cmd_frame(set_param_f(idx("enc_v_max_mm_s"), PARAMS_ENC_V_MARGIN * 200.0f));
+    }
     cmd_frame(simple(CAN_CMD_ENABLE));
     for (int k = 0; k < ticks && fail.empty(); ++k) {
         const bool silent = silent_left > 0;
@@ -249,8 +253,9 @@ std::string run_session(Drive &d, Rng &rng, int ticks, SessionStats &stats)
             silent_left -= 1;
         }
         if (!silent && k >= next_cmd) {
-            next_cmd = k + 1 + rng.pick(rng.chance(0.3) ? 20 : 150);
             const servo_status_t st = d.last();
+            // Commands every 0.1-1.5 s; a running path is left alone three times as long.
+            next_cmd = k + 1 + rng.pick(rng.chance(0.3) ? 20 : 150) * (st.state == SERVO_STATE_TRACKING ? 3 : 1);
             const float lo = p->pos_min_mm, hi = p->pos_max_mm;
             const float here = st.ref_mm;
             switch (rng.pick(14)) {
@@ -270,9 +275,11 @@ std::string run_session(Drive &d, Rng &rng, int ticks, SessionStats &stats)
             case 4:
                 cmd_frame(set_mode(SERVO_STATE_POSITIONING)); // resume the last target
                 break;
-            case 5: { // a path: sometimes touching a limit, sometimes beyond (refused)
-                const float amp = rng.uni(0.5f, 60.0f);
+            case 5: { // a path the motion limits admit: sometimes touching a limit, sometimes beyond
                 const float f = rng.uni(0.1f, 1.0f);
+                const float w = 6.2831853f * f;
+                const float a_fit = std::min(0.9f * p->move_v_max_mm_s / w, 0.9f * p->move_a_max_mm_s2 / (w * w));
+                const float amp = std::min(60.0f, rng.uni(0.3f, 1.0f) * a_fit);
                 float off = rng.uni(lo + amp, hi - amp);
                 if (rng.chance(0.3)) {
                     off = rng.chance(0.5) ? hi - amp : lo + amp;
@@ -282,6 +289,9 @@ std::string run_session(Drive &d, Rng &rng, int ticks, SessionStats &stats)
                     cmd_frame(set_offset(off));
                 }
                 cmd_frame(set_tracking(amp, f));
+                if (rng.chance(0.6)) {
+                    cmd_frame(set_mode(SERVO_STATE_TRACKING));
+                }
                 break;
             }
             case 6:

@@ -685,8 +685,9 @@ TEST_P(FaultP, SoftLimitsNarrowedWhileEnabled)
 // 50 Ts / res + 1 = 101: an ENCODER fault on a healthy encoder, the amplifier off at full speed.
 // Required (the set is checked whole, a bad one refused and nothing changed): refused (range),
 // the move ends on its target without a fault; equally, move_v_max_mm_s above enc_v_max_mm_s
-// (3000 > 2000) refused while disabled. A limit of exactly move_v_max is admissible (the control
-// case, written while disabled: accepted).
+// (3000 > 2000) refused while disabled. Since issue 16 a limit of exactly move_v_max is refused too
+// (the axis runs up to 14 % ahead of its reference while the law corrects: PARAMS_ENC_V_MARGIN =
+// 1.25 x move_v_max is the least admissible, the control case, written while disabled: accepted).
 // Found by this campaign (issue 11): both writes were accepted, and the first tripped ENCODER in
 // the next tick at 100 mm/s. Fixed: params_check refuses enc_v_max_mm_s < move_v_max_mm_s.
 TEST_P(FaultP, EncoderLimitBelowMoveSpeed)
@@ -694,6 +695,7 @@ TEST_P(FaultP, EncoderLimitBelowMoveSpeed)
     const uint16_t enc_v = (uint16_t)param_index("enc_v_max_mm_s");
     const uint16_t mv_v = (uint16_t)param_index("move_v_max_mm_s");
     const int r_eq = d.send(set_param_f(enc_v, kVmax));
+    const int r_margin = d.send(set_param_f(enc_v, PARAMS_ENC_V_MARGIN * kVmax));
     const int r_back = d.send(set_param_f(enc_v, 2000.0f));
     const int r_mv = d.send(set_param_f(mv_v, 3000.0f));
     ASSERT_NO_FATAL_FAILURE(d.boot());
@@ -706,7 +708,8 @@ TEST_P(FaultP, EncoderLimitBelowMoveSpeed)
     std::snprintf(x, sizeof x, "enc_v_max_50_while_cruising_reply=%d move_v_max_3000_reply=%d enc_v_max_eq_reply=%d",
                   r_enc, r_mv, r_eq);
     d.result("enc_vmax_below_move", r, x, at);
-    EXPECT_EQ(r_eq, SERVO_OK) << "enc_v_max = move_v_max is admissible";
+    EXPECT_EQ(r_eq, SERVO_E_RANGE) << "enc_v_max = move_v_max leaves no room for the axis' overshoot";
+    EXPECT_EQ(r_margin, SERVO_OK) << "1.25 x move_v_max";
     EXPECT_EQ(r_back, SERVO_OK);
     EXPECT_EQ(r_mv, SERVO_E_RANGE) << "move_v_max 3000 > enc_v_max 2000";
     EXPECT_EQ(r_enc, SERVO_E_RANGE) << "enc_v_max 50 < move_v_max 100";

@@ -142,9 +142,12 @@ servo_err_t params_check(const servo_params_t *p)
     if (!(p->stall_travel_mm == 0.0f || p->stall_travel_mm >= 4.0f * p->enc_mm_per_count)) {
         return SERVO_E_RANGE;
     }
-    /* A move at move_v_max must not read as an encoder jump (the interrupt's credible-step check
-     * allows enc_v_max_mm_s Ts / enc_mm_per_count + 1 counts per tick). */
-    if (!(p->enc_v_max_mm_s >= p->move_v_max_mm_s)) {
+    /* A move at move_v_max must not read as an encoder jump. The interrupt's credible-step check
+     * allows enc_v_max_mm_s Ts / enc_mm_per_count + 1 counts per tick (the + 1: a true travel d shows
+     * as at most floor(d / res) + 1 counts), and the axis runs ahead of its reference while the law
+     * corrects: up to 1.14 x move_v_max in the random sessions of tests/fault/test_envelope.cpp
+     * (pmslm; 1.06 on the paper plant), the profile itself by 0.01 %. PARAMS_ENC_V_MARGIN covers it. */
+    if (!(p->enc_v_max_mm_s >= PARAMS_ENC_V_MARGIN * p->move_v_max_mm_s)) {
         return SERVO_E_RANGE;
     }
     const smrc_arx_config_t law = {

@@ -61,6 +61,9 @@ typedef struct {
  */
 #define PARAMS_COUNTS_MAX 16777216.0f
 
+/** enc_v_max_mm_s must be at least this many times move_v_max_mm_s (params_check). */
+#define PARAMS_ENC_V_MARGIN 1.25f
+
 /** Value type of a parameter. */
 typedef enum { PARAMS_FLOAT = 0, PARAMS_INT = 1 } params_type_t;
 
