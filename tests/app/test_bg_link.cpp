@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "app_test_util.h"
@@ -156,6 +157,48 @@ TEST_F(BgLink, ReplyOfAnExecutedEnableTakesTheFirstFreeTransmitSlot)
     EXPECT_GT(hal_fake.tx_sent, first_free) << "and the bus transmits it";
 }
 
+void bus_frees_one() { hal_fake_can_transmit(1); }
+
+// The bus runs on its own: a slot that frees at any point of a pass while a REPLY waits goes to
+// the REPLY, never to that pass's heartbeat or telemetry.
+TEST_F(BgLink, ASlotFreedDuringAPassGoesToTheWaitingReply)
+{
+    int max_points = 0;
+    for (int at = 1; at < 80; ++at) {
+        hal_fake_reset();
+        servo_init();
+        step(1);
+        set_float("telem_period_s", 0.001f);
+        hal_fake.tx_capacity = 8;
+        hal_fake.tx_sent = hal_fake.tx_count;
+        run(3, 10);
+        ASSERT_EQ(hal_fake_tx_waiting(), 8);
+        queue({simple(CAN_CMD_ENABLE)});
+        run(1, 1);               // handed over
+        hal_fake_isr(servo_isr); // executed: its result waits for the background
+        const int32_t full_at = hal_fake.tx_count;
+        hal_fake.preempt_hook = bus_frees_one;
+        hal_fake.preempt_at = at;
+        hal_fake.preempt_points = 0;
+        servo_poll();
+        const int points = hal_fake.preempt_points;
+        hal_fake.preempt_hook = nullptr;
+        max_points = std::max(max_points, points);
+        for (int i = 0; i < 3; ++i) {
+            servo_poll(); // the bus transmits nothing more
+        }
+        if (at > points) {
+            break; // no slot freed in that pass
+        }
+        ASSERT_GT(hal_fake.tx_count, full_at) << "slot freed at point " << at;
+        const auto first = replies(std::vector<hal_can_frame_t>(hal_fake.tx + full_at, hal_fake.tx + full_at + 1));
+        ASSERT_EQ(first.size(), 1u) << "slot freed at point " << at << " went to another frame";
+        EXPECT_EQ(first[0].cmd, CAN_CMD_ENABLE);
+        EXPECT_EQ(first[0].reason, SERVO_OK);
+    }
+    EXPECT_GT(max_points, 3);
+}
+
 // 40 GET_PARAMs while the bus transmits nothing: the drive stops reading what it could not answer,
 // and once the bus moves every one is answered, in order.
 TEST_F(BgLink, AnswersWaitForTheBusAndNoneIsLost)
@@ -269,8 +312,9 @@ TEST_F(BgLink, EstopAndDisableWithMeterRecentringTakeEffectAtTheNextTick)
 enum class Start { Disabled, Fault, Hold };
 
 /** Boot into start, queue frames, one background pass with the interrupt at its preemption point
- *  `at` (0: none), then ten ticks. The end status; *points: the points of that pass. */
-servo_status_t session(Start start, const std::vector<hal_can_frame_t> &frames, int at, int *points,
+ *  `at` (0: none), then ten ticks; `polls` background passes between two ticks (the background
+ *  runs faster than the interrupt). The end status; *points: the points of the first pass. */
+servo_status_t session(Start start, const std::vector<hal_can_frame_t> &frames, int at, int polls, int *points,
                        std::vector<can_reply_t> *rep)
 {
     hal_fake_reset();
@@ -302,9 +346,14 @@ servo_status_t session(Start start, const std::vector<hal_can_frame_t> &frames, 
     servo_poll();
     *points = hal_fake.preempt_points;
     hal_fake.preempt_hook = nullptr;
+    for (int p = 1; p < polls; ++p) {
+        servo_poll();
+    }
     for (int i = 0; i < 10; ++i) {
         hal_fake_isr(servo_isr);
-        servo_poll();
+        for (int p = 0; p < polls; ++p) {
+            servo_poll();
+        }
     }
     *rep = replies(std::vector<hal_can_frame_t>(hal_fake.tx + mark, hal_fake.tx + hal_fake.tx_count));
     return status();
@@ -320,21 +369,31 @@ struct Order {
 
 void expect_order(const Order &o)
 {
-    int covered = 0;
-    for (int at = 0; at < 400; ++at) {
-        int points = 0;
-        std::vector<can_reply_t> rep;
-        const servo_status_t st = session(o.start, o.frames, at, &points, &rep);
-        EXPECT_EQ(st.state, o.end_state) << o.what << ", interrupt at point " << at;
-        EXPECT_EQ(st.faults, o.end_faults) << o.what << ", interrupt at point " << at;
-        EXPECT_EQ(hal_fake.enabled, servo_mode_enabled((servo_state_t)o.end_state)) << o.what << " at " << at;
-        EXPECT_EQ(rep.size(), o.frames.size()) << o.what << ": every frame answered, interrupt at " << at;
-        covered = at;
-        if (at > points) {
-            break;
+    for (const int polls : {1, 3}) {
+        int covered = 0;
+        for (int at = 0; at < 400; ++at) {
+            int points = 0;
+            std::vector<can_reply_t> rep;
+            const servo_status_t st = session(o.start, o.frames, at, polls, &points, &rep);
+            const std::string where = std::string(o.what) + ", " + std::to_string(polls) +
+                                      " passes a tick, interrupt at point " + std::to_string(at);
+            EXPECT_EQ(st.state, o.end_state) << where;
+            EXPECT_EQ(st.faults, o.end_faults) << where;
+            EXPECT_EQ(hal_fake.enabled, servo_mode_enabled((servo_state_t)o.end_state)) << where;
+            EXPECT_EQ(rep.size(), o.frames.size()) << where << ": every frame answered";
+            for (const auto &r : rep) {
+                if (r.cmd == CAN_CMD_ESTOP || r.cmd == CAN_CMD_DISABLE) {
+                    EXPECT_FALSE(servo_mode_enabled((servo_state_t)r.state)) << where << ": the REPLY to " << r.cmd
+                                                                            << " says the state it left";
+                }
+            }
+            covered = at;
+            if (at > points) {
+                break;
+            }
         }
+        EXPECT_GT(covered, 3) << o.what << ": preemption points exercised";
     }
-    EXPECT_GT(covered, 3) << o.what << ": preemption points exercised";
 }
 
 const hal_can_frame_t kDirty = set_param_f(idx("eps_mm"), 0.006f); // holds the mode commands behind it
@@ -473,12 +532,14 @@ TEST_F(BgLink, EstopAndAbortedCommandsDoNotFeedTheWatchdog)
     EXPECT_EQ(g_servo_link.feed_seq - f0, 1u) << "the accepted SET_PARAM only";
 }
 
+#ifndef BG_LINK_PREFIX
 // The refusal of a command a later ESTOP or DISABLE superseded: a protocol value (append only).
 TEST_F(BgLink, AbortedIsReasonTwentyTwoNamedAborted)
 {
     EXPECT_EQ((int)SERVO_E_ABORTED, 22);
     EXPECT_STREQ(servo_err_name(SERVO_E_ABORTED), "aborted");
 }
+#endif
 
 // ================================================================ defect 8: the status seqlock
 

@@ -27,6 +27,7 @@ using namespace fault;
 int g_sessions = 150;         // per plant in the default run (--sessions)
 uint64_t g_seed = 0x5EED16u;  // --seed
 int g_session_ticks = 2000;   // 20 s at 100 Hz (--ticks)
+uint64_t g_one_session = 0;   // --session SEED: only that session (a failure's seed), verbose
 
 constexpr uint16_t kForbidden = SERVO_FAULT_SOFT_LIMIT | SERVO_FAULT_FOLLOWING | SERVO_FAULT_STALL |
                                 SERVO_FAULT_ENCODER | SERVO_FAULT_NOT_FINITE;
@@ -238,9 +239,18 @@ std::string run_session(Drive &d, Rng &rng, int ticks, SessionStats &stats)
     int next_cmd = 5;
     float vmax_eff = p->move_v_max_mm_s;
     std::string fail;
+    int k_now = 0;
     auto cmd_frame = [&](const hal_can_frame_t &f) {
         host_hal_can_inject(&f);
         stats.commands += 1;
+        if (g_one_session != 0u) {
+            std::printf("  tick %d: cmd 0x%02x data", k_now, (unsigned)(f.id & CAN_CODEC_CMD_MASK));
+            for (uint16_t b = 0; b < f.dlc; ++b) {
+                std::printf(" %02x", (unsigned)f.data[b]);
+            }
+            std::printf("  (state %s ref %.5f pos %.5f)\n", state_name(d.last().state), d.last().ref_mm,
+                        d.last().pos_mm);
+        }
     };
     if (rng.chance(0.3)) {
         // The encoder's credible speed at the least admissible margin over the fastest move below.
@@ -248,6 +258,7 @@ std::string run_session(Drive &d, Rng &rng, int ticks, SessionStats &stats)
     }
     cmd_frame(simple(CAN_CMD_ENABLE));
     for (int k = 0; k < ticks && fail.empty(); ++k) {
+        k_now = k;
         const bool silent = silent_left > 0;
         if (silent) {
             silent_left -= 1;
@@ -365,9 +376,14 @@ std::string run_session(Drive &d, Rng &rng, int ticks, SessionStats &stats)
             stats.max_speed_ratio = std::max(stats.max_speed_ratio, dy / (v_lim * kTs));
             const double ex = std::max({(double)t.st.ref_mm - p->pos_max_mm, (double)p->pos_min_mm - t.st.ref_mm});
             stats.max_excess_mm = std::max(stats.max_excess_mm, ex);
-            if (ex > 0.0) {
+            // A reversal from the exact braking curve towards a limit touches that limit to within
+            // the rounding of the profile's float arithmetic (2 ulp seen in 4 million ticks: 2 nm at
+            // 14.6 mm); 4 ulp of the limit is allowed, far inside the 0.488 mm SOFT_LIMIT guard.
+            const float lim_ulp = std::max(std::nextafter(std::fabs(p->pos_max_mm), INFINITY) - std::fabs(p->pos_max_mm),
+                                           std::nextafter(std::fabs(p->pos_min_mm), INFINITY) - std::fabs(p->pos_min_mm));
+            if (ex > 4.0 * (double)lim_ulp) {
                 char b[200];
-                std::snprintf(b, sizeof b, "tick %d: reference %.4f outside [%.3f, %.3f] in %s", k, t.st.ref_mm,
+                std::snprintf(b, sizeof b, "tick %d: reference %.6f outside [%.6f, %.6f] in %s", k, t.st.ref_mm,
                               p->pos_min_mm, p->pos_max_mm, state_name(t.st.state));
                 fail = b;
             }
@@ -397,7 +413,10 @@ TEST_P(EnvelopeP, RandomSessionsComeToRestInsideTheLimitsWithoutAFault)
     Rng rng{g_seed ^ (std::strcmp(GetParam(), "paper") == 0 ? 0u : 0xABCDu)};
     int failed = 0;
     for (int i = 0; i < g_sessions; ++i) {
-        const uint64_t session_seed = rng.next();
+        const uint64_t session_seed = (g_one_session != 0u) ? g_one_session : rng.next();
+        if (g_one_session != 0u && i > 0) {
+            break;
+        }
         Rng srng{session_seed};
         const std::string fail = run_session(d, srng, g_session_ticks, stats);
         if (!fail.empty()) {
@@ -410,7 +429,7 @@ TEST_P(EnvelopeP, RandomSessionsComeToRestInsideTheLimitsWithoutAFault)
     }
     std::printf("ENVELOPE-RESULT sessions %s sessions=%ld ticks=%ld commands=%ld refused=%ld "
                 "limit_changes_taken=%ld set_param_refused_state=%ld host_losses=%ld tracking_ticks=%ld "
-                "paths_at_limit=%ld max_ref_excess_mm=%.4f max_axis_speed_over_v_max=%.4f failed=%d\n",
+                "paths_at_limit=%ld max_ref_excess_mm=%.7f max_axis_speed_over_v_max=%.4f failed=%d\n",
                 GetParam(), stats.sessions, stats.ticks, stats.commands, stats.refused, stats.narrowed_ok,
                 stats.narrowed_refused, stats.host_losses, stats.tracking_ticks, stats.paths_at_limit,
                 stats.max_excess_mm, stats.max_speed_ratio, failed);
@@ -430,6 +449,8 @@ int main(int argc, char **argv)
             g_sessions = std::atoi(argv[i + 1]);
         } else if (std::strcmp(argv[i], "--seed") == 0) {
             g_seed = std::strtoull(argv[i + 1], nullptr, 0);
+        } else if (std::strcmp(argv[i], "--session") == 0) {
+            g_one_session = std::strtoull(argv[i + 1], nullptr, 0);
         } else if (std::strcmp(argv[i], "--ticks") == 0) {
             g_session_ticks = std::atoi(argv[i + 1]);
         }

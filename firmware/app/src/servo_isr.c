@@ -335,10 +335,12 @@ static void servo_isr_publish(const servo_isr_t *z)
     s->meter_law = z->meter_law;
     s->meter_seq = z->meter.seq;
     s->band_events = z->band.events;
-    s->ref_rest = (uint16_t)((z->state == SERVO_STATE_HOLD || z->state == SERVO_STATE_POSITIONING ||
-                              z->state == SERVO_STATE_STOPPING) &&
-                             z->brake_left == 0 && move_profile_done(&z->prof) && z->ref_k == z->ref_next);
-    s->on_path = (uint16_t)(z->state == SERVO_STATE_TRACKING && trk_ref_on_path(&z->tref));
+    const bool profile_state = z->state == SERVO_STATE_HOLD || z->state == SERVO_STATE_POSITIONING ||
+                               z->state == SERVO_STATE_STOPPING;
+    const bool rest = profile_state && z->brake_left == 0 && move_profile_done(&z->prof) && z->ref_k == z->ref_next;
+    const bool on_path = z->state == SERVO_STATE_TRACKING && trk_ref_on_path(&z->tref);
+    s->ref_rest = rest ? 1u : 0u;
+    s->on_path = on_path ? 1u : 0u;
     servo_link_status_end();
 }
 
