@@ -95,9 +95,12 @@ foreach(var_name IN LISTS SERVO_VARIANTS)
   foreach(plant paper pmslm)
     add_test(NAME ${prefix}envelope.review_defects.${plant}
              COMMAND ${exe} --gtest_filter=Plants/EnvelopeP.*Refused*/${plant})
+    add_test(NAME ${prefix}envelope.stall_quiet.${plant}
+             COMMAND ${exe} --gtest_filter=Plants/EnvelopeP.StallMonitorIsQuiet*/${plant})
     add_test(NAME ${prefix}envelope.random_sessions.${plant}
              COMMAND ${exe} --gtest_filter=Plants/EnvelopeP.RandomSessions*/${plant} --sessions ${sessions})
     set_tests_properties(${prefix}envelope.review_defects.${plant} ${prefix}envelope.random_sessions.${plant}
+                         ${prefix}envelope.stall_quiet.${plant}
                          PROPERTIES LABELS sim TIMEOUT 300
                          FAIL_REGULAR_EXPRESSION "\\[==========\\] 0 tests from;\\[  SKIPPED \\]")
   endforeach()

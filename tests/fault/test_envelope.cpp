@@ -14,6 +14,7 @@
 extern "C" {
 #include "servo/app/move_profile.h"
 #include "servo/app/trk_ref.h"
+#include "sim/disturbance.h"
 }
 
 #include <cstdint>
@@ -203,6 +204,45 @@ TEST_P(EnvelopeP, ATrackingPathWhoseQuickStopOvershootsIsRefused)
             }
         }
     }
+}
+
+// The stall monitor stays quiet where the count legitimately stands or creeps (issue 16): a hold
+// against a load that engages static friction, a move at 0.1 mm/s (a count every 50 ms), and the
+// paper's tracking experiment (20 mm at 0.25 Hz with the paper's disturbance xi, 8 periods).
+double g_load = 0.0;
+double load_fn(int32_t k, void *)
+{
+    // pmslm: N, a slow +-2.5 N cycle around the 2.6 N breakaway; paper: mm per tick, a slow
+    // +-0.1 mm cycle (half the design bound Delta1 = 0.2 mm).
+    return g_load * std::sin(2.0 * M_PI * (double)k / 400.0);
+}
+double xi_fn(int32_t k, void *) { return dist_paper_xi(k, 400); }
+
+TEST_P(EnvelopeP, StallMonitorIsQuietOnAHoldASlowMoveAndThePapersTracking)
+{
+    const bool pmslm = std::strcmp(GetParam(), "pmslm") == 0;
+    g_load = pmslm ? 2.5 : 0.1;
+    host_hal_set_disturbance(load_fn, nullptr);
+    ASSERT_EQ(d.send(simple(CAN_CMD_ENABLE)), SERVO_OK);
+    d.run(1000); // 10 s holding against the load
+    EXPECT_EQ(d.last().state, SERVO_STATE_HOLD);
+    EXPECT_EQ(d.last().faults, 0u) << "hold against the load";
+    host_hal_set_disturbance(nullptr, nullptr);
+    ASSERT_EQ(d.send(set_param_f(idx("move_v_max_mm_s"), 0.1f)), SERVO_OK);
+    ASSERT_EQ(d.send(set_param_f(idx("enc_v_max_mm_s"), 100.0f)), SERVO_OK);
+    ASSERT_EQ(d.send(move_to(d.last().ref_mm + 1.0f)), SERVO_OK);
+    d.run(1100); // 1 mm at 0.1 mm/s: 10 s and the jerk window
+    EXPECT_NE(d.last().flags & SERVO_FLAG_MOVE_DONE, 0u);
+    EXPECT_EQ(d.last().faults, 0u) << "move at 0.1 mm/s";
+    ASSERT_NO_FATAL_FAILURE(d.boot());
+    host_hal_set_disturbance(xi_fn, nullptr);
+    ASSERT_NO_FATAL_FAILURE(d.track());
+    d.run(400 * 8);
+    EXPECT_EQ(d.last().state, SERVO_STATE_TRACKING);
+    EXPECT_EQ(d.last().faults, 0u) << "the paper's tracking experiment";
+    host_hal_set_disturbance(nullptr, nullptr);
+    std::printf("ENVELOPE-RESULT stall_quiet %s state=%s faults=0x%03x\n", GetParam(), state_name(d.last().state),
+                (unsigned)d.last().faults);
 }
 
 // ---- the random sessions ----

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 # SPDX-License-Identifier: MIT
-"""Mutation testing of the firmware against the unit, app and sim suites.
+"""Mutation testing of the firmware against the unit, app and sim suites (and servoctl's tests).
 
     run_mutation.py --work <dir> [--source <repo>] [--rev COMMIT] [--mutants FILE]
                     [--only ID,ID,...] [--jobs 2] [--report FILE] [--strict-baseline]
@@ -15,7 +15,8 @@
    --strict-baseline, or when the failures cannot be named, the run stops there.
 3. For each mutant (file, an exact snippet that must occur exactly once, its replacement):
    apply it to the copy, rebuild incrementally, run `ctest -L 'unit|app|sim' -E '^san[.]'
-   --stop-on-failure`, restore the file (with a fresh timestamp, so the next build recompiles it).
+   --stop-on-failure`, then (when those pass) the tests of EXTRA_GTESTS (servoctl's gtest of
+   the can label: `ctest -R '^Servoctl(Exe)?[.]'`), restore the file (with a fresh timestamp, so the next build recompiles it).
    Outcome: killed (a test failed), timeout (the suites ran past the limit: counted as killed,
    listed apart), survived, stillborn (the mutant does not compile: excluded from the score),
    stale (the snippet no longer matches exactly once: an error of the list, not a kill).
@@ -40,6 +41,10 @@ COPY_ITEMS = ["firmware", "hal", "host_sim", "boards", "tests", "cmake", "CMakeL
 SKIP_DIRS = {"build", ".git", "__pycache__"}
 SUITE_DIRS = ["tests/unit", "tests/paper", "tests/sim", "tests/app", "tests/fault"]
 LABEL_RE = "unit|app|sim"
+# Outside those labels, the gtest programs whose tests also run (issue 16: servoctl's mutants in
+# host_sim/src/servoctl are killed by the can label's servoctl suite, which needs no kernel CAN):
+# program -> ctest name regex of its tests. Run after the label suites, same stop-on-failure.
+EXTRA_GTESTS = {"test_can_servoctl": r"^Servoctl(Exe)?[.]"}
 # Kill tests written for this campaign, registered in the copy's CMakeLists.txt when the
 # source tree does not register them yet (the lead adds these lines to the real tree).
 PENDING_GTESTS = {
@@ -146,7 +151,7 @@ def register_pending(copy_root):
 def suite_targets(copy_root):
     """Executables the unit/app/sim suites run: gtest programs of those labels, servo_sim,
     and any other program the suite folders build."""
-    targets = {"servo_sim"}
+    targets = {"servo_sim"} | set(EXTRA_GTESTS)
     for folder in SUITE_DIRS:
         cm = os.path.join(copy_root, folder, "CMakeLists.txt")
         if not os.path.exists(cm):
@@ -219,9 +224,17 @@ def folder_programs(build_dir, copy_root):
 
 
 def ctest(build_dir, jobs, timeout, extra=()):
-    return run(["ctest", "--test-dir", build_dir, "-L", LABEL_RE, "-E", "|".join(EXCLUDE), "-j",
-                str(jobs), "--stop-on-failure", "--timeout", "300", "--no-tests=error"]
-               + list(extra), timeout=timeout)
+    t0 = time.time()
+    rc, out, dt = run(["ctest", "--test-dir", build_dir, "-L", LABEL_RE, "-E", "|".join(EXCLUDE),
+                       "-j", str(jobs), "--stop-on-failure", "--timeout", "300", "--no-tests=error"]
+                      + list(extra), timeout=timeout)
+    if rc != 0 or not EXTRA_GTESTS:
+        return rc, out, dt
+    left = None if timeout is None else max(1.0, timeout - (time.time() - t0))
+    rc2, out2, _ = run(["ctest", "--test-dir", build_dir, "-R", "|".join(EXTRA_GTESTS.values()),
+                        "-E", "|".join(EXCLUDE), "-j", str(jobs), "--stop-on-failure",
+                        "--timeout", "300", "--no-tests=error"] + list(extra), timeout=left)
+    return rc2, out + out2, time.time() - t0
 
 
 def failed_tests(out):
@@ -333,6 +346,11 @@ def main():
             rc, out, _ = run(["ctest", "--test-dir", build_dir, "-L", LABEL_RE, "-E",
                               "|".join(EXCLUDE), "-j", str(a.jobs), "--timeout", "300"],
                              timeout=1800)
+            if EXTRA_GTESTS:
+                rc2, out2, _ = run(["ctest", "--test-dir", build_dir, "-R",
+                                    "|".join(EXTRA_GTESTS.values()), "-E", "|".join(EXCLUDE),
+                                    "-j", str(a.jobs), "--timeout", "300"], timeout=1800)
+                rc, out = (rc if rc != 0 else rc2), out + out2
             if rc == 0:
                 break
             ft = failed_tests(out)
