@@ -31,16 +31,15 @@ servo_add_program(servo_sim
     src/servo_sim/cmd_report.c
     src/servo_sim/cmd_identify.c
     src/servo_sim/cmd_drive.c
+    src/servo_sim/cmd_params.c
     src/servo_sim/drive_can.c
   # drive runs the firmware application on the host board (boards/host), bound to a plant;
   # drive --can moves the board's CAN queues to a SocketCAN socket.
   DEPENDS servo_host servo_app servo_board_host servo_socketcan
   OPTIONS -Wall -Wextra -Wshadow -Werror)
 
-# servoctl, the PC's tool on SocketCAN (its own folder).
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/servoctl/CMakeLists.txt)
-  add_subdirectory(src/servoctl)
-endif()
+# servoctl, the PC's tool on SocketCAN (its own folder; a missing folder is a configure error).
+add_subdirectory(src/servoctl)
 
 # The sim workflow's build step: reproduce the paper's tables.
 add_custom_target(paper_tables

@@ -18,8 +18,8 @@ if(NOT Eigen3_FOUND)
   message(WARNING "Eigen3 not found: the Eigen reference tests are skipped (apt-get install libeigen3-dev)")
 endif()
 
-foreach(suite unit paper sim app can fault fuzz pil bench cross)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)
-    add_subdirectory(${suite})
-  endif()
+# Every suite folder: a missing one is a configure error, never a silently smaller run (a suite
+# whose tool is missing skips itself, and says so, or fails under SERVO_REQUIRE_ALL).
+foreach(suite unit paper sim app can fault fuzz pil bench cross docs)
+  add_subdirectory(${suite})
 endforeach()

@@ -191,8 +191,7 @@ add_test(NAME cross.can_bit_timing COMMAND test_can_bit_timing)
 set_tests_properties(cross.can_bit_timing PROPERTIES LABELS "cross;unit")
 
 # Further checks, one file each (the STM32G474 port's build, MISRA C:2012, clang-tidy).
+# A part missing from the tree is a configure error, never a silently smaller suite.
 foreach(part stm32g474 misra tidy)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake)
-    include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake)
-  endif()
+  include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake)
 endforeach()

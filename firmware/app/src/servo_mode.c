@@ -14,10 +14,11 @@
 /* Interrupt context: an action checks before it changes anything; a non-OK result refuses. */
 typedef servo_err_t (*servo_action_t)(servo_isr_t *z, uint16_t bits, float target_mm);
 
+/* A cell left out of the table is zero: refused (state), the fail-safe default. */
 typedef struct {
+    uint16_t allowed;      /* 0: refused with SERVO_E_STATE, nothing happens */
     int16_t next;          /* state after the event, or SERVO_STAY */
     servo_action_t action; /* NULL: none */
-    servo_err_t refuse;    /* SERVO_OK: allowed; otherwise the reason, nothing happens */
 } servo_transition_t;
 
 #define SERVO_STAY (-1)
@@ -223,36 +224,91 @@ static servo_err_t act_brake(servo_isr_t *z, uint16_t bits, float target_mm)
     return SERVO_OK;
 }
 
-#define T_(next, action) {(int16_t)(next), action, SERVO_OK}
-#define STAY_ {SERVO_STAY, NULL, SERVO_OK}
-#define NO_ {SERVO_STAY, NULL, SERVO_E_STATE}
+#define T_(next, action) {1u, (int16_t)(next), (action)}
+#define STAY_ {1u, SERVO_STAY, NULL}
+#define NO_ {0u, SERVO_STAY, NULL}
 
-/* [state][event]: ENABLE DISABLE CLEAR HOLD POSITION TRACK MOVE FAULT HOST_LOST STOPPED STALL */
+/* [state][event], every cell named (README "Modes"; test_servo_derive.cpp checks it cell by cell). */
 static const servo_transition_t k_table[SERVO_N_STATES][SERVO_EV_COUNT] = {
-    /* DISABLED */
-    {T_(SERVO_STATE_HOLD, act_enable), STAY_, STAY_, NO_, NO_, NO_, NO_, T_(SERVO_STATE_FAULT, act_fault),
-     STAY_, STAY_, STAY_},
-    /* HOLD */
-    {STAY_, T_(SERVO_STATE_DISABLED, act_disable), STAY_, STAY_, T_(SERVO_STATE_POSITIONING, act_position),
-     T_(SERVO_STATE_TRACKING, act_track), T_(SERVO_STATE_POSITIONING, act_move),
-     T_(SERVO_STATE_FAULT, act_fault), T_(SERVO_STATE_STOPPING, act_quick_stop), STAY_,
-     T_(SERVO_STATE_STOPPING, act_brake)},
-    /* POSITIONING */
-    {STAY_, T_(SERVO_STATE_DISABLED, act_disable), STAY_, T_(SERVO_STATE_HOLD, act_hold), STAY_,
-     T_(SERVO_STATE_TRACKING, act_track), T_(SERVO_STATE_POSITIONING, act_move),
-     T_(SERVO_STATE_FAULT, act_fault), T_(SERVO_STATE_STOPPING, act_quick_stop), STAY_,
-     T_(SERVO_STATE_STOPPING, act_brake)},
-    /* TRACKING */
-    {STAY_, T_(SERVO_STATE_DISABLED, act_disable), STAY_, T_(SERVO_STATE_HOLD, act_hold),
-     T_(SERVO_STATE_POSITIONING, act_position), STAY_, T_(SERVO_STATE_POSITIONING, act_move),
-     T_(SERVO_STATE_FAULT, act_fault), T_(SERVO_STATE_STOPPING, act_quick_stop), STAY_,
-     T_(SERVO_STATE_STOPPING, act_brake)},
+    [SERVO_STATE_DISABLED] = {
+        [SERVO_EV_ENABLE] = T_(SERVO_STATE_HOLD, act_enable),
+        [SERVO_EV_DISABLE] = STAY_,
+        [SERVO_EV_CLEAR_FAULTS] = STAY_,
+        [SERVO_EV_HOLD] = NO_,
+        [SERVO_EV_POSITION] = NO_,
+        [SERVO_EV_TRACK] = NO_,
+        [SERVO_EV_MOVE] = NO_,
+        [SERVO_EV_FAULT] = T_(SERVO_STATE_FAULT, act_fault),
+        [SERVO_EV_HOST_LOST] = STAY_,
+        [SERVO_EV_STOPPED] = STAY_,
+        [SERVO_EV_STALL] = STAY_,
+    },
+    [SERVO_STATE_HOLD] = {
+        [SERVO_EV_ENABLE] = STAY_,
+        [SERVO_EV_DISABLE] = T_(SERVO_STATE_DISABLED, act_disable),
+        [SERVO_EV_CLEAR_FAULTS] = STAY_,
+        [SERVO_EV_HOLD] = STAY_,
+        [SERVO_EV_POSITION] = T_(SERVO_STATE_POSITIONING, act_position),
+        [SERVO_EV_TRACK] = T_(SERVO_STATE_TRACKING, act_track),
+        [SERVO_EV_MOVE] = T_(SERVO_STATE_POSITIONING, act_move),
+        [SERVO_EV_FAULT] = T_(SERVO_STATE_FAULT, act_fault),
+        [SERVO_EV_HOST_LOST] = T_(SERVO_STATE_STOPPING, act_quick_stop),
+        [SERVO_EV_STOPPED] = STAY_,
+        [SERVO_EV_STALL] = T_(SERVO_STATE_STOPPING, act_brake),
+    },
+    [SERVO_STATE_POSITIONING] = {
+        [SERVO_EV_ENABLE] = STAY_,
+        [SERVO_EV_DISABLE] = T_(SERVO_STATE_DISABLED, act_disable),
+        [SERVO_EV_CLEAR_FAULTS] = STAY_,
+        [SERVO_EV_HOLD] = T_(SERVO_STATE_HOLD, act_hold),
+        [SERVO_EV_POSITION] = STAY_,
+        [SERVO_EV_TRACK] = T_(SERVO_STATE_TRACKING, act_track),
+        [SERVO_EV_MOVE] = T_(SERVO_STATE_POSITIONING, act_move),
+        [SERVO_EV_FAULT] = T_(SERVO_STATE_FAULT, act_fault),
+        [SERVO_EV_HOST_LOST] = T_(SERVO_STATE_STOPPING, act_quick_stop),
+        [SERVO_EV_STOPPED] = STAY_,
+        [SERVO_EV_STALL] = T_(SERVO_STATE_STOPPING, act_brake),
+    },
+    [SERVO_STATE_TRACKING] = {
+        [SERVO_EV_ENABLE] = STAY_,
+        [SERVO_EV_DISABLE] = T_(SERVO_STATE_DISABLED, act_disable),
+        [SERVO_EV_CLEAR_FAULTS] = STAY_,
+        [SERVO_EV_HOLD] = T_(SERVO_STATE_HOLD, act_hold),
+        [SERVO_EV_POSITION] = T_(SERVO_STATE_POSITIONING, act_position),
+        [SERVO_EV_TRACK] = STAY_,
+        [SERVO_EV_MOVE] = T_(SERVO_STATE_POSITIONING, act_move),
+        [SERVO_EV_FAULT] = T_(SERVO_STATE_FAULT, act_fault),
+        [SERVO_EV_HOST_LOST] = T_(SERVO_STATE_STOPPING, act_quick_stop),
+        [SERVO_EV_STOPPED] = STAY_,
+        [SERVO_EV_STALL] = T_(SERVO_STATE_STOPPING, act_brake),
+    },
     /* STOPPING: the reaction ends in FAULT whatever the host sends; DISABLE only ends it sooner */
-    {NO_, T_(SERVO_STATE_FAULT, act_fault), NO_, NO_, NO_, NO_, NO_, T_(SERVO_STATE_FAULT, act_fault), STAY_,
-     T_(SERVO_STATE_FAULT, act_fault), T_(SERVO_STATE_STOPPING, act_brake)},
-    /* FAULT */
-    {NO_, STAY_, T_(SERVO_STATE_DISABLED, act_clear), NO_, NO_, NO_, NO_, T_(SERVO_STATE_FAULT, act_fault),
-     STAY_, STAY_, STAY_},
+    [SERVO_STATE_STOPPING] = {
+        [SERVO_EV_ENABLE] = NO_,
+        [SERVO_EV_DISABLE] = T_(SERVO_STATE_FAULT, act_fault),
+        [SERVO_EV_CLEAR_FAULTS] = NO_,
+        [SERVO_EV_HOLD] = NO_,
+        [SERVO_EV_POSITION] = NO_,
+        [SERVO_EV_TRACK] = NO_,
+        [SERVO_EV_MOVE] = NO_,
+        [SERVO_EV_FAULT] = T_(SERVO_STATE_FAULT, act_fault),
+        [SERVO_EV_HOST_LOST] = STAY_,
+        [SERVO_EV_STOPPED] = T_(SERVO_STATE_FAULT, act_fault),
+        [SERVO_EV_STALL] = T_(SERVO_STATE_STOPPING, act_brake),
+    },
+    [SERVO_STATE_FAULT] = {
+        [SERVO_EV_ENABLE] = NO_,
+        [SERVO_EV_DISABLE] = STAY_,
+        [SERVO_EV_CLEAR_FAULTS] = T_(SERVO_STATE_DISABLED, act_clear),
+        [SERVO_EV_HOLD] = NO_,
+        [SERVO_EV_POSITION] = NO_,
+        [SERVO_EV_TRACK] = NO_,
+        [SERVO_EV_MOVE] = NO_,
+        [SERVO_EV_FAULT] = T_(SERVO_STATE_FAULT, act_fault),
+        [SERVO_EV_HOST_LOST] = STAY_,
+        [SERVO_EV_STOPPED] = STAY_,
+        [SERVO_EV_STALL] = STAY_,
+    },
 };
 
 bool servo_mode_enabled(servo_state_t st)
@@ -267,7 +323,7 @@ servo_state_t servo_mode_next(servo_state_t st, servo_event_t ev)
         return st;
     }
     const servo_transition_t *t = &k_table[st][ev];
-    return (t->refuse != SERVO_OK || t->next == SERVO_STAY) ? st : (servo_state_t)t->next;
+    return (t->allowed == 0u || t->next == SERVO_STAY) ? st : (servo_state_t)t->next;
 }
 
 servo_err_t servo_mode_event(servo_isr_t *z, servo_event_t ev, uint16_t fault_bits, float target_mm)
@@ -276,8 +332,8 @@ servo_err_t servo_mode_event(servo_isr_t *z, servo_event_t ev, uint16_t fault_bi
         return SERVO_E_UNKNOWN;
     }
     const servo_transition_t *t = &k_table[z->state][ev];
-    if (t->refuse != SERVO_OK) {
-        return t->refuse;
+    if (t->allowed == 0u) {
+        return SERVO_E_STATE;
     }
     if (t->action != NULL) {
         const servo_err_t err = t->action(z, fault_bits, target_mm);
