@@ -38,6 +38,16 @@ std::string fmt(const char *f, double a)
     return b;
 }
 
+/** Largest |true position - y0| from trace index `from` on: the travel the drive did not see. */
+double max_travel(const Drive &d, size_t from, double y0)
+{
+    double travel = 0.0;
+    for (size_t k = from; k < d.now(); ++k) {
+        travel = std::max(travel, std::fabs(d.trace_[k].pos_mm - y0));
+    }
+    return travel;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Encoder stuck mid-move: the counter stops while the axis cruises at v_max. Nothing in the
 // encoder's status shows it. The stall monitor (servo_isr.c) sees the reference move by more than
@@ -55,10 +65,7 @@ TEST_P(FaultP, EncoderStuck)
     host_hal_set_encoder_hold(true);
     d.run(60);
     const long r = d.react(at);
-    double travel = 0.0;
-    for (size_t k = at; k < d.now(); ++k) {
-        travel = std::max(travel, std::fabs(d.trace_[k].pos_mm - y_stuck));
-    }
+    const double travel = max_travel(d, at, y_stuck);
     const long k_fault = d.first(at, [](const Tick &t) { return t.st.state == SERVO_STATE_FAULT; });
     d.result("encoder_stuck", r, fmt("travel_after_stuck_mm=%.2f", travel) + fmt(" fault_after_ticks=%.0f",
                                                                                (double)(k_fault - (long)at)));
@@ -93,10 +100,7 @@ TEST_P(FaultP, EncoderStuckWithoutTheStallMonitor)
     d.run(60);
     const long r = d.react(at);
     const long bound = (long)std::ceil(kFollowMaxMm / (kVmax * kTs)) + 1 + fault_follow_ticks() + 1;
-    double travel = 0.0;
-    for (size_t k = at; k < d.now(); ++k) {
-        travel = std::max(travel, std::fabs(d.trace_[k].pos_mm - y_stuck));
-    }
+    const double travel = max_travel(d, at, y_stuck);
     d.result("encoder_stuck_no_stall_monitor", r, fmt("travel_after_stuck_mm=%.2f", travel));
     EXPECT_GE(r, 0);
     EXPECT_LE(r, bound);

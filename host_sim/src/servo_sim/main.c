@@ -20,6 +20,7 @@ static const command_t k_commands[] = {
     {"drive", cmd_drive, "the drive firmware on the plant, fed by a candump log (CAN in and out)"},
     /* further subcommands: one line each below */
     {"identify", cmd_identify, "least-squares ARX(2,2) fit from a PRBS/chirp run or a CSV (--out FILE)"},
+    {"params", cmd_params, "the drive's parameter table as markdown (--markdown: docs/parameters.md)"},
 };
 
 static void usage(FILE *f)
