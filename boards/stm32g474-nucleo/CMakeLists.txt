@@ -12,13 +12,14 @@ set(G474_SOURCES
   src/can.c
   src/nvm.c
   src/startup.c
-  src/main.c
-  ${CMAKE_CURRENT_SOURCE_DIR}/../common/src/can_bit_timing.c)  # the CAN bit timing both ports share
+  src/main.c)
+include(${CMAKE_CURRENT_SOURCE_DIR}/../common/board_common.cmake)  # what both ports share
+list(APPEND G474_SOURCES ${BOARD_COMMON_SOURCES})
 set(G474_LD ${CMAKE_CURRENT_SOURCE_DIR}/stm32g474re.ld)
 
 add_executable(servo_g474 ${G474_SOURCES})
 set_target_properties(servo_g474 PROPERTIES SUFFIX ".elf" LINK_DEPENDS ${G474_LD})
-target_include_directories(servo_g474 PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/../common/include)
+target_include_directories(servo_g474 PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include ${BOARD_COMMON_INCLUDE})
 target_link_libraries(servo_g474 PRIVATE servo_app servo_core servo_hal)
 # (ServoTargets, which defines SERVO_STRICT_C_FLAGS, is included after this folder is added.)
 target_compile_options(servo_g474 PRIVATE -Wall -Wextra -Wconversion -Wdouble-promotion -Wshadow -Werror)

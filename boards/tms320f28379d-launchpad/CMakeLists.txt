@@ -14,14 +14,15 @@ set(F28379D_SOURCES
   src/nvm.c
   src/nvm_f021.c
   src/startup.c
-  src/main.c
-  ${CMAKE_CURRENT_SOURCE_DIR}/../common/src/can_bit_timing.c)  # the CAN bit timing both ports share
+  src/main.c)
+include(${CMAKE_CURRENT_SOURCE_DIR}/../common/board_common.cmake)  # what both ports share
+list(APPEND F28379D_SOURCES ${BOARD_COMMON_SOURCES})
 option(SERVO_F021_API "Program the NVM sectors with TI's F021 flash API (C2000Ware)" OFF)
 set(C2000WARE_ROOT "" CACHE PATH "C2000Ware root (for the F021 flash API, SERVO_F021_API=ON)")
 
 add_executable(servo_f28379d ${F28379D_SOURCES})
 set_target_properties(servo_f28379d PROPERTIES SUFFIX ".out")
-target_include_directories(servo_f28379d PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/../common/include)
+target_include_directories(servo_f28379d PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include ${BOARD_COMMON_INCLUDE})
 target_link_libraries(servo_f28379d PRIVATE servo_app servo_core servo_hal)
 target_compile_definitions(servo_f28379d PRIVATE CPU1)
 target_link_options(servo_f28379d PRIVATE

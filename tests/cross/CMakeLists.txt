@@ -80,10 +80,14 @@ endif()
 # tools. HAL completeness over every board, the port's register offsets against the manual's
 # list, the firmware rules on the board's sources, the port compiled with TI's keywords shimmed,
 # the configure without cl2000, and the CAN codec / NVM block with one octet per 16-bit unit.
-# boards/common holds what the board ports share (the CAN bit timing): not a board (no HAL of its
-# own), compiled into each port that uses it and checked with the board rules of each.
+# boards/common holds what the board ports share (CAN bit timing, frame queue, NVM image, DAC code,
+# timer period): not a board, compiled into each port that uses it and checked with the board rules
+# of each; check_hal_complete.py --common counts a shared module for a board that includes its header
+# (boards/common's nvm_image.c defines hal_nvm_* for the ports). boards/template is a board: the
+# loop checks it, and the template block at the end compiles, links and runs it.
 set(F28_BOARD ${PROJECT_SOURCE_DIR}/boards/tms320f28379d-launchpad)
 set(BOARDS_COMMON ${PROJECT_SOURCE_DIR}/boards/common)
+include(${BOARDS_COMMON}/board_common.cmake)  # BOARD_COMMON_SOURCES
 file(GLOB board_dirs LIST_DIRECTORIES true ${PROJECT_SOURCE_DIR}/boards/*)
 foreach(b IN LISTS board_dirs)
   get_filename_component(bname ${b} NAME)
@@ -91,7 +95,7 @@ foreach(b IN LISTS board_dirs)
     string(REPLACE "-" "_" tname ${bname})
     add_test(NAME cross.hal_complete_${tname}
       COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_hal_complete.py
-              ${PROJECT_SOURCE_DIR}/hal/include ${b})
+              ${PROJECT_SOURCE_DIR}/hal/include ${b} --common ${BOARDS_COMMON})
     set_tests_properties(cross.hal_complete_${tname} PROPERTIES LABELS "cross")
   endif()
 endforeach()
@@ -102,8 +106,15 @@ set_tests_properties(cross.hal_complete_rejects_incomplete_board PROPERTIES LABE
 add_test(NAME cross.hal_complete_names_the_missing_function
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_hal_complete.py
           ${PROJECT_SOURCE_DIR}/hal/include ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/hal_incomplete
-          --expect-missing hal_timer_stop)
+          --common ${BOARDS_COMMON} --expect-missing hal_timer_stop)
 set_tests_properties(cross.hal_complete_names_the_missing_function PROPERTIES LABELS "cross")
+# --common: a board that includes board_common/nvm_image.h gets hal_nvm_* from boards/common, so
+# its own hal_nvm_read is a second definition (without --common the same board misses two).
+add_test(NAME cross.hal_complete_counts_boards_common
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_hal_complete.py
+          ${PROJECT_SOURCE_DIR}/hal/include ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/hal_common_twice --common ${BOARDS_COMMON})
+set_tests_properties(cross.hal_complete_counts_boards_common PROPERTIES LABELS "cross"
+  PASS_REGULAR_EXPRESSION "hal_nvm_read defined more than once: [^\n]*board_nvm_twice.c, [^\n]*boards/common/src/nvm_image.c")
 
 add_test(NAME cross.c2000_register_offsets
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_reg_offsets.py
@@ -169,7 +180,7 @@ endif()
 set(F28_HOST_SOURCES board gpio timer encoder drive can nvm)
 list(TRANSFORM F28_HOST_SOURCES PREPEND ${F28_BOARD}/src/)
 list(TRANSFORM F28_HOST_SOURCES APPEND .c)
-list(APPEND F28_HOST_SOURCES ${BOARDS_COMMON}/src/can_bit_timing.c ${CMAKE_CURRENT_SOURCE_DIR}/f28_host_regs.c)
+list(APPEND F28_HOST_SOURCES ${BOARD_COMMON_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/f28_host_regs.c)
 foreach(t test_c2000_port_host test_c2000_firmware_host)
   add_executable(${t} ${t}.c ${F28_HOST_SOURCES})
   target_include_directories(${t} PRIVATE ${F28_BOARD}/include ${BOARDS_COMMON}/include ${CMAKE_CURRENT_SOURCE_DIR})
@@ -189,6 +200,35 @@ target_include_directories(test_can_bit_timing PRIVATE ${BOARDS_COMMON}/include)
 target_compile_options(test_can_bit_timing PRIVATE ${SERVO_STRICT_C_FLAGS})
 add_test(NAME cross.can_bit_timing COMMAND test_can_bit_timing)
 set_tests_properties(cross.can_bit_timing PROPERTIES LABELS "cross;unit")
+
+# The board template (boards/template): what a new port copies, kept correct by building it.
+set(TEMPLATE_BOARD ${PROJECT_SOURCE_DIR}/boards/template)
+add_test(NAME cross.template_board_rules
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_board_rules.py ${TEMPLATE_BOARD})
+set_tests_properties(cross.template_board_rules PROPERTIES LABELS "cross")
+set(TEMPLATE_INCLUDES ${TEMPLATE_BOARD}/include$<SEMICOLON>${BOARDS_COMMON}/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/firmware/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/firmware/app/include$<SEMICOLON>${PROJECT_SOURCE_DIR}/hal/include)
+if(CLANG_EXE AND NEWLIB_INCLUDE)
+  add_test(NAME cross.template_compile
+    COMMAND ${CMAKE_COMMAND} -DCLANG=${CLANG_EXE} -DCC=${CMAKE_C_COMPILER} -DNEWLIB=${NEWLIB_INCLUDE}
+            -DINCLUDES=${TEMPLATE_INCLUDES} -DSOURCES=${TEMPLATE_BOARD}/src$<SEMICOLON>${BOARDS_COMMON}/src
+            -DOBJ=${CMAKE_CURRENT_BINARY_DIR}/template_obj -P ${CMAKE_CURRENT_SOURCE_DIR}/c2000_port_compile.cmake)
+  set_tests_properties(cross.template_compile PROPERTIES LABELS "cross")
+endif()
+if(ARM_GCC)
+  add_test(NAME cross.template_link
+    COMMAND ${CMAKE_COMMAND} -DARM_GCC=${ARM_GCC} -DINCLUDES=${TEMPLATE_INCLUDES}
+            -DDIRS=${PROJECT_SOURCE_DIR}/firmware$<SEMICOLON>${TEMPLATE_BOARD}/src$<SEMICOLON>${BOARDS_COMMON}/src
+            -DOUT=${CMAKE_CURRENT_BINARY_DIR}/template_link.elf -P ${CMAKE_CURRENT_SOURCE_DIR}/c2000_port_link.cmake)
+  set_tests_properties(cross.template_link PROPERTIES LABELS "cross" TIMEOUT 300)
+endif()
+file(GLOB template_sources ${TEMPLATE_BOARD}/src/*.c)
+list(FILTER template_sources EXCLUDE REGEX "/main\\.c$")
+add_executable(test_template_host test_template_host.c ${template_sources} ${BOARD_COMMON_SOURCES})
+target_include_directories(test_template_host PRIVATE ${TEMPLATE_BOARD}/include ${BOARDS_COMMON}/include)
+target_compile_options(test_template_host PRIVATE ${SERVO_STRICT_C_FLAGS})
+target_link_libraries(test_template_host PRIVATE servo_app servo_core m)
+add_test(NAME cross.template_on_host COMMAND test_template_host)
+set_tests_properties(cross.template_on_host PROPERTIES LABELS "cross")
 
 # Further checks, one file each (the STM32G474 port's build, MISRA C:2012, clang-tidy).
 # A part missing from the tree is a configure error, never a silently smaller suite.

@@ -2,12 +2,15 @@
 # SPDX-License-Identifier: MIT
 """HAL completeness: every function declared in the HAL headers is defined by a board.
 
-Usage: check_hal_complete.py HAL_INCLUDE_DIR BOARD_DIR [--expect-missing NAME,...]
+Usage: check_hal_complete.py HAL_INCLUDE_DIR BOARD_DIR [--common DIR] [--expect-missing NAME,...]
 
 Parses the function declarations of HAL_INCLUDE_DIR/hal/*.h (top-level prototypes, comments
 ignored) and looks for a non-static definition of each (NAME(...) {) in the board's *.c files
 (comments and strings ignored). Each defining file must also include the header that declares
 the function, so the compiler checks the signature. Exit 1 and one line per missing function.
+With --common (boards/common, which is not a board): a shared module DIR/src/NAME.c counts as
+one of the board's sources when a board source includes its header "board_common/NAME.h" (so
+boards/common's nvm_image.c supplies hal_nvm_* to the ports that use it, and to no other).
 With --expect-missing the exit status is 0 only if exactly those functions are missing (the
 checker's own fixture test).
 """
@@ -50,11 +53,25 @@ def declarations(hal_dir):
     return found, headers
 
 
-def definitions(board_dir):
+def common_modules(board_files, common_dir):
+    """The shared sources of common_dir/src that the board's files include the header of."""
+    used = []
+    for src in sorted(glob.glob(os.path.join(common_dir, "src", "*.c"))):
+        header = "board_common/" + os.path.splitext(os.path.basename(src))[0] + ".h"
+        rx = re.compile(r'^\s*#\s*include\s*"' + re.escape(header) + '"', flags=re.M)
+        if any(rx.search(open(f, encoding="utf-8").read()) for f in board_files):
+            used.append(src)
+    return used
+
+
+def definitions(board_dir, common_dir=None):
     """{function name: [files]} of non-static definitions, and {file: included headers}."""
     defs, includes = {}, {}
     files = sorted(glob.glob(os.path.join(board_dir, "**", "*.c"), recursive=True))
     local = sorted(glob.glob(os.path.join(board_dir, "**", "*.h"), recursive=True))
+    if common_dir:
+        files += common_modules(files + local, common_dir)
+        local += sorted(glob.glob(os.path.join(common_dir, "include", "**", "*.h"), recursive=True))
 
     def hal_includes(path, seen):
         """hal/ headers included by path, directly or through the board's own headers."""
@@ -90,10 +107,11 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("hal_include")
     ap.add_argument("board")
+    ap.add_argument("--common", default=None, help="boards/common: shared modules the board includes")
     ap.add_argument("--expect-missing", default=None)
     a = ap.parse_args()
     decl, headers = declarations(a.hal_include)
-    defs, includes, files = definitions(a.board)
+    defs, includes, files = definitions(a.board, a.common)
     if not headers or len(decl) < 10:
         print(f"error: only {len(decl)} declarations found in {a.hal_include}/hal/*.h")
         return 2
@@ -120,7 +138,8 @@ def main():
         print(f"expected missing {want}, found {sorted(missing)}: {'as expected' if ok else 'UNEXPECTED'}")
         return 0 if ok else 1
     print(f"{a.board}: {len(decl) - len(missing)} of {len(decl)} HAL functions defined "
-          f"({len(headers)} headers, {len(files)} sources)")
+          f"({len(headers)} headers, {len(files)} sources"
+          f"{', ' + str(sum(1 for f in files if a.common and f.startswith(a.common))) + ' of them from ' + a.common if a.common else ''})")
     return 1 if missing or problems else 0
 
 

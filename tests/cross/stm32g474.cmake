@@ -63,7 +63,7 @@ set_tests_properties(cross.stm32g474_stack_depth_rejects_recursion PROPERTIES LA
 set(G474_HOST_SOURCES board timer encoder drive can nvm)
 list(TRANSFORM G474_HOST_SOURCES PREPEND ${G474_BOARD}/src/)
 list(TRANSFORM G474_HOST_SOURCES APPEND .c)
-list(APPEND G474_HOST_SOURCES ${BOARDS_COMMON}/src/can_bit_timing.c)
+list(APPEND G474_HOST_SOURCES ${BOARD_COMMON_SOURCES})
 add_executable(test_g474_port_host ${G474_BOARD}/host_test/test_g474_port_host.c ${G474_HOST_SOURCES})
 target_include_directories(test_g474_port_host PRIVATE ${G474_BOARD}/include ${BOARDS_COMMON}/include
   ${PROJECT_SOURCE_DIR}/firmware/include ${PROJECT_SOURCE_DIR}/firmware/app/include)

@@ -16,12 +16,12 @@
 #include "hal/hal_can.h"
 
 #include "board_common/can_bit_timing.h"
+#include "board_common/frame_queue.h"
 #include "board_g474/board.h"
 #include "board_g474/g474_regs.h"
 
 #define CAN_REG(ofs) G4_REG(FDCAN1_BASE + (ofs))
 #define CAN_RAM(ofs) G4_REG(SRAMCAN_BASE + (ofs))
-#define CAN_QUEUE 16u
 #define CAN_SPINS INT32_C(100000)
 #define CAN_AF 9u
 
@@ -29,35 +29,9 @@
  * processing time is 0), NSJW 1..128 tq. */
 static const can_bit_timing_limits_t k_fdcan_limits = {512u, 2u, 256u, 1u, 128u, 128u};
 
-typedef struct {
-    hal_can_frame_t slot[CAN_QUEUE];
-    uint32_t head;
-    uint32_t count;
-} can_queue_t;
 
-static can_queue_t g_tx;
-static can_queue_t g_rx;
-
-static bool q_push(can_queue_t *q, const hal_can_frame_t *f)
-{
-    if (q->count >= CAN_QUEUE) {
-        return false;
-    }
-    q->slot[(q->head + q->count) % CAN_QUEUE] = *f;
-    q->count = q->count + 1u;
-    return true;
-}
-
-static bool q_pop(can_queue_t *q, hal_can_frame_t *f)
-{
-    if (q->count == 0u) {
-        return false;
-    }
-    *f = q->slot[q->head];
-    q->head = (q->head + 1u) % CAN_QUEUE;
-    q->count = q->count - 1u;
-    return true;
-}
+static frame_queue_t g_tx;
+static frame_queue_t g_rx;
 
 static uint32_t can_pack(const uint16_t *d)
 {
@@ -114,15 +88,15 @@ static bool can_tx_load(const hal_can_frame_t *f)
 static void can_tx_pump(void)
 {
     hal_can_frame_t f;
-    while (g_tx.count > 0u && (CAN_REG(FDCAN_TXFQS_OFS) & FDCAN_TXFQS_TFQF) == 0u) {
-        (void)q_pop(&g_tx, &f);
+    while (frame_queue_count(&g_tx) > 0u && (CAN_REG(FDCAN_TXFQS_OFS) & FDCAN_TXFQS_TFQF) == 0u) {
+        (void)frame_queue_pop(&g_tx, &f);
         (void)can_tx_load(&f);
     }
 }
 
 static void can_rx_drain(void)
 {
-    while ((CAN_REG(FDCAN_RXF0S_OFS) & FDCAN_RXF0S_F0FL_MASK) != 0u && g_rx.count < CAN_QUEUE) {
+    while ((CAN_REG(FDCAN_RXF0S_OFS) & FDCAN_RXF0S_F0FL_MASK) != 0u && !frame_queue_full(&g_rx)) {
         const uint32_t gi = (CAN_REG(FDCAN_RXF0S_OFS) >> FDCAN_RXF0S_F0GI_SHIFT) & 0x3u;
         const uint32_t e = SRAMCAN_RF0SA_OFS + gi * SRAMCAN_ELEMENT_BYTES;
         const uint32_t r0 = CAN_RAM(e);
@@ -134,7 +108,7 @@ static void can_rx_drain(void)
             f.dlc = (uint16_t)((dlc > 8u) ? 8u : dlc);
             can_unpack(CAN_RAM(e + 8u), &f.data[0]);
             can_unpack(CAN_RAM(e + 12u), &f.data[4]);
-            (void)q_push(&g_rx, &f);
+            (void)frame_queue_push(&g_rx, &f);
         }
         CAN_REG(FDCAN_RXF0A_OFS) = gi;
     }
@@ -166,10 +140,8 @@ void board_can_init(void)
     for (uint32_t w = 0u; w < SRAMCAN_SIZE; w += 4u) {
         CAN_RAM(w) = 0u;
     }
-    g_tx.head = 0u;
-    g_tx.count = 0u;
-    g_rx.head = 0u;
-    g_rx.count = 0u;
+    frame_queue_reset(&g_tx);
+    frame_queue_reset(&g_rx);
     can_bit_timing_t t;
     if (!can_bit_timing_compute((uint32_t)G4_CAN_CLOCK_HZ, BOARD_CAN_BITRATE_BPS, &k_fdcan_limits, &t)) {
         return; /* no exact timing for this clock: stay in INIT, off the bus, rather than at a wrong rate */
@@ -188,16 +160,16 @@ void board_can_init(void)
 bool hal_can_send(const hal_can_frame_t *frame)
 {
     can_pump();
-    if (g_tx.count == 0u && can_tx_load(frame)) {
+    if (frame_queue_count(&g_tx) == 0u && can_tx_load(frame)) {
         return true;
     }
-    return q_push(&g_tx, frame);
+    return frame_queue_push(&g_tx, frame);
 }
 
 bool hal_can_receive(hal_can_frame_t *frame)
 {
     can_pump();
-    return q_pop(&g_rx, frame);
+    return frame_queue_pop(&g_rx, frame);
 }
 
 void hal_can_set_filter(uint32_t match, uint32_t mask)

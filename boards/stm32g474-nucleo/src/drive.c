@@ -7,30 +7,9 @@
  */
 #include "hal/hal_drive.h"
 
+#include "board_common/dac_code.h"
 #include "board_g474/board.h"
 #include "board_g474/g474_regs.h"
-
-#define DRIVE_RANGE_V 10.0f
-#define DRIVE_MID_CODE 2048.0f
-#define DRIVE_CODES_PER_V 204.7f /* 2047 codes for 10 V */
-#define DRIVE_CODE_MAX 4095u
-
-static uint32_t drive_code(float cmd_v)
-{
-    float v = cmd_v;
-    if (!(v == v)) {
-        v = 0.0f; /* NaN: zero command */
-    }
-    if (v > DRIVE_RANGE_V) {
-        v = DRIVE_RANGE_V;
-    }
-    if (v < -DRIVE_RANGE_V) {
-        v = -DRIVE_RANGE_V;
-    }
-    const float code = DRIVE_MID_CODE + v * DRIVE_CODES_PER_V + 0.5f;
-    const uint32_t c = (uint32_t)code;
-    return (c > DRIVE_CODE_MAX) ? DRIVE_CODE_MAX : c;
-}
 
 void board_drive_init(void)
 {
@@ -40,13 +19,13 @@ void board_drive_init(void)
     G4_REG(DAC1_BASE + DAC_CR_OFS) = 0u;
     /* RM0440 22.7.16: MODE1 written while EN1 = 0; HFSEL for HCLK above 160 MHz */
     G4_REG(DAC1_BASE + DAC_MCR_OFS) = DAC_MCR_MODE1_NORMAL_BUF | DAC_MCR_HFSEL_160MHZ;
-    G4_REG(DAC1_BASE + DAC_DHR12R1_OFS) = drive_code(0.0f);
+    G4_REG(DAC1_BASE + DAC_DHR12R1_OFS) = dac_code_from_v(0.0f);
     G4_REG(DAC1_BASE + DAC_CR_OFS) = DAC_CR_EN1; /* TEN1 = 0: DHR -> DOR on the next APB clock */
 }
 
 void hal_drive_set_command(float cmd_v)
 {
-    G4_REG(DAC1_BASE + DAC_DHR12R1_OFS) = drive_code(cmd_v);
+    G4_REG(DAC1_BASE + DAC_DHR12R1_OFS) = dac_code_from_v(cmd_v);
 }
 
 void hal_drive_enable(bool on)

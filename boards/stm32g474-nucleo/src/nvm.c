@@ -7,33 +7,29 @@
  * touches the other (the two-bank rule of nvm_block.h). The linker script keeps the last 8 kB
  * of flash out of the image.
  *
- * Reads come from a RAM image loaded at boot. A write updates the image, then for each region
- * it touches erases the page and programs the region back (RM0440 3.3.7 page erase: PER, PNB,
+ * Reads come from a RAM image loaded at boot (boards/common's nvm_image.c, which defines the
+ * hal_nvm_* functions). A write updates the image, then for each region it touches
+ * nvm_image_port_rewrite below erases the page and programs the region back (RM0440 3.3.7 page erase: PER, PNB,
  * BKER, STRT; 3.3.8 programming: PG set, two 32-bit words written to one 8-byte-aligned double
  * word, wait for BSY = 0, check EOP and the error flags). In dual-bank mode the code runs from
  * bank 1 while bank 2 is erased (read-while-write); in single-bank mode the CPU stalls for the
  * page erase (about 22 ms, the data sheet's tERASE), which delays the control interrupt.
  */
-#include "hal/hal_nvm.h"
-
+#include "board_common/nvm_image.h"
 #include "board_g474/board.h"
 #include "board_g474/g474_regs.h"
 
-#define NVM_REGION_WORDS 128
-#define NVM_REGIONS 2
-#define NVM_WORDS (NVM_REGION_WORDS * NVM_REGIONS)
 #define NVM_BANK2_BASE UINT32_C(0x08040000)
 #define NVM_SPINS INT32_C(2000000)
 
-static const uint32_t k_region_addr[NVM_REGIONS] = {UINT32_C(0x0807E000), UINT32_C(0x0807F000)};
-static uint16_t g_image[NVM_WORDS];
+static const uint32_t k_region_addr[NVM_IMAGE_REGIONS] = {UINT32_C(0x0807E000), UINT32_C(0x0807F000)};
 
-static void nvm_load_region(int32_t r)
+void nvm_image_port_load(int32_t region, uint16_t *words, int32_t n_words)
 {
-    for (int32_t i = 0; i < NVM_REGION_WORDS; i += 2) {
-        const uint32_t w = G4_REG(k_region_addr[r] + 2u * (uint32_t)i); /* little-endian halves */
-        g_image[r * NVM_REGION_WORDS + i] = (uint16_t)(w & 0xFFFFu);
-        g_image[r * NVM_REGION_WORDS + i + 1] = (uint16_t)(w >> 16);
+    for (int32_t i = 0; i + 1 < n_words; i += 2) {
+        const uint32_t w = G4_REG(k_region_addr[region] + 2u * (uint32_t)i); /* little-endian halves */
+        words[i] = (uint16_t)(w & 0xFFFFu);
+        words[i + 1] = (uint16_t)(w >> 16);
     }
 }
 
@@ -64,12 +60,11 @@ static bool flash_erase_page(uint32_t addr)
     return ok;
 }
 
-static bool flash_program_region(int32_t r)
+static bool flash_program_region(int32_t r, const uint16_t *w, int32_t n_words)
 {
-    const uint16_t *w = &g_image[r * NVM_REGION_WORDS];
     bool ok = true;
     G4_REG(FLASH_R_BASE + FLASH_CR_OFS) = FLASH_CR_PG;
-    for (int32_t i = 0; i < NVM_REGION_WORDS && ok; i += 4) {
+    for (int32_t i = 0; i + 3 < n_words && ok; i += 4) {
         const uint32_t lo = (uint32_t)w[i] | ((uint32_t)w[i + 1] << 16);
         const uint32_t hi = (uint32_t)w[i + 2] | ((uint32_t)w[i + 3] << 16);
         const uint32_t a = k_region_addr[r] + 2u * (uint32_t)i;
@@ -81,7 +76,7 @@ static bool flash_program_region(int32_t r)
     return ok;
 }
 
-static bool flash_rewrite_region(int32_t r)
+static bool flash_rewrite_region(int32_t r, const uint16_t *w, int32_t n_words)
 {
     if ((G4_REG(FLASH_R_BASE + FLASH_CR_OFS) & FLASH_CR_LOCK) != 0u) {
         G4_REG(FLASH_R_BASE + FLASH_KEYR_OFS) = FLASH_KEY1;
@@ -91,7 +86,7 @@ static bool flash_rewrite_region(int32_t r)
     bool ok = flash_erase_page(k_region_addr[r]);
     board_watchdog_kick();
     if (ok) {
-        ok = flash_program_region(r);
+        ok = flash_program_region(r, w, n_words);
     }
     G4_REG(FLASH_R_BASE + FLASH_CR_OFS) = FLASH_CR_LOCK;
     /* RM0440 3.3.4: the data cache may hold the page's old contents: reset it (DCEN = 0) */
@@ -104,48 +99,14 @@ static bool flash_rewrite_region(int32_t r)
 
 void board_nvm_init(void)
 {
-    for (int32_t r = 0; r < NVM_REGIONS; ++r) {
-        nvm_load_region(r);
-    }
+    nvm_image_init();
 }
 
-int32_t hal_nvm_size_words(void)
+bool nvm_image_port_rewrite(int32_t region, uint16_t *words, int32_t n_words)
 {
-    return NVM_WORDS;
-}
-
-bool hal_nvm_read(int32_t offset_words, uint16_t *dst, int32_t n)
-{
-    if (offset_words < 0 || n < 0 || offset_words > NVM_WORDS - n) {
-        return false;
-    }
-    for (int32_t i = 0; i < n; ++i) {
-        dst[i] = g_image[offset_words + i];
-    }
-    return true;
-}
-
-bool hal_nvm_write(int32_t offset_words, const uint16_t *src, int32_t n)
-{
-    if (offset_words < 0 || n < 0 || offset_words > NVM_WORDS - n) {
-        return false;
-    }
-    if (n == 0) {
-        return true;
-    }
-    for (int32_t i = 0; i < n; ++i) {
-        g_image[offset_words + i] = src[i];
-    }
-    bool ok = true;
-    const int32_t first = offset_words / NVM_REGION_WORDS;
-    const int32_t last = (offset_words + n - 1) / NVM_REGION_WORDS;
-    for (int32_t r = first; r <= last; ++r) {
-        board_watchdog_kick();
-        if (!flash_rewrite_region(r)) {
-            ok = false;
-        }
-        nvm_load_region(r); /* the image follows what the flash now holds */
-        board_watchdog_kick();
-    }
+    board_watchdog_kick();
+    const bool ok = flash_rewrite_region(region, words, n_words);
+    nvm_image_port_load(region, words, n_words); /* the image follows what the flash now holds */
+    board_watchdog_kick();
     return ok;
 }

@@ -7,11 +7,11 @@
  */
 #include "hal/hal_timer.h"
 
+#include "board_common/timer_period.h"
 #include "board_g474/board.h"
 #include "board_g474/g474_regs.h"
 #include "servo/app/servo.h"
 
-#define TIMER_RATE_MAX_HZ INT32_C(40000)
 #define TIMER_IRQ_WORD (IRQ_TIM6_DAC / 32u)
 #define TIMER_IRQ_BIT (UINT32_C(1) << (IRQ_TIM6_DAC % 32u))
 #define TIMER_IRQ_PRIORITY UINT32_C(0x40) /* priority 4 of 0..15 (upper four bits) */
@@ -62,30 +62,12 @@ int32_t hal_timer_nominal_rate_hz(void)
 
 void hal_timer_start(int32_t rate_hz)
 {
-    int32_t rate = rate_hz;
-    if (rate < 1) {
-        rate = 1;
-    }
-    if (rate > TIMER_RATE_MAX_HZ) {
-        rate = TIMER_RATE_MAX_HZ;
-    }
+    /* (PSC + 1)(ARR + 1) timer clocks per period, both in 16 bits (boards/common) */
+    static const timer_period_limits_t k_tim6 = {(uint32_t)G4_SYSCLK_HZ, UINT32_C(65536), UINT32_C(0xFFFF)};
+    const timer_period_t t = timer_period_choose(&k_tim6, rate_hz);
     hal_timer_stop();
-    /* period in timer clocks = (PSC + 1)(ARR + 1) with both in 16 bits: the smallest prescaler
-     * that divides the period exactly (so 1, 100, 1000, 10000 Hz are exact), else the smallest
-     * that fits, rounding the period down. A bounded search, in the background, at start only. */
-    const uint32_t clocks = (uint32_t)(G4_SYSCLK_HZ / rate);
-    uint32_t div = (clocks - 1u) / UINT32_C(65536) + 1u;
-    const uint32_t div_min = div;
-    while (div <= UINT32_C(65536) && (clocks % div) != 0u) {
-        ++div;
-    }
-    if (div > UINT32_C(65536)) {
-        div = div_min;
-    }
-    const uint32_t psc = div - 1u;
-    const uint32_t arr = clocks / div - 1u;
-    G4_REG(TIM6_BASE + TIM_PSC_OFS) = psc;
-    G4_REG(TIM6_BASE + TIM_ARR_OFS) = arr;
+    G4_REG(TIM6_BASE + TIM_PSC_OFS) = t.prescale - 1u;
+    G4_REG(TIM6_BASE + TIM_ARR_OFS) = t.period_counts - 1u;
     G4_REG(TIM6_BASE + TIM_CR1_OFS) = TIM_CR1_URS | TIM_CR1_ARPE;
     G4_REG(TIM6_BASE + TIM_EGR_OFS) = TIM_EGR_UG; /* load PSC and ARR; URS: no UIF from UG */
     G4_REG(TIM6_BASE + TIM_SR_OFS) = 0u;

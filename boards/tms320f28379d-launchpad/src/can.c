@@ -19,6 +19,7 @@
 #include "hal/hal_can.h"
 
 #include "board_common/can_bit_timing.h"
+#include "board_common/frame_queue.h"
 #include "board_f28379d/board.h"
 #include "board_f28379d/f28379d_regs.h"
 #include "board_f28379d/ti_shim.h"
@@ -27,45 +28,18 @@
 #define CAN_TX_OBJ 1u
 #define CAN_RX_FIRST 2u
 #define CAN_RX_LAST 17u
-#define CAN_QUEUE 16u
 #define CAN_BUSY_SPINS INT32_C(10000)
 #define CAN_ABO_CYCLES UINT32_C(200000) /* auto bus-on 1 ms after bus-off */
 
 /* SPRUHM8 DCAN bit timing: prescaler BRPE:BRP 1..1024, TSEG1 2..16 tq, TSEG2 1..8 tq (2 here:
  * the information processing time the manual allows for, 0..2 tq), SJW 1..4 tq. */
 static const can_bit_timing_limits_t k_dcan_limits = {1024u, 2u, 16u, 2u, 8u, 4u};
-typedef struct {
-    hal_can_frame_t slot[CAN_QUEUE];
-    uint16_t head;
-    uint16_t count;
-} can_queue_t;
 
-static can_queue_t g_tx;
-static can_queue_t g_rx;
+static frame_queue_t g_tx;
+static frame_queue_t g_rx;
 static uint32_t g_rx_match; /* the filter the receive objects are (being) given */
 static uint32_t g_rx_mask;
 static uint32_t g_rx_stale; /* bit obj - 1: still on the previous filter, holding a frame */
-
-static bool q_push(can_queue_t *q, const hal_can_frame_t *f)
-{
-    if (q->count >= CAN_QUEUE) {
-        return false;
-    }
-    q->slot[(uint16_t)((q->head + q->count) % CAN_QUEUE)] = *f;
-    q->count = (uint16_t)(q->count + 1u);
-    return true;
-}
-
-static bool q_pop(can_queue_t *q, hal_can_frame_t *f)
-{
-    if (q->count == 0u) {
-        return false;
-    }
-    *f = q->slot[q->head];
-    q->head = (uint16_t)((q->head + 1u) % CAN_QUEUE);
-    q->count = (uint16_t)(q->count - 1u);
-    return true;
-}
 
 static bool can_wait(uint16_t cmd_ofs)
 {
@@ -139,8 +113,8 @@ static bool can_tx_load(const hal_can_frame_t *f)
 static void can_tx_pump(void)
 {
     hal_can_frame_t f;
-    while (g_tx.count > 0u && can_tx_free()) {
-        (void)q_pop(&g_tx, &f);
+    while (frame_queue_count(&g_tx) > 0u && can_tx_free()) {
+        (void)frame_queue_pop(&g_tx, &f);
         if (!can_tx_load(&f)) {
             return;
         }
@@ -154,7 +128,7 @@ static void can_rx_drain(void)
     const uint32_t nd = CAN_REG(CAN_NDAT_21_OFS);
     for (uint16_t obj = CAN_RX_FIRST; obj <= CAN_RX_LAST; ++obj) {
         const uint32_t bit = UINT32_C(1) << (obj - 1u);
-        if ((nd & bit) == 0u || g_rx.count >= CAN_QUEUE) {
+        if ((nd & bit) == 0u || frame_queue_full(&g_rx)) {
             continue;
         }
         if (!can_wait(CAN_IF2CMD_OFS)) {
@@ -172,7 +146,7 @@ static void can_rx_drain(void)
         f.dlc = (dlc > 8u) ? 8u : dlc;
         can_unpack(CAN_REG(CAN_IF2DATA_OFS), &f.data[0]);
         can_unpack(CAN_REG(CAN_IF2DATB_OFS), &f.data[4]);
-        (void)q_push(&g_rx, &f);
+        (void)frame_queue_push(&g_rx, &f);
         if ((g_rx_stale & bit) != 0u) {
             can_rx_object(obj, g_rx_match, g_rx_mask);
             g_rx_stale &= ~bit;
@@ -199,10 +173,8 @@ void board_can_init(void)
     for (int32_t i = 0; i < CAN_BUSY_SPINS && (CAN_REG(CAN_RAM_INIT_OFS) & CAN_RAM_INIT_DONE) == 0u; ++i) {
     }
     CAN_REG(CAN_CTL_OFS) = CAN_CTL_INIT | CAN_CTL_CCE | CAN_CTL_PMD_OFF | CAN_CTL_ABO;
-    g_tx.head = 0u;
-    g_tx.count = 0u;
-    g_rx.head = 0u;
-    g_rx.count = 0u;
+    frame_queue_reset(&g_tx);
+    frame_queue_reset(&g_rx);
     g_rx_match = 0u;
     g_rx_mask = 0u;
     g_rx_stale = 0u;
@@ -221,19 +193,19 @@ void board_can_init(void)
 bool hal_can_send(const hal_can_frame_t *frame)
 {
     can_tx_pump();
-    if (g_tx.count == 0u && can_tx_free()) {
+    if (frame_queue_count(&g_tx) == 0u && can_tx_free()) {
         return can_tx_load(frame);
     }
-    return q_push(&g_tx, frame);
+    return frame_queue_push(&g_tx, frame);
 }
 
 bool hal_can_receive(hal_can_frame_t *frame)
 {
     can_tx_pump();
-    if (g_rx.count == 0u) {
+    if (frame_queue_count(&g_rx) == 0u) {
         can_rx_drain();
     }
-    return q_pop(&g_rx, frame);
+    return frame_queue_pop(&g_rx, frame);
 }
 
 /* Lowest object first, each one's NewDat looked at just before it is invalidated: a frame that

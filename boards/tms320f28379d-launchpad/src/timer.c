@@ -5,13 +5,13 @@
  */
 #include "hal/hal_timer.h"
 
+#include "board_common/timer_period.h"
 #include "board_f28379d/board.h"
 #include "board_f28379d/f28379d_regs.h"
 #include "board_f28379d/ti_shim.h"
 #include "servo/app/servo.h"
 
 #define TIMER_TCR (CPUTIMER0_BASE + CPUTIMER_TCR_OFS)
-#define TIMER_RATE_MAX_HZ INT32_C(40000)
 
 static volatile uint32_t g_ticks;
 static volatile bool g_running;
@@ -60,15 +60,11 @@ int32_t hal_timer_nominal_rate_hz(void)
 
 void hal_timer_start(int32_t rate_hz)
 {
-    int32_t rate = rate_hz;
-    if (rate < 1) {
-        rate = 1;
-    }
-    if (rate > TIMER_RATE_MAX_HZ) {
-        rate = TIMER_RATE_MAX_HZ;
-    }
+    /* PRD + 1 SYSCLK cycles per period: a 32-bit counter, the prescaler (TPR) left at /1 */
+    static const timer_period_limits_t k_timer0 = {(uint32_t)F28_SYSCLK_HZ, UINT32_C(1), UINT32_C(0xFFFFFFFF)};
+    const timer_period_t t = timer_period_choose(&k_timer0, rate_hz);
     hal_timer_stop();
-    F28_REG32(CPUTIMER0_BASE + CPUTIMER_PRD_OFS) = (uint32_t)(F28_SYSCLK_HZ / rate - INT32_C(1));
+    F28_REG32(CPUTIMER0_BASE + CPUTIMER_PRD_OFS) = t.period_counts - 1u;
     F28_REG16(TIMER_TCR) = (uint16_t)(CPUTIMER_TCR_TSS | CPUTIMER_TCR_TRB | CPUTIMER_TCR_TIF);
     const uint16_t st1 = F28_DINT_SAVE();
     F28_REG16(PIECTRL_BASE + PIE_PIEIER1_OFS) |= PIE_INTX7;
