@@ -63,3 +63,12 @@ add_custom_target(bench
   COMMAND ${CMAKE_CTEST_COMMAND} -L bench -V
   DEPENDS bench_step
   USES_TERMINAL)
+
+# The safety envelope's long run (issue 16; tests/fault/test_envelope.cpp): 2000 random sessions of
+# 20 s per plant. Here, not beside the test, so that no suite's build (the mutation runner builds
+# every target of the suite folders) runs it.
+add_custom_target(envelope_long
+  COMMAND test_envelope --gtest_filter=Plants/EnvelopeP.RandomSessions* --sessions 2000 --seed 0x16016
+  WORKING_DIRECTORY ${CMAKE_BINARY_DIR}/tests/fault
+  DEPENDS test_envelope USES_TERMINAL
+  COMMENT "Safety envelope: 2000 random sessions of 20 s per plant")

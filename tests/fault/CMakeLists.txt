@@ -77,7 +77,7 @@ foreach(var_name IN LISTS SERVO_VARIANTS)
 endforeach()
 
 # The safety envelope (issue 16, label sim): the review's reproductions and the seeded random
-# sessions on both plants. The long run is the benchmark target envelope_long (not in ctest).
+# sessions on both plants. The long run is the benchmark target envelope_long (tests/bench).
 foreach(var_name IN LISTS SERVO_VARIANTS)
   servo_variant_suffix(v)
   set(exe test_envelope${v})
@@ -105,7 +105,3 @@ foreach(var_name IN LISTS SERVO_VARIANTS)
                          FAIL_REGULAR_EXPRESSION "\\[==========\\] 0 tests from;\\[  SKIPPED \\]")
   endforeach()
 endforeach()
-add_custom_target(envelope_long
-  COMMAND test_envelope --gtest_filter=Plants/EnvelopeP.RandomSessions* --sessions 2000 --seed 0x16016
-  DEPENDS test_envelope USES_TERMINAL
-  COMMENT "Safety envelope: 2000 random sessions of 20 s per plant")
