@@ -473,6 +473,45 @@ TEST_F(Servoctl, StatusTakesNoHeartbeatOlderThanOneAlreadyHeard)
     EXPECT_TRUE(bus_.late.empty());
 }
 
+// Issue 16 (mutants ctl.answer_any_node, ctl.drain_any_node): another node's heartbeats, one
+// queued before the request and one arriving after it with a later tick, are neither heard nor
+// the answer: the status is node 1's.
+TEST_F(Servoctl, StatusTakesNothingFromAnotherNode)
+{
+    can_heartbeat_t other{};
+    other.state = SERVO_STATE_FAULT;
+    other.faults = SERVO_FAULT_ESTOP;
+    other.tick = 1000000u;
+    hal_can_frame_t f{};
+    can_codec_encode_heartbeat(2, &other, &f);
+    bus_.pending.push_back(f); // in the socket before the request
+    other.tick = 2000000u;
+    can_codec_encode_heartbeat(2, &other, &f);
+    bus_.late.push_back(f); // right after it
+    const Result r = run({"--timeout", "0.5", "status"});
+    EXPECT_EQ(r.rc, 0) << r.err;
+    EXPECT_EQ(r.out.rfind("state=DISABLED faults=none flags=defaults", 0), 0u) << r.out;
+}
+
+// Issue 16 (mutants ctl.flags_seven_bits, ctl.words_no_separator): every flag and fault bit is
+// printed by name, comma-separated, bit 7 (meter) too.
+TEST_F(Servoctl, StatusPrintsEveryFlagAndFaultByNameWithCommas)
+{
+    can_heartbeat_t hb{};
+    hb.state = SERVO_STATE_FAULT;
+    hb.flags = 0xFFu;
+    hb.faults = (uint16_t)(SERVO_FAULT_ESTOP | SERVO_FAULT_STALL);
+    hb.tick = status().tick + 1000u; // newer than anything heard: the answer
+    hal_can_frame_t f{};
+    can_codec_encode_heartbeat(1, &hb, &f);
+    bus_.late.push_back(f);
+    const Result r = run({"status"});
+    EXPECT_EQ(r.rc, 0) << r.err;
+    EXPECT_NE(r.out.find(" flags=band,smrc,move_done,defaults,bus_off,trk_ready,watchdog,meter "), std::string::npos)
+        << r.out;
+    EXPECT_NE(r.out.find("faults=estop,stall "), std::string::npos) << r.out;
+}
+
 TEST_F(Servoctl, NoAnswerIsStatusThreeAfterTheTimeout)
 {
     bus_.silent = true;
