@@ -24,13 +24,16 @@ add_compile_options(-ffp-contract=off)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(ServoTargets)
 
-# Dependencies point one way: boards -> firmware -> hal (headers); host_sim -> firmware;
-# tests -> everything. (Targets resolve at generate time, so the order below is for reading.)
+# Dependencies point one way, down this list read bottom-up: firmware -> hal (headers);
+# host_sim/plant (sim_plant) -> firmware; boards -> firmware, hal, and (host, QEMU) sim_plant;
+# host_sim's tools -> sim_plant; its programs -> boards/host; tests -> everything.
+# (Targets resolve at generate time, so the order below is for reading.)
 add_subdirectory(hal)
 add_subdirectory(firmware)
 if(NOT CMAKE_CROSSCOMPILING)
-  add_subdirectory(host_sim)
+  add_subdirectory(host_sim/plant)
   add_subdirectory(boards/host)
+  add_subdirectory(host_sim)
   if(SERVO_BUILD_TESTS)
     enable_testing()
     add_subdirectory(tests)

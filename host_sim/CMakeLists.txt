@@ -1,45 +1,35 @@
 # SPDX-License-Identifier: MIT
-# Host simulation: plant and disturbance models, scenarios, the servo_sim program.
-servo_add_library(servo_host
-  SOURCES
-    src/plant_paper.c
-    src/plant_pmslm.c
-    src/identify.c
-    src/plants.c
-    src/disturbance.c
-    src/reference.c
-    src/sim_run.c
-    src/scenario.c
-  INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}/include
-  DEPENDS servo_core
-  LIBS m
-  OPTIONS -Wall -Wextra -Wshadow -Werror)
+# Host simulation, one folder per part (dependencies point down this list):
+#   plant/      sim_plant        the plant models (also below boards/: boards/host and the QEMU image link it)
+#   sim/        sim_tools        disturbance, references, the closed-loop run, scenarios, identification
+#   socketcan/  servo_socketcan  SocketCAN raw sockets (Linux)
+#   servo_sim/  servo_sim        the simulation program (declared here, below)
+#   servoctl/   servoctl         the PC's tool on SocketCAN (servoctl_core + the program)
+#   plots/                       gnuplot scripts for the figures
+# The top level adds plant/ before boards/host; the rest is added here.
+add_subdirectory(sim)
+add_subdirectory(socketcan)
 
-# SocketCAN raw sockets for the host programs (servo_sim drive --can, servoctl); Linux only.
-servo_add_library(servo_socketcan
-  SOURCES src/socketcan.c
-  INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}/include
-  DEPENDS servo_hal
-  OPTIONS -Wall -Wextra -Wshadow -Werror)
-
+# servo_sim is declared in this file rather than in servo_sim/CMakeLists.txt so the program stays
+# at build/<dir>/host_sim/servo_sim, the path the docs give (a subfolder's build directory would
+# take that name). drive runs the firmware application on the host board (boards/host), bound to
+# a plant; drive --can moves the board's CAN queues to a SocketCAN socket.
 servo_add_program(servo_sim
   SOURCES
-    src/servo_sim/main.c
-    src/servo_sim/cli.c
-    src/servo_sim/cmd_bounds.c
-    src/servo_sim/cmd_run.c
-    src/servo_sim/cmd_report.c
-    src/servo_sim/cmd_identify.c
-    src/servo_sim/cmd_drive.c
-    src/servo_sim/cmd_params.c
-    src/servo_sim/drive_can.c
-  # drive runs the firmware application on the host board (boards/host), bound to a plant;
-  # drive --can moves the board's CAN queues to a SocketCAN socket.
-  DEPENDS servo_host servo_app servo_board_host servo_socketcan
+    servo_sim/main.c
+    servo_sim/cli.c
+    servo_sim/cmd_bounds.c
+    servo_sim/cmd_run.c
+    servo_sim/cmd_report.c
+    servo_sim/cmd_identify.c
+    servo_sim/cmd_drive.c
+    servo_sim/cmd_params.c
+    servo_sim/drive_can.c
+  DEPENDS sim_tools sim_plant servo_app servo_board_host servo_socketcan
   OPTIONS -Wall -Wextra -Wshadow -Werror)
 
 # servoctl, the PC's tool on SocketCAN (its own folder; a missing folder is a configure error).
-add_subdirectory(src/servoctl)
+add_subdirectory(servoctl)
 
 # The sim workflow's build step: reproduce the paper's tables.
 add_custom_target(paper_tables

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-# mps2-an386 (QEMU's Cortex-M4 with FPU): the drive firmware with the host_sim plant compiled
+# mps2-an386 (QEMU's Cortex-M4 with FPU): the drive firmware with the plant models (sim_plant) linked
 # into the image, for processor-in-the-loop runs (tests/pil). Built only in a Cortex-M4F cross
 # tree (boards/toolchain/arm_gcc.cmake); two images, one per plant: pil_paper.elf, pil_pmslm.elf.
 if(NOT CMAKE_CROSSCOMPILING OR NOT SERVO_CPU STREQUAL "cortex-m4f")
@@ -7,15 +7,13 @@ if(NOT CMAKE_CROSSCOMPILING OR NOT SERVO_CPU STREQUAL "cortex-m4f")
 endif()
 
 set(QEMU_BOARD_DIR ${CMAKE_CURRENT_LIST_DIR})
-set(HOST_SIM ${PROJECT_SOURCE_DIR}/host_sim)
 set(QEMU_BOARD_STRICT -Wall -Wextra -Wconversion -Wdouble-promotion -Wshadow -Werror)
 
-# The plant code exactly as host_sim compiles it (its own warning set; double is fine here:
-# soft double on the M4F, the same IEEE-754 results as the host's SSE2).
-add_library(qemu_plant STATIC ${HOST_SIM}/src/plant_paper.c ${HOST_SIM}/src/plant_pmslm.c)
-target_include_directories(qemu_plant PUBLIC ${HOST_SIM}/include)
-target_link_libraries(qemu_plant PUBLIC servo_core)
-target_compile_options(qemu_plant PRIVATE -Wall -Wextra -Wshadow -Werror)
+# The plant models as a target, the same library (sources and warning set) boards/host links:
+# host_sim/plant's sim_plant, included here because a cross tree adds no host_sim folder.
+if(NOT TARGET sim_plant)
+  include(${PROJECT_SOURCE_DIR}/host_sim/plant/sim_plant.cmake)
+endif()
 
 foreach(plant paper pmslm)
   add_executable(pil_${plant}
@@ -27,7 +25,7 @@ foreach(plant paper pmslm)
   if(plant STREQUAL "pmslm")
     target_compile_definitions(pil_${plant} PRIVATE PIL_PLANT_PMSLM)
   endif()
-  target_link_libraries(pil_${plant} PRIVATE servo_app servo_core servo_hal qemu_plant m)
+  target_link_libraries(pil_${plant} PRIVATE servo_app servo_core servo_hal sim_plant m)
   target_link_options(pil_${plant} PRIVATE -T${QEMU_BOARD_DIR}/mps2_an386.ld
                       -Wl,-Map=${CMAKE_BINARY_DIR}/pil_${plant}.map)
   set_target_properties(pil_${plant} PROPERTIES LINK_DEPENDS ${QEMU_BOARD_DIR}/mps2_an386.ld)

@@ -43,7 +43,7 @@ servo_add_gtest(test_app_servo_derive
 
 servo_add_gtest(test_app_servo_host
   SOURCES test_servo_host.cpp
-  DEPENDS servo_app servo_board_host servo_host
+  DEPENDS servo_app servo_board_host sim_tools
   LABELS app)
 
 servo_add_gtest(test_can_codec

@@ -12,7 +12,7 @@ target_compile_options(bench_step PRIVATE -Wall -Wextra -Werror)
 # version (10^6 ticks, about 1 s) is the bench test below and asserts only what is
 # deterministic: no NaN, no band violation, the memory-ring bound.
 add_executable(servo_soak soak.c)
-target_link_libraries(servo_soak PRIVATE servo_app servo_host servo_core m)
+target_link_libraries(servo_soak PRIVATE servo_app sim_plant servo_core m)
 target_compile_options(servo_soak PRIVATE -Wall -Wextra -Wshadow -Werror)
 add_test(NAME bench.soak_short
   COMMAND servo_soak --steps 1000000 --sample-every 100000 --rss-every 100000)

@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * Soak: STEPS control ticks of tracking on the paper plant (host_sim/src/plant_paper.c) with the
+ * Soak: STEPS control ticks of tracking on the paper plant (host_sim/plant/src/plant_paper.c) with the
  * firmware's tracking law (18) (smrc_arx), configured, banded and metered exactly as the drive
  * does it: params_defaults -> servo_derive_tracking -> servo_derive (law, band_trk_mm,
  * band_smc_mm, meter_window), then per tick compute, clamp, record, band_monitor_update,

@@ -3,7 +3,7 @@
 # command, scripts, the exit statuses), and the built program's command line (no kernel CAN needed).
 servo_add_gtest(test_can_servoctl
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_servoctl.cpp
-  DEPENDS servoctl_core servo_app servo_board_host servo_host
+  DEPENDS servoctl_core servo_app servo_board_host sim_plant
   LABELS can)
 foreach(var_name IN LISTS SERVO_VARIANTS)
   servo_variant_suffix(v)

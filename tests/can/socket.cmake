@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-# The SocketCAN transport (host_sim/src/socketcan.c) and servo_sim drive --can: the pure framing
+# The SocketCAN transport (host_sim/socketcan/src/socketcan.c) and servo_sim drive --can: the pure framing
 # always, the socket where the kernel has PF_CAN and vcan0, the command line everywhere.
 servo_add_gtest(test_can_socketcan
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_socketcan.cpp

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// servoctl end to end in-process: its core (host_sim/src/servoctl) talks to the real firmware on
+// servoctl end to end in-process: its core (host_sim/servoctl) talks to the real firmware on
 // the host board through a transport whose send injects into the board's CAN queue and whose
 // receive runs the drive's ticks until a frame comes out or the timeout passes in simulated
 // time. Every command, scripts with waits longer than the drive's host timeout, the exit

@@ -56,7 +56,7 @@ foreach(var_name IN LISTS SERVO_VARIANTS)
   target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${FAULT_ISR_DIR})
   target_compile_definitions(${exe} PRIVATE SERVO_APP_FAULT_INJECTION)
   # Object first, archives after: servo_isr.c's member of servo_app_inject is never pulled.
-  target_link_libraries(${exe} PRIVATE servo_app_inject${v} servo_board_host${v} servo_host${v}
+  target_link_libraries(${exe} PRIVATE servo_app_inject${v} servo_board_host${v} sim_plant${v}
                                        GTest::gtest GTest::gtest_main)
   set(prefix "")
   if(v STREQUAL "_san")
@@ -83,7 +83,7 @@ foreach(var_name IN LISTS SERVO_VARIANTS)
   set(exe test_envelope${v})
   add_executable(${exe} test_envelope.cpp)
   target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(${exe} PRIVATE servo_app_inject${v} servo_board_host${v} servo_host${v} GTest::gtest)
+  target_link_libraries(${exe} PRIVATE servo_app_inject${v} servo_board_host${v} sim_tools${v} GTest::gtest)
   set(prefix "")
   set(sessions 150)
   if(v STREQUAL "_san")

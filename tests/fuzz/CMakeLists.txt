@@ -35,18 +35,19 @@ set(SERVO_FUZZ_LONG_RUNS 10000000 CACHE STRING "inputs per target of the `fuzz` 
 set(_src ${PROJECT_SOURCE_DIR})
 file(GLOB _core ${_src}/firmware/src/*.c)
 file(GLOB _app ${_src}/firmware/app/src/*.c)
+set(_hs ${_src}/host_sim)
 set(_host
-  ${_src}/host_sim/src/plant_paper.c ${_src}/host_sim/src/plant_pmslm.c ${_src}/host_sim/src/identify.c
-  ${_src}/host_sim/src/plants.c ${_src}/host_sim/src/disturbance.c ${_src}/host_sim/src/reference.c
-  ${_src}/host_sim/src/sim_run.c ${_src}/host_sim/src/scenario.c)
+  ${_hs}/plant/src/plant_paper.c ${_hs}/plant/src/plant_pmslm.c ${_hs}/plant/src/plants.c
+  ${_hs}/sim/src/identify.c ${_hs}/sim/src/disturbance.c ${_hs}/sim/src/reference.c
+  ${_hs}/sim/src/sim_run.c ${_hs}/sim/src/scenario.c)
 set(_board ${_src}/boards/host/src/host_hal.c)
-set(_sim_cli ${_src}/host_sim/src/servo_sim/cli.c ${_src}/host_sim/src/servo_sim/drive_can.c
-             ${_src}/host_sim/src/socketcan.c)
-file(GLOB_RECURSE _headers ${_src}/firmware/*.h ${_src}/hal/*.h ${_src}/boards/host/*.h ${_src}/host_sim/*.h)
-list(APPEND _headers ${_src}/host_sim/src/servo_sim/cmd_drive.c) # included by fuzz_candump.c
+set(_sim_cli ${_hs}/servo_sim/cli.c ${_hs}/servo_sim/drive_can.c ${_hs}/socketcan/src/socketcan.c)
+file(GLOB_RECURSE _headers ${_src}/firmware/*.h ${_src}/hal/*.h ${_src}/boards/host/*.h ${_hs}/*.h)
+list(APPEND _headers ${_hs}/servo_sim/cmd_drive.c) # included by fuzz_candump.c
 set(_inc -I${_src}/firmware/include -I${_src}/firmware/app/include -I${_src}/hal/include
-         -I${_src}/boards/host/include -I${_src}/host_sim/include
-         -I${_src}/host_sim/src/servo_sim) # fuzz_candump.c includes cmd_drive.c
+         -I${_src}/boards/host/include -I${_hs}/plant/include -I${_hs}/sim/include
+         -I${_hs}/socketcan/include
+         -I${_hs}/servo_sim) # fuzz_candump.c includes cmd_drive.c
 # The hash of the drive's state runs twice per frame: kept out of the coverage feedback (speed).
 set(_flags -g -O1 -std=c11 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
            -fsanitize-coverage-ignorelist=${CMAKE_CURRENT_SOURCE_DIR}/coverage_ignore.txt

@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * Fuzz target: the candump-log reader of servo_sim drive (drive_read_log and drive_parse_line in
- * host_sim/src/servo_sim/cmd_drive.c). The file is included here so its static functions are
+ * host_sim/servo_sim/cmd_drive.c). The file is included here so its static functions are
  * reachable without changing it; cli_fail (the reader's "log refused", which exits with status 2)
  * is replaced in this translation unit by a longjmp back to the harness, and the reader's stderr
  * messages go to /dev/null.

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: MIT
 # The paper's simulations (section 5.1) on the host, and the servo_sim command-line contract.
-servo_add_gtest(test_paper_cases SOURCES test_paper_cases.cpp DEPENDS servo_host LABELS sim)
+servo_add_gtest(test_paper_cases SOURCES test_paper_cases.cpp DEPENDS sim_tools LABELS sim)
 
 # servo_sim's interface (README, "servo_sim"): JSON keys, nulls, exit status 2 with a reason.
 

@@ -21,7 +21,7 @@ set(PIL_BOARD ${PROJECT_SOURCE_DIR}/boards/qemu-mps2-an386)
 # The host side of the comparison: the same session, script and plant code on boards/host.
 add_executable(pil_host pil_host.c ${PIL_BOARD}/src/pil_script.c)
 target_include_directories(pil_host PRIVATE ${PIL_BOARD}/include)
-target_link_libraries(pil_host PRIVATE servo_app servo_board_host servo_host servo_core)
+target_link_libraries(pil_host PRIVATE servo_app servo_board_host sim_plant servo_core)
 target_compile_options(pil_host PRIVATE ${SERVO_STRICT_C_FLAGS})
 
 add_executable(pil_count pil_count.c)

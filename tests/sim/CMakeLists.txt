@@ -1,8 +1,8 @@
 # SPDX-License-Identifier: MIT
 # The pmslm axis, identification and the section 5.2 experiments with their targets (label sim).
-servo_add_gtest(test_pmslm SOURCES test_pmslm.cpp DEPENDS servo_host LABELS sim)
-servo_add_gtest(test_identify SOURCES test_identify.cpp DEPENDS servo_host LABELS sim)
-servo_add_gtest(test_experiments SOURCES test_experiments.cpp DEPENDS servo_host LABELS sim)
+servo_add_gtest(test_pmslm SOURCES test_pmslm.cpp DEPENDS sim_plant LABELS sim)
+servo_add_gtest(test_identify SOURCES test_identify.cpp DEPENDS sim_tools LABELS sim)
+servo_add_gtest(test_experiments SOURCES test_experiments.cpp DEPENDS sim_tools LABELS sim)
 
 # servo_sim identify / run --model from the command line: exit status and the reason.
 set(DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
@@ -54,4 +54,4 @@ servo_cli_test(sim.axis_refuses_an_unknown_constant LABELS sim RC 2
 servo_cli_test(sim.axis_refuses_an_inadmissible_set LABELS sim RC 2
   ARGS identify --plant pmslm --axis latency_s=0.02
   STDERR "latency_s=0.02 refused: latency must be shorter than the control period")
-servo_add_gtest(test_qfilter SOURCES test_qfilter.cpp DEPENDS servo_host LABELS sim)
+servo_add_gtest(test_qfilter SOURCES test_qfilter.cpp DEPENDS sim_tools LABELS sim)

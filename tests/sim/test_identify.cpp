@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// ARX(2,2) identification (host_sim/src/identify.c) and the model parameter file.
+// ARX(2,2) identification (host_sim/sim/src/identify.c) and the model parameter file.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The pmslm axis (host_sim/src/plant_pmslm.c): amplifier, encoder and integration contracts.
+// The pmslm axis (host_sim/plant/src/plant_pmslm.c): amplifier, encoder and integration contracts.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -42,7 +42,7 @@ SKIP_DIRS = {"build", ".git", "__pycache__"}
 SUITE_DIRS = ["tests/unit", "tests/paper", "tests/sim", "tests/app", "tests/fault"]
 LABEL_RE = "unit|app|sim"
 # Outside those labels, the gtest programs whose tests also run (issue 16: servoctl's mutants in
-# host_sim/src/servoctl are killed by the can label's servoctl suite, which needs no kernel CAN):
+# host_sim/servoctl are killed by the can label's servoctl suite, which needs no kernel CAN):
 # program -> ctest name regex of its tests. Run after the label suites, same stop-on-failure.
 EXTRA_GTESTS = {"test_can_servoctl": r"^Servoctl(Exe)?[.]"}
 # Kill tests written for this campaign, registered in the copy's CMakeLists.txt when the

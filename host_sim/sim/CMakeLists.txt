@@ -1,0 +1,14 @@
+# SPDX-License-Identifier: MIT
+# sim_tools: the simulation around a plant (disturbance models, references, the closed-loop run
+# and its scenarios, ARX identification); used by servo_sim and the sim, paper and fault tests.
+servo_add_library(sim_tools
+  SOURCES
+    src/disturbance.c
+    src/reference.c
+    src/sim_run.c
+    src/scenario.c
+    src/identify.c
+  INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}/include
+  DEPENDS sim_plant servo_core
+  LIBS m
+  OPTIONS -Wall -Wextra -Wshadow -Werror)
