@@ -1,9 +1,12 @@
 # SPDX-License-Identifier: MIT
 # servoctl, the PC's tool for the drive on SocketCAN: a core testable in-process against the host
 # board (argument parsing, scripts, commands over an abstract transport) and the program on a socket.
-# The core uses only the firmware's codec, parameter table and fault names (no HAL function).
+# The core uses only the firmware's codec, parameter table and fault names (no HAL function), in
+# files by concern: args.c (numbers, each verb's arguments, options, scripts), bus.c (the session's
+# I/O), commands.c (the verb table {name, args, help, parse, exec} and each command), servoctl.c
+# (servoctl_main); servoctl_internal.h is what they share.
 servo_add_library(servoctl_core
-  SOURCES servoctl.c
+  SOURCES servoctl.c args.c bus.c commands.c
   INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}
   DEPENDS servo_app servo_hal
   LIBS m

@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /* servoctl: the PC's tool for the drive on SocketCAN (see README, "servoctl"). The core is
- * servoctl.c; this file binds it to a raw socket (sim/socketcan.h) and the wall clock. */
+ * servoctl.c, args.c, bus.c and commands.c; this file binds it to a raw socket (sim/socketcan.h) and the wall clock. */
 #define _POSIX_C_SOURCE 200809L /* clock_gettime, isatty, fileno, sigaction with -std=c11 */
 
 #include <signal.h>

@@ -1,0 +1,122 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * servoctl's core inside: the verb table's row, one parsed command, a plan, the session, and what
+ * the core's files share. args.c reads arguments (numbers, each verb's, the options, scripts);
+ * bus.c is the session's I/O (send, receive for our node, request and reply, keepalive);
+ * commands.c holds the verb table and each command's frames; servoctl.c is servoctl_main.
+ * Not part of the interface (servoctl.h): the tests use servoctl_main only.
+ */
+#ifndef SERVOCTL_INTERNAL_H
+#define SERVOCTL_INTERNAL_H
+
+#include <stdbool.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include "servo/app/can_codec.h"
+#include "servo/app/params.h"
+#include "servoctl.h"
+
+#define SERVOCTL_LINE_MAX 1024
+#define SERVOCTL_ARGS_MAX 8
+#define SERVOCTL_FILE_MAX 512
+#define SERVOCTL_SECONDS_MAX 86400.0 /* a day: longer is a typo, not a plan */
+#define SERVOCTL_TIMEOUT_MAX_S 3600.0
+#define SERVOCTL_LIVE_PERIOD_US 100000 /* the live log line: ten refreshes a second */
+#define SERVOCTL_GAIN_MAX (16777215.0 * 1e-6) /* u24 x 1e-6 mm: the largest eps/delta SET_GAINS carries */
+#define SERVOCTL_RHO_MAX (65535.0 * 1e-4)     /* u16 x 1e-4: the largest rho SET_GAINS carries */
+#define SERVOCTL_DRAIN_MAX 4096 /* frames read before a GET_STATUS: more than a socket's receive queue holds */
+
+typedef struct servoctl_verb servoctl_verb_t;
+
+/* One parsed command, ready to execute (every number already checked). */
+typedef struct {
+    const servoctl_verb_t *verb;
+    int32_t line;          /* script line, 0 on the command line */
+    float f[3];            /* move: target; track: amp, freq, offset; gains: rho, eps, delta */
+    bool has_offset;
+    int32_t index;         /* get, set */
+    params_value_t value;  /* set */
+    uint16_t source;       /* restore: 0 NVM, 1 defaults */
+    double seconds;        /* log, wait */
+    char file[SERVOCTL_FILE_MAX]; /* log */
+} servoctl_cmd_t;
+
+/* One connection's state while executing. */
+typedef struct {
+    const servoctl_io_t *io;
+    const servoctl_env_t *env;
+    const char *iface;
+    uint16_t node;
+    int64_t timeout_us;
+    bool keepalive;            /* feed the watchdog while waiting (script, log) */
+    int64_t next_keepalive_us;
+    int32_t line;              /* script line being executed, for messages */
+} servoctl_session_t;
+
+/* One verb of the command line (and of scripts): its row says everything about it. */
+struct servoctl_verb {
+    const char *name;
+    int32_t min_args, max_args;
+    const char *args;
+    const char *help;
+    /* Its arguments into c (count checked, c->verb and c->line set): false when it printed the
+     * problem itself; *bad set names the bad argument. NULL: a verb without arguments. */
+    bool (*parse)(servoctl_cmd_t *c, int32_t argc, char *const argv[], const char **bad, FILE *err);
+    /* The frames it sends and the answers it waits for. NULL: script (expanded before execution). */
+    int (*exec)(servoctl_session_t *s, const servoctl_cmd_t *cmd);
+    bool lists_params; /* its --help lists the drive's parameter table */
+};
+
+/* A list of commands (one for the command line, one per line for a script). */
+typedef struct {
+    servoctl_cmd_t *cmds;
+    int32_t count, cap;
+    bool is_script;
+} servoctl_plan_t;
+
+/* The options before the command. */
+typedef struct {
+    const char *iface;
+    int32_t node;
+    double timeout_s;
+} servoctl_options_t;
+
+/* ---- args.c ---- */
+bool servoctl_parse_double(const char *s, double *out);
+void servoctl_format_float(float v, char *buf, size_t len);
+void servoctl_where(FILE *err, int32_t line);
+bool servoctl_args_move(servoctl_cmd_t *c, int32_t argc, char *const argv[], const char **bad, FILE *err);
+bool servoctl_args_track(servoctl_cmd_t *c, int32_t argc, char *const argv[], const char **bad, FILE *err);
+bool servoctl_args_gains(servoctl_cmd_t *c, int32_t argc, char *const argv[], const char **bad, FILE *err);
+bool servoctl_args_get(servoctl_cmd_t *c, int32_t argc, char *const argv[], const char **bad, FILE *err);
+bool servoctl_args_set(servoctl_cmd_t *c, int32_t argc, char *const argv[], const char **bad, FILE *err);
+bool servoctl_args_restore(servoctl_cmd_t *c, int32_t argc, char *const argv[], const char **bad, FILE *err);
+bool servoctl_args_log(servoctl_cmd_t *c, int32_t argc, char *const argv[], const char **bad, FILE *err);
+bool servoctl_args_script(servoctl_cmd_t *c, int32_t argc, char *const argv[], const char **bad, FILE *err);
+bool servoctl_args_wait(servoctl_cmd_t *c, int32_t argc, char *const argv[], const char **bad, FILE *err);
+bool servoctl_parse_args(const servoctl_verb_t *v, int32_t argc, char *const argv[], int32_t line,
+                         servoctl_cmd_t *c, FILE *err);
+bool servoctl_plan_push(servoctl_plan_t *p, const servoctl_cmd_t *c);
+bool servoctl_parse_script(FILE *f, const char *name, servoctl_plan_t *p, FILE *err);
+int servoctl_usage_error(FILE *err, const char *what, const char *arg);
+int servoctl_parse_options(int argc, char *const argv[], servoctl_options_t *o, const servoctl_env_t *env, int *rc);
+
+/* ---- bus.c ---- */
+const char *servoctl_cmd_name(uint16_t cmd);
+int64_t servoctl_now(const servoctl_session_t *s);
+bool servoctl_interrupted(const servoctl_session_t *s);
+bool servoctl_send(servoctl_session_t *s, const can_cmd_t *c);
+int servoctl_recv(servoctl_session_t *s, int64_t deadline_us, hal_can_frame_t *f);
+int servoctl_no_answer(servoctl_session_t *s, uint16_t cmd);
+int servoctl_refused(servoctl_session_t *s, const can_reply_t *r);
+int servoctl_request(servoctl_session_t *s, const can_cmd_t *c, can_reply_t *r);
+int servoctl_simple(servoctl_session_t *s, const can_cmd_t *c, can_reply_t *r);
+void servoctl_ok(servoctl_session_t *s, const can_reply_t *r);
+int servoctl_drain(servoctl_session_t *s, bool *heard, uint32_t *tick);
+
+/* ---- commands.c ---- */
+const servoctl_verb_t *servoctl_find_verb(const char *name, bool in_script);
+void servoctl_verb_usage(FILE *f, const servoctl_verb_t *v);
+
+#endif /* SERVOCTL_INTERNAL_H */
