@@ -862,6 +862,26 @@ TEST_F(MutationKills, NarrowedLimitsMustHoldTheReferenceAndTheLastTarget)
     EXPECT_EQ(reply_reason(set_param_f((uint16_t)param_index("pos_max_mm"), 55.0f)), SERVO_OK);
 }
 
+// Kills cfg.keep_ref_unchecked: at rest with the axis reading two counts below its reference, a
+// new pos_max between the two is refused (state): the reference would rest outside the limits.
+TEST_F(MutationKills, NarrowingBetweenThePositionAndTheReferenceIsRefused)
+{
+    set_float("follow_err_max_mm", 1000.0f);
+    set_float("stall_travel_mm", 0.0f);
+    set_float("host_timeout_s", 0.0f);
+    hal_fake.enc_counts = 2000; // 10 mm
+    step(2);
+    enable();
+    ASSERT_EQ(status().ref_rest, 1u);
+    ASSERT_EQ(status().ref_mm, 10.0f);
+    hal_fake.enc_counts = 1998; // 9.990 mm: 10 um below the reference, well inside the guard
+    step(2);
+    ASSERT_EQ(status().faults, 0u);
+    EXPECT_EQ(reply_reason(set_param_f((uint16_t)param_index("pos_max_mm"), 9.995f)), SERVO_E_STATE)
+        << "the position (9.990) is inside, the reference (10.000) is not";
+    EXPECT_EQ(reply_reason(set_param_f((uint16_t)param_index("pos_max_mm"), 10.0f)), SERVO_OK);
+}
+
 // Kills mode.position_checks_ref: SET_MODE 2 resumes the last target only while it lies inside
 // the present limits (narrowed at rest in HOLD after the move was stopped).
 TEST_F(MutationKills, ResumingATargetOutsideNarrowedLimitsIsRefused)

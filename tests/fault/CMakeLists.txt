@@ -94,7 +94,7 @@ foreach(var_name IN LISTS SERVO_VARIANTS)
   endif()
   foreach(plant paper pmslm)
     add_test(NAME ${prefix}envelope.review_defects.${plant}
-             COMMAND ${exe} --gtest_filter=Plants/EnvelopeP.*Refused*/${plant})
+             COMMAND ${exe} --gtest_filter=Plants/EnvelopeP.*Refused*/${plant}:Plants/EnvelopeP.LeavingTheApproach*/${plant})
     add_test(NAME ${prefix}envelope.stall_quiet.${plant}
              COMMAND ${exe} --gtest_filter=Plants/EnvelopeP.StallMonitorIsQuiet*/${plant})
     add_test(NAME ${prefix}envelope.random_sessions.${plant}

@@ -206,6 +206,38 @@ TEST_P(EnvelopeP, ATrackingPathWhoseQuickStopOvershootsIsRefused)
     }
 }
 
+// HOLD during the tracking approach's deceleration continues the running profile, which stops
+// at or before the entry point. A fresh S-curve from the output's (r, v) would brake past it: the
+// output lags the inner trapezoid, with a 0.5 s jerk time by about a quarter second of travel
+// (0 -> trough 99 mm at 100 mm/s: the fresh stop point lies up to about 12 mm beyond 99). The
+// limit, 102.5 mm, admits the 1 mm path at 0.5 Hz (offset 100 +- its reach of 1.8 mm) and not that.
+TEST_P(EnvelopeP, LeavingTheApproachKeepsItsStoppingPoint)
+{
+    const float pmax = 102.5f;
+    for (int hold_at = 90; hold_at <= 200; hold_at += 10) {
+        ASSERT_NO_FATAL_FAILURE(d.boot());
+        ASSERT_EQ(d.send(set_param_f(idx("move_jerk_time_s"), 0.5f)), SERVO_OK);
+        ASSERT_EQ(d.send(set_param_f(idx("pos_max_mm"), pmax)), SERVO_OK);
+        ASSERT_EQ(d.send(set_offset(100.0f)), SERVO_OK);
+        ASSERT_EQ(d.send(set_tracking(1.0f, 0.5f)), SERVO_OK);
+        ASSERT_EQ(d.send(simple(CAN_CMD_ENABLE)), SERVO_OK);
+        ASSERT_EQ(d.send(set_mode(SERVO_STATE_TRACKING)), SERVO_OK);
+        d.run(hold_at);
+        if (d.last().on_path != 0u) {
+            break; // the approach has ended: the rest of the grid has nothing to leave
+        }
+        ASSERT_EQ(d.send(set_mode(SERVO_STATE_HOLD)), SERVO_OK);
+        d.run(300);
+        float ref_max = -1e9f;
+        for (const auto &t : d.trace_) {
+            ref_max = std::max(ref_max, t.st.ref_mm);
+        }
+        EXPECT_LE(ref_max, 99.0f + 1e-4f) << "HOLD " << hold_at << " ticks into the approach";
+        EXPECT_EQ(d.last().faults, 0u) << hold_at;
+        EXPECT_EQ(d.last().state, SERVO_STATE_HOLD) << hold_at;
+    }
+}
+
 // The stall monitor stays quiet where the count legitimately stands or creeps (issue 16): a hold
 // against a load that engages static friction, a move at 0.1 mm/s (a count every 50 ms), and the
 // paper's tracking experiment (20 mm at 0.25 Hz with the paper's disturbance xi, 8 periods).
