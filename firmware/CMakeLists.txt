@@ -9,6 +9,8 @@ set(SERVO_CORE_SOURCES
   src/smrc.c
   src/smrc_arx.c
   src/smrc_period.c
+  src/smrc_pp.c
+  src/smrc_pp_design.c
   src/pid.c
 )
 servo_add_library(servo_core

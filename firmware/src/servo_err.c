@@ -27,6 +27,8 @@ const char *servo_err_name(servo_err_t err)
     case SERVO_E_TYPE: return "type";
     case SERVO_E_NVM: return "nvm";
     case SERVO_E_ABORTED: return "aborted";
+    case SERVO_E_UNCONTROLLABLE: return "uncontrollable";
+    case SERVO_E_UNSTABLE: return "unstable";
     default: return "?";
     }
 }

@@ -15,3 +15,4 @@ servo_add_gtest(test_smrc_arx_lockstep SOURCES test_smrc_arx_lockstep.cpp smrc_a
 set_source_files_properties(smrc_arx_ref.c PROPERTIES COMPILE_OPTIONS "${SERVO_STRICT_C_FLAGS}")
 servo_add_gtest(test_smrc_period SOURCES test_smrc_period.cpp DEPENDS servo_core LABELS unit)
 servo_add_gtest(test_unit_mutation_kills SOURCES test_mutation_kills.cpp DEPENDS servo_core LABELS unit)
+servo_add_gtest(test_smrc_pp SOURCES test_smrc_pp.cpp DEPENDS servo_core LABELS unit)

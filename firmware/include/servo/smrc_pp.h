@@ -1,0 +1,141 @@
+/* SPDX-License-Identifier: MIT */
+/**
+ * @file smrc_pp.h
+ * @brief SMRC on an identified ARX(na, nb) model with a polynomial sliding surface that keeps
+ *        the plant's zeros (no cancellation): the law for axes where (18) diverges.
+ *
+ * Model (na, nb <= SMRC_PP_ORDER_MAX):
+ *   A(q^-1) y[k+1] = B(q^-1) u[k] + w,  A = 1 + a1 q^-1 + .. + a_na q^-na,
+ *                                       B = b1 + b2 q^-1 + .. + b_nb q^-(nb-1).
+ * With the lag L (1 or the period N) and the period difference d_L v[k] = v[k] - (P v)[k-L]
+ * (P: the period read of smrc_period.h; identity for L = 1), the model in differences is
+ *   A d_L y[k+1] = B d_L u[k] + d_L w     (a constant (L = 1) or periodic (L = N) w cancels).
+ * The sliding variable of lag L is
+ *   s_L[k] = S_L(q^-1) e[k] + q^-1 R_L(q^-1) d_L u[k],   e = y - r,  S_L = 1 + s_1 q^-1 + ..
+ * (S_L on e[k] .. e[k-na], R_L on d_L u[k-1] .. d_L u[k-nb]), and the law asks
+ *   s_L[k+1] = T(s_L[k]) - d*        (T: reaching law (2), as in (16)/(18))
+ * with y[k+1] predicted through the difference model: y[k+1] = (P y)[k+1-L] + d_L y[k+1], so the
+ * prediction error is d_L w[k] (the step-to-step or period-to-period disturbance, as in (18)).
+ * On s = 0 the closed loop is  A R_L (1 - q^-L) + B S_L = 0 (P = identity): R_L, S_L come from
+ * the design step (smrc_pp_design.h), which places these poles without dividing by B, so a
+ * sampled zero outside the unit circle stays a zero of the loop instead of a pole of u.
+ *
+ * Law (18) is the special case R = 0, S = c2 + c1 q^-1 (its D = B S cancels the zero); the test
+ * suite checks this form against smrc_arx for that case. The paper's operating point keeps
+ * smrc_arx itself (bit-identical reproduction); this law runs where the design step finds (18)
+ * unstable.
+ *
+ * s is in mm (S's leading coefficient is 1), so d[k] = s[k+1] - T(s[k]) + d* is the y prediction
+ * error d_L w in mm, the same quantity Delta bounds for (18): the bounds (5)(8)(11) hold for s
+ * unchanged; the design step restates what they mean for e.
+ *
+ * Storage: a ring of (y, u applied) per sample (2 floats), N + 1 + extra samples, plus short
+ * rings of the last SMRC_PP_HIST values of e, d_1 y, d_1 u, d_N y, d_N u. Record pushes them
+ * every tick (after compute or alone), so lag N engages with the differences of a full period.
+ * First period and rest-before-start: as smrc_arx (lag 1 until the ring holds a period recorded
+ * since the last smrc_pp_mark, and SMRC_PP_HIST more ticks so the d_N history is of that period;
+ * before the first sample the axis was at rest: e[k-i] = e[k], differences 0).
+ */
+#ifndef SMRC_PP_H
+#define SMRC_PP_H
+
+#include <stdint.h>
+
+#include "servo/delay_line.h"
+#include "servo/smrc.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Largest na and nb. */
+#define SMRC_PP_ORDER_MAX 4
+/** Length of the short rings: S has up to na + 1 terms, R nb. */
+#define SMRC_PP_HIST (SMRC_PP_ORDER_MAX + 1)
+
+/** Floats of history storage the law needs for period n_period (ring of (y, u)). */
+#define SMRC_PP_HIST_FLOATS(n_period) (2 * ((int32_t)(n_period) + 1))
+
+/** One lag's sliding surface. */
+typedef struct {
+    float s[SMRC_PP_HIST];      /**< S on e[k], e[k-1], .., e[k-na]; s[0] = 1 */
+    float r[SMRC_PP_ORDER_MAX]; /**< R on d u[k-1], .., d u[k-nb] */
+} smrc_pp_surface_t;
+
+/** Configuration. */
+typedef struct {
+    int32_t na, nb;               /**< model orders, 1..SMRC_PP_ORDER_MAX */
+    float a[SMRC_PP_ORDER_MAX];   /**< a1..a_na (0 beyond na) */
+    float b[SMRC_PP_ORDER_MAX];   /**< b1..b_nb (0 beyond nb), mm/V */
+    smrc_pp_surface_t lag1;       /**< surface of the lag-1 law (SMC, first period) */
+    smrc_pp_surface_t lagn;       /**< surface of the lag-N law (unused for N = 1) */
+    smrc_gains_t gains;           /**< rho, eps, delta, d*, N and its read */
+} smrc_pp_config_t;
+
+/** What one lag needs per tick (derived once per configuration). */
+typedef struct {
+    smrc_pp_surface_t surf;
+    float inv_g;                  /**< 1 / (b1 + r1): d u[k]'s weight in s[k+1] */
+} smrc_pp_lag_t;
+
+/** Running state (static allocation by the owner). */
+typedef struct {
+    smrc_pp_config_t cfg;   /**< accepted configuration */
+    smrc_pp_lag_t l1, ln;   /**< per-lag constants */
+    float one_minus_rho;
+    float dstar_lag1;       /**< d* at lag 1: d* when N = 1, else 0 (as smrc_arx) */
+    smrc_period_t per;      /**< the period read of gains */
+    delay_line_t hist;      /**< per sample: y, u applied */
+    int32_t fresh;          /**< samples recorded since the last mark (saturating) */
+    int32_t fresh_lag_n;    /**< lag N once fresh reaches this; INT32_MAX for N = 1 */
+    /* Short rings, index 0 = the latest recorded tick (k-1 at compute time). */
+    float e_h[SMRC_PP_HIST];
+    float d1y[SMRC_PP_HIST], d1u[SMRC_PP_HIST];
+    float dny[SMRC_PP_HIST], dnu[SMRC_PP_HIST];
+    /* Period reads of the last compute (reused by its record): valid when reads_valid. */
+    int32_t reads_valid;
+    float py_k_n;           /**< (P y)[k-N] */
+    float pu_k_n;           /**< (P u)[k-N] */
+    smrc_tick_t tick;       /**< s, lag, target, u_req of the last compute; the measured d */
+} smrc_pp_t;
+
+/** SERVO_OK or why cfg is not admissible with room for max_period samples. Any context. */
+servo_err_t smrc_pp_validate(const smrc_pp_config_t *cfg, int32_t max_period);
+
+/** Largest N that storage_floats of history can hold (N itself capped at SERVO_N_MAX). */
+int32_t smrc_pp_max_period(int32_t storage_floats);
+
+/** Validate, derive, bind storage, clear history. Refused: st untouched. Background context. */
+servo_err_t smrc_pp_init(smrc_pp_t *st, const smrc_pp_config_t *cfg, float *storage,
+                         int32_t storage_floats);
+
+/**
+ * Swap in a new configuration at a safe point; the history is kept when the model orders, N and
+ * the period read are unchanged, cleared otherwise. Refused: st untouched. Interrupt blocked or
+ * from it; O(1) unless the read changes (then the kernel is rebuilt).
+ */
+servo_err_t smrc_pp_configure(smrc_pp_t *st, const smrc_pp_config_t *cfg);
+
+/** Forget the history. O(SMRC_PP_HIST). */
+void smrc_pp_reset(smrc_pp_t *st);
+
+/** Keep the history but engage lag N only after a period recorded from now (smrc_arx_mark). */
+void smrc_pp_mark(smrc_pp_t *st);
+
+/**
+ * u[k] from the measured y[k], r[k] and r[k+1]. Refuses a non-finite input or result
+ * (SERVO_E_NOT_FINITE, nothing changes). Interrupt context, O(na + nb + taps).
+ */
+servo_err_t smrc_pp_compute(smrc_pp_t *st, float y, float r, float r_next, float *u_req);
+
+/** Record y[k], r[k] and the command applied this tick (every tick, every mode). Interrupt. */
+void smrc_pp_record(smrc_pp_t *st, float y, float r, float u_applied);
+
+/** Samples of history held. Interrupt context. */
+int32_t smrc_pp_history(const smrc_pp_t *st);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* SMRC_PP_H */

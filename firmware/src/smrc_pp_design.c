@@ -1,0 +1,525 @@
+/* SPDX-License-Identifier: MIT */
+/* The design step of smrc_pp (smrc_pp_design.h). Polynomials are in q^-1: p[i] multiplies q^-i. */
+#include "servo/smrc_pp_design.h"
+
+#include <math.h>
+#include <stddef.h>
+
+#include "servo/fmath.h"
+
+#define PP_PI 3.14159265358979f
+#define PP_DEG_MAX (2 * SMRC_PP_ORDER_MAX + 1)   /* deg D1 = na + nb <= 8, with room */
+#define PP_SYL_MAX (2 * SMRC_PP_ORDER_MAX + 1)   /* unknowns: nb + na + 1 <= 9 */
+#define PP_RESID_REL 1.0e-3f                     /* Sylvester solution checked back to this */
+#define PP_DK_ITER 800
+#define PP_COPRIME_MIN 1.0e-3f                   /* |pivot| relative: A' and B share a root */
+
+typedef struct {
+    float re, im;
+} pp_c_t;
+
+static pp_c_t pp_c(float re, float im)
+{
+    pp_c_t z = {re, im};
+    return z;
+}
+static pp_c_t pp_mul(pp_c_t a, pp_c_t b)
+{
+    return pp_c((a.re * b.re) - (a.im * b.im), (a.re * b.im) + (a.im * b.re));
+}
+static pp_c_t pp_div(pp_c_t a, pp_c_t b)
+{
+    const float d = (b.re * b.re) + (b.im * b.im);
+    return pp_c(((a.re * b.re) + (a.im * b.im)) / d, ((a.im * b.re) - (a.re * b.im)) / d);
+}
+static float pp_abs(pp_c_t a)
+{
+    return sqrtf((a.re * a.re) + (a.im * a.im));
+}
+
+void smrc_pp_spec_default(smrc_pp_spec_t *spec)
+{
+    spec->pole_hz = 0.0f; /* auto: from SMRC_PP_POLE_HZ_MIN (the paper's c1 = -0.5 at 100 Hz) up */
+    spec->cancel_radius = 0.5f;
+    spec->extra_at_pole = 0;
+    spec->q_filter = SMRC_PP_Q_AUTO;
+}
+
+int32_t smrc_pp_roots(const float *p, int32_t deg, float *re, float *im)
+{
+    if (deg < 1 || deg > 8 || !(p[0] != 0.0f)) {
+        return -1;
+    }
+    float c[9];
+    for (int32_t i = 0; i <= deg; ++i) {
+        c[i] = p[i] / p[0];
+    }
+    pp_c_t z[8];
+    float scale = 1.0f; /* start on a circle of the roots' size (Cauchy's bound) */
+    for (int32_t i = 1; i <= deg; ++i) {
+        scale = (fabsf(c[i]) + 1.0f > scale) ? (fabsf(c[i]) + 1.0f) : scale;
+    }
+    const pp_c_t seed = pp_c(0.4f, 0.9f);
+    pp_c_t w = pp_c(1.0f, 0.0f);
+    for (int32_t i = 0; i < deg; ++i) {
+        w = pp_mul(w, seed);
+        z[i] = pp_c(w.re * scale * 0.5f, w.im * scale * 0.5f);
+    }
+    for (int32_t it = 0; it < PP_DK_ITER; ++it) {
+        float moved = 0.0f;
+        for (int32_t i = 0; i < deg; ++i) {
+            pp_c_t v = pp_c(1.0f, 0.0f); /* Horner: monic polynomial at z[i] */
+            for (int32_t k = 1; k <= deg; ++k) {
+                v = pp_mul(v, z[i]);
+                v.re += c[k];
+            }
+            pp_c_t den = pp_c(1.0f, 0.0f);
+            for (int32_t j = 0; j < deg; ++j) {
+                if (j != i) {
+                    den = pp_mul(den, pp_c(z[i].re - z[j].re, z[i].im - z[j].im));
+                }
+            }
+            if (pp_abs(den) == 0.0f) {
+                den = pp_c(1.0e-12f, 0.0f);
+            }
+            const pp_c_t step = pp_div(v, den);
+            z[i].re -= step.re;
+            z[i].im -= step.im;
+            const float mv = pp_abs(step);
+            moved = (mv > moved) ? mv : moved;
+        }
+        if (moved < 1.0e-7f * scale) {
+            for (int32_t i = 0; i < deg; ++i) {
+                re[i] = z[i].re;
+                im[i] = (fabsf(z[i].im) < 1.0e-6f) ? 0.0f : z[i].im;
+            }
+            return deg;
+        }
+    }
+    return -1;
+}
+
+/* out = a * b (degrees da, db). */
+static void pp_conv(const float *a, int32_t da, const float *b, int32_t db, float *out)
+{
+    for (int32_t i = 0; i <= da + db; ++i) {
+        out[i] = 0.0f;
+    }
+    for (int32_t i = 0; i <= da; ++i) {
+        for (int32_t j = 0; j <= db; ++j) {
+            out[i + j] += a[i] * b[j];
+        }
+    }
+}
+
+/* P(e^{-jw}) for p of degree deg. */
+static pp_c_t pp_eval(const float *p, int32_t deg, float w)
+{
+    pp_c_t acc = pp_c(0.0f, 0.0f);
+    for (int32_t i = 0; i <= deg; ++i) {
+        const float ph = -w * (float)i;
+        acc.re += p[i] * cosf(ph);
+        acc.im += p[i] * sinf(ph);
+    }
+    return acc;
+}
+
+/*
+ * Solve ap R + B S = d for R (nb coefficients) and S (dap coefficients): the Sylvester system of
+ * size nb + dap. ap has degree dap, B degree nb - 1, d degree dap + nb - 1. Gaussian elimination
+ * with partial pivoting; SERVO_E_UNCONTROLLABLE when a pivot vanishes (ap and B share a root).
+ */
+static servo_err_t pp_diophantine(const float *ap, int32_t dap, const float *b, int32_t nb,
+                                  const float *d, float *r_out, float *s_out)
+{
+    const int32_t n = nb + dap;
+    float m[PP_SYL_MAX][PP_SYL_MAX + 1];
+    float norm = 0.0f;
+    for (int32_t i = 0; i < n; ++i) {
+        for (int32_t j = 0; j < n; ++j) {
+            float v = 0.0f;
+            if (j < nb) {
+                const int32_t k = i - j;
+                v = (k >= 0 && k <= dap) ? ap[k] : 0.0f;
+            } else {
+                const int32_t k = i - (j - nb);
+                v = (k >= 0 && k < nb) ? b[k] : 0.0f;
+            }
+            m[i][j] = v;
+            norm = (fabsf(v) > norm) ? fabsf(v) : norm;
+        }
+        m[i][n] = d[i];
+    }
+    for (int32_t col = 0; col < n; ++col) {
+        int32_t piv = col;
+        for (int32_t i = col + 1; i < n; ++i) {
+            if (fabsf(m[i][col]) > fabsf(m[piv][col])) {
+                piv = i;
+            }
+        }
+        if (!(fabsf(m[piv][col]) > PP_COPRIME_MIN * norm)) {
+            return SERVO_E_UNCONTROLLABLE;
+        }
+        if (piv != col) {
+            for (int32_t j = 0; j <= n; ++j) {
+                const float t = m[col][j];
+                m[col][j] = m[piv][j];
+                m[piv][j] = t;
+            }
+        }
+        for (int32_t i = col + 1; i < n; ++i) {
+            const float f = m[i][col] / m[col][col];
+            for (int32_t j = col; j <= n; ++j) {
+                m[i][j] -= f * m[col][j];
+            }
+        }
+    }
+    float x[PP_SYL_MAX];
+    for (int32_t i = n - 1; i >= 0; --i) {
+        float acc = m[i][n];
+        for (int32_t j = i + 1; j < n; ++j) {
+            acc -= m[i][j] * x[j];
+        }
+        x[i] = acc / m[i][i];
+    }
+    for (int32_t j = 0; j < nb; ++j) {
+        r_out[j] = x[j];
+    }
+    for (int32_t j = 0; j < dap; ++j) {
+        s_out[j] = x[nb + j];
+    }
+    /* Check back: ap R + B S against d. */
+    float lhs[PP_DEG_MAX + 1];
+    float t[PP_DEG_MAX + 1];
+    pp_conv(ap, dap, r_out, nb - 1, lhs);
+    pp_conv(b, nb - 1, s_out, dap - 1, t);
+    float err = 0.0f;
+    float dn = 0.0f;
+    for (int32_t i = 0; i < n; ++i) {
+        const float v = lhs[i] + ((i <= nb - 1 + dap - 1) ? t[i] : 0.0f);
+        err = (fabsf(v - d[i]) > err) ? fabsf(v - d[i]) : err;
+        dn = (fabsf(d[i]) > dn) ? fabsf(d[i]) : dn;
+    }
+    for (int32_t i = 0; i < n; ++i) {
+        if (!fmath_is_finite(x[i])) {
+            return SERVO_E_NOT_FINITE;
+        }
+    }
+    return (err <= PP_RESID_REL * dn) ? SERVO_OK : SERVO_E_UNCONTROLLABLE;
+}
+
+/* Monic D of degree deg: the cancelled zeros' factor times (1 - zp q^-1), the rest at 0 or zp. */
+static void pp_target(const float *bplus, int32_t dbp, float zp, int32_t extra_at_pole, int32_t deg,
+                      float *d)
+{
+    float cur[PP_DEG_MAX + 1];
+    int32_t dc = dbp;
+    for (int32_t i = 0; i <= dbp; ++i) {
+        cur[i] = bplus[i];
+    }
+    const float f[2] = {1.0f, -zp};
+    const int32_t n_pole = (extra_at_pole != 0) ? (deg - dbp) : 1;
+    for (int32_t k = 0; k < n_pole && dc < deg; ++k) {
+        float nxt[PP_DEG_MAX + 1];
+        pp_conv(cur, dc, f, 1, nxt);
+        dc += 1;
+        for (int32_t i = 0; i <= dc; ++i) {
+            cur[i] = nxt[i];
+        }
+    }
+    for (int32_t i = 0; i <= deg; ++i) {
+        d[i] = (i <= dc) ? cur[i] : 0.0f;
+    }
+}
+
+/* l1 norm of the impulse response of num / den (den[0] != 0), optionally through the FIR h. */
+static float pp_l1(const float *num, int32_t dnum, const float *den, int32_t dden, const float *h,
+                   int32_t taps)
+{
+    float yh[PP_DEG_MAX + 1] = {0.0f};
+    float win[SMRC_PERIOD_TAPS_MAX] = {0.0f};
+    float sum = 0.0f;
+    const int32_t nt = (h != NULL) ? taps : 1;
+    for (int32_t n = 0; n < SMRC_PP_IMPULSE_LEN + nt; ++n) {
+        float acc = (n <= dnum) ? num[n] : 0.0f;
+        for (int32_t i = 1; i <= dden; ++i) {
+            acc -= den[i] * yh[i - 1];
+        }
+        const float y = acc / den[0];
+        for (int32_t i = PP_DEG_MAX; i > 0; --i) {
+            yh[i] = yh[i - 1];
+        }
+        yh[0] = y;
+        if (h == NULL) {
+            sum += fabsf(y);
+        } else {
+            for (int32_t i = nt - 1; i > 0; --i) {
+                win[i] = win[i - 1];
+            }
+            win[0] = y;
+            float q = 0.0f;
+            for (int32_t j = 0; j < nt; ++j) {
+                q += h[j] * win[j];
+            }
+            sum += fabsf(q);
+        }
+    }
+    return sum;
+}
+
+static servo_err_t pp_check_inputs(const smrc_pp_model_t *m, float ts_s, const smrc_pp_spec_t *spec)
+{
+    if (m->na < 1 || m->na > SMRC_PP_ORDER_MAX || m->nb < 1 || m->nb > SMRC_PP_ORDER_MAX) {
+        return SERVO_E_NX_RANGE;
+    }
+    for (int32_t i = 0; i < SMRC_PP_ORDER_MAX; ++i) {
+        if (!fmath_is_finite(m->a[i]) || !fmath_is_finite(m->b[i])) {
+            return SERVO_E_NOT_FINITE;
+        }
+    }
+    if (!fmath_is_finite(ts_s) || !fmath_is_finite(spec->pole_hz) ||
+        !fmath_is_finite(spec->cancel_radius)) {
+        return SERVO_E_NOT_FINITE;
+    }
+    if (!(ts_s > 0.0f) || !(spec->pole_hz >= 0.0f) || !(spec->pole_hz * ts_s < 0.5f) ||
+        !(spec->cancel_radius >= 0.0f) || !(spec->cancel_radius < 1.0f) ||
+        (spec->q_filter != SMRC_PP_Q_AUTO && smrc_q_half(spec->q_filter) < 0)) {
+        return SERVO_E_RANGE;
+    }
+    if (!(fabsf(m->b[0]) > 1.0e-6f)) {
+        return SERVO_E_CB_ZERO;
+    }
+    return SERVO_OK;
+}
+
+/* Surface of one lag from the Diophantine solution, scaled so S(0) = 1. */
+static servo_err_t pp_surface(const float *r, int32_t nb, const float *s, int32_t ns,
+                              smrc_pp_surface_t *out, float *scale)
+{
+    if (!(fabsf(s[0]) > 1.0e-6f)) {
+        return SERVO_E_CB_ZERO;
+    }
+    const float k = 1.0f / s[0];
+    for (int32_t i = 0; i < SMRC_PP_HIST; ++i) {
+        out->s[i] = (i < ns) ? (s[i] * k) : 0.0f;
+    }
+    out->s[0] = 1.0f;
+    for (int32_t j = 0; j < SMRC_PP_ORDER_MAX; ++j) {
+        out->r[j] = (j < nb) ? (r[j] * k) : 0.0f;
+    }
+    *scale = k;
+    return SERVO_OK;
+}
+
+/* The design at one pole (spec->pole_hz > 0, inputs checked). */
+static servo_err_t pp_design_at(const smrc_pp_model_t *m, float ts_s, const smrc_pp_spec_t *spec,
+                                smrc_pp_design_t *out)
+{
+    servo_err_t err = SERVO_OK;
+    smrc_pp_design_t d;
+    const int32_t na = m->na;
+    const int32_t nb = m->nb;
+    float apoly[SMRC_PP_ORDER_MAX + 1];
+    apoly[0] = 1.0f;
+    for (int32_t i = 0; i < na; ++i) {
+        apoly[i + 1] = m->a[i];
+    }
+    /* Zeros of B (as a polynomial in z: b1 z^(nb-1) + .. + b_nb) and the cancelled factor. */
+    d.n_zeros = nb - 1;
+    d.n_cancelled = 0;
+    float bplus[SMRC_PP_ORDER_MAX] = {1.0f, 0.0f, 0.0f, 0.0f};
+    int32_t dbp = 0;
+    if (nb > 1) {
+        float zr[SMRC_PP_ORDER_MAX];
+        float zi[SMRC_PP_ORDER_MAX];
+        if (smrc_pp_roots(m->b, nb - 1, zr, zi) != nb - 1) {
+            return SERVO_E_NO_RESULT;
+        }
+        for (int32_t i = 0; i < nb - 1; ++i) {
+            d.zero_re[i] = zr[i];
+            d.zero_im[i] = zi[i];
+        }
+        for (int32_t i = 0; i < nb - 1; ++i) {
+            const float mod = sqrtf((zr[i] * zr[i]) + (zi[i] * zi[i]));
+            if (mod >= spec->cancel_radius) {
+                continue;
+            }
+            if (zi[i] == 0.0f) {
+                const float f[2] = {1.0f, -zr[i]};
+                float nxt[SMRC_PP_ORDER_MAX + 1];
+                pp_conv(bplus, dbp, f, 1, nxt);
+                dbp += 1;
+                for (int32_t j = 0; j <= dbp; ++j) {
+                    bplus[j] = nxt[j];
+                }
+                d.n_cancelled += 1;
+            } else if (zi[i] > 0.0f) { /* a conjugate pair once: 1 - 2 Re z q^-1 + |z|^2 q^-2 */
+                const float f[3] = {1.0f, -2.0f * zr[i], mod * mod};
+                float nxt[SMRC_PP_ORDER_MAX + 2];
+                pp_conv(bplus, dbp, f, 2, nxt);
+                dbp += 2;
+                for (int32_t j = 0; j <= dbp; ++j) {
+                    bplus[j] = nxt[j];
+                }
+                d.n_cancelled += 2;
+            } else {
+                /* the conjugate of a pair taken above */
+            }
+        }
+    }
+    for (int32_t i = nb - 1; i < SMRC_PP_ORDER_MAX - 1; ++i) {
+        d.zero_re[i] = 0.0f;
+        d.zero_im[i] = 0.0f;
+    }
+    const float zp = expf(-2.0f * PP_PI * spec->pole_hz * ts_s);
+    d.z_pole = zp;
+    /* Lag 1: A (1 - q^-1) R1 + B S1 = D1. */
+    float a1p[SMRC_PP_ORDER_MAX + 2];
+    const float delta[2] = {1.0f, -1.0f};
+    pp_conv(apoly, na, delta, 1, a1p);
+    float d1[PP_DEG_MAX + 1];
+    pp_target(bplus, dbp, zp, spec->extra_at_pole, na + nb, d1);
+    float r1[SMRC_PP_ORDER_MAX];
+    float s1[SMRC_PP_ORDER_MAX + 1];
+    err = pp_diophantine(a1p, na + 1, m->b, nb, d1, r1, s1);
+    if (err != SERVO_OK) {
+        return err;
+    }
+    float k1 = 1.0f;
+    err = pp_surface(r1, nb, s1, na + 1, &d.lag1, &k1);
+    if (err != SERVO_OK) {
+        return err;
+    }
+    /* Lag N: A R_N + B S_N = D_N. */
+    float dn[PP_DEG_MAX + 1];
+    pp_target(bplus, dbp, zp, spec->extra_at_pole, na + nb - 1, dn);
+    float rn[SMRC_PP_ORDER_MAX];
+    float sn[SMRC_PP_ORDER_MAX + 1];
+    err = pp_diophantine(apoly, na, m->b, nb, dn, rn, sn);
+    if (err != SERVO_OK) {
+        return err;
+    }
+    float kn = 1.0f;
+    err = pp_surface(rn, nb, sn, na, &d.lagn, &kn);
+    if (err != SERVO_OK) {
+        return err;
+    }
+    /* The placed poles, by construction: the cancelled zeros, zp, the rest 0 or zp. */
+    float maxr = zp;
+    for (int32_t i = 0; i < nb - 1; ++i) {
+        const float mod = sqrtf((d.zero_re[i] * d.zero_re[i]) + (d.zero_im[i] * d.zero_im[i]));
+        maxr = (mod < spec->cancel_radius && mod > maxr) ? mod : maxr;
+    }
+    d.max_root_1 = maxr;
+    d.max_root_n = maxr;
+    /* Scaled polynomials: D = k D_monic, R = k R_monic (surface scale). */
+    float d1s[PP_DEG_MAX + 1];
+    float dns[PP_DEG_MAX + 1];
+    for (int32_t i = 0; i <= na + nb; ++i) {
+        d1s[i] = d1[i] * k1;
+        dns[i] = (i <= na + nb - 1) ? (dn[i] * kn) : 0.0f;
+    }
+    float bpoly[SMRC_PP_ORDER_MAX];
+    for (int32_t j = 0; j < SMRC_PP_ORDER_MAX; ++j) {
+        bpoly[j] = m->b[j];
+    }
+    d.e_s1 = pp_l1(bpoly, nb - 1, d1s, na + nb, NULL, 0);
+    d.e_d1 = pp_l1(d.lag1.r, nb - 1, d1s, na + nb, NULL, 0);
+    d.e_sn = pp_l1(bpoly, nb - 1, dns, na + nb - 1, NULL, 0);
+    d.e_dn = pp_l1(d.lagn.r, nb - 1, dns, na + nb - 1, NULL, 0);
+    /* Learning operator H = A R_N / D_N through each Q filter. */
+    float arn[PP_DEG_MAX + 1];
+    pp_conv(apoly, na, d.lagn.r, nb - 1, arn);
+    for (int32_t q = 0; q < (int32_t)SMRC_Q_COUNT; ++q) {
+        smrc_period_t per;
+        (void)smrc_period_make(q, 0.0f, (int32_t)SMRC_INTERP_CUBIC, &per);
+        float worst = 0.0f;
+        for (int32_t g = 0; g <= SMRC_PP_GRID; ++g) {
+            const float w = PP_PI * (float)g / (float)SMRC_PP_GRID;
+            const pp_c_t h = pp_div(pp_eval(arn, na + nb - 1, w), pp_eval(dns, na + nb - 1, w));
+            pp_c_t qv = pp_c(0.0f, 0.0f);
+            for (int32_t j = 0; j < per.taps; ++j) {
+                const float ph = w * (float)(per.lead - j);
+                qv.re += per.h[j] * cosf(ph);
+                qv.im += per.h[j] * sinf(ph);
+            }
+            const float v = pp_abs(pp_mul(h, qv));
+            worst = (v > worst) ? v : worst;
+        }
+        d.learn_q[q] = worst;
+    }
+    static const int32_t k_order[SMRC_Q_COUNT] = {SMRC_Q_OFF, SMRC_Q_FIR9, SMRC_Q_FIR13,
+                                                  SMRC_Q_FIR3, SMRC_Q_FIR5};
+    int32_t chosen = -1;
+    if (spec->q_filter == SMRC_PP_Q_AUTO) {
+        for (int32_t i = 0; i < (int32_t)SMRC_Q_COUNT && chosen < 0; ++i) {
+            if (d.learn_q[k_order[i]] <= SMRC_PP_LEARN_MAX) {
+                chosen = k_order[i];
+            }
+        }
+    } else if (d.learn_q[spec->q_filter] <= SMRC_PP_LEARN_MAX) {
+        chosen = spec->q_filter;
+    } else {
+        /* the given filter does not make the period memory contract */
+    }
+    if (chosen < 0) {
+        return SERVO_E_UNSTABLE;
+    }
+    d.q_filter = chosen;
+    d.learn = d.learn_q[chosen];
+    {
+        smrc_period_t per;
+        (void)smrc_period_make(chosen, 0.0f, (int32_t)SMRC_INTERP_CUBIC, &per);
+        d.h1 = pp_l1(arn, na + nb - 1, dns, na + nb - 1, per.h, per.taps);
+    }
+    d.use_arx = (na == 2 && nb == 2 && d.n_cancelled == 1) ? 1 : 0;
+    d.pole_hz = spec->pole_hz;
+    *out = d;
+    return SERVO_OK;
+}
+
+servo_err_t smrc_pp_design(const smrc_pp_model_t *m, float ts_s, const smrc_pp_spec_t *spec,
+                           smrc_pp_design_t *out)
+{
+    if (m == NULL || spec == NULL || out == NULL) {
+        return SERVO_E_NULL;
+    }
+    const servo_err_t err = pp_check_inputs(m, ts_s, spec);
+    if (err != SERVO_OK) {
+        return err;
+    }
+    if (spec->pole_hz > 0.0f) {
+        return pp_design_at(m, ts_s, spec, out);
+    }
+    /* Auto: the slowest pole from SMRC_PP_POLE_HZ_MIN up (a factor SMRC_PP_POLE_STEP per step,
+     * below 0.45 / Ts) whose period memory contracts with margin, ||Q H||_1 <= SMRC_PP_H1_MAX;
+     * a model whose zeros are all cancelled has H = 0 and keeps the first pole. */
+    smrc_pp_spec_t sp = *spec;
+    servo_err_t last = SERVO_E_UNSTABLE;
+    for (float f = SMRC_PP_POLE_HZ_MIN; f * ts_s < 0.45f; f *= SMRC_PP_POLE_STEP) {
+        sp.pole_hz = f;
+        smrc_pp_design_t d;
+        last = pp_design_at(m, ts_s, &sp, &d);
+        if (last == SERVO_OK && d.h1 <= SMRC_PP_H1_MAX) {
+            *out = d;
+            return SERVO_OK;
+        }
+        if (last != SERVO_OK && last != SERVO_E_UNSTABLE) {
+            return last; /* a property of the model, not of the pole */
+        }
+    }
+    return SERVO_E_UNSTABLE;
+}
+
+float smrc_pp_e_bound_lag1(const smrc_pp_design_t *d, float s_band, float delta1)
+{
+    return (d->e_s1 * s_band) + (d->e_d1 * delta1);
+}
+
+float smrc_pp_e_bound_lagn(const smrc_pp_design_t *d, float s_band, float delta)
+{
+    if (!(d->h1 < 1.0f)) {
+        return -1.0f;
+    }
+    return ((d->e_sn * s_band) + (d->e_dn * delta)) / (1.0f - d->h1);
+}

@@ -1,0 +1,367 @@
+// SPDX-License-Identifier: MIT
+// smrc_pp (the law that keeps the plant's zeros) and its design step (smrc_pp_design):
+// - with R = 0 and S = 1 + c1 q^-1 it is law (18): it tracks smrc_arx tick for tick (float
+//   rounding only) at lag 1 and lag N, with and without a Q filter;
+// - the design places the requested poles (checked on the polynomials it returns), reproduces
+//   (18) on the paper's model, and refuses what it cannot make stable, with the reason;
+// - on a model whose sampled zero lies outside the unit circle, (18) diverges and smrc_pp
+//   designed for it learns a periodic disturbance away.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <vector>
+
+#include "servo/smrc_arx.h"
+#include "servo/smrc_pp.h"
+#include "servo/smrc_pp_design.h"
+
+namespace
+{
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr int kN = 400;
+
+std::vector<float> g_store(2 * (kN + 1 + SMRC_PERIOD_EXTRA_MAX));
+std::vector<float> g_store2(2 * (kN + 1 + SMRC_PERIOD_EXTRA_MAX));
+
+smrc_pp_model_t paper_model()
+{
+    smrc_pp_model_t m{};
+    m.na = 2;
+    m.nb = 2;
+    m.a[0] = -0.8699f;
+    m.a[1] = -0.1301f;
+    m.b[0] = 0.5099f;
+    m.b[1] = 0.1952f;
+    return m;
+}
+
+smrc_gains_t gains(int32_t n, int32_t q)
+{
+    smrc_gains_t g{};
+    g.law.rho = 0.4f;
+    g.law.eps = 0.1f;
+    g.law.delta = 0.1f;
+    g.period_n = n;
+    g.q_filter = q;
+    g.interp = SMRC_INTERP_CUBIC;
+    return g;
+}
+
+// Run smrc_arx and smrc_pp (R = 0, S = 1 - 0.5 q^-1) on the same ARX plant with a periodic
+// disturbance; return the largest |u_pp - u_arx| relative to max |u|.
+double lockstep(int32_t n, int32_t q)
+{
+    const smrc_pp_model_t m = paper_model();
+    smrc_arx_config_t ac{};
+    ac.a1 = m.a[0];
+    ac.a2 = m.a[1];
+    ac.b1 = m.b[0];
+    ac.b2 = m.b[1];
+    ac.c1 = -0.5f;
+    ac.c2 = 1.0f;
+    ac.gains = gains(n, q);
+    smrc_pp_config_t pc{};
+    pc.na = 2;
+    pc.nb = 2;
+    for (int i = 0; i < 4; ++i) {
+        pc.a[i] = m.a[i];
+        pc.b[i] = m.b[i];
+    }
+    pc.lag1.s[0] = 1.0f;
+    pc.lag1.s[1] = -0.5f;
+    pc.lagn = pc.lag1;
+    pc.gains = ac.gains;
+    smrc_arx_t arx;
+    smrc_pp_t pp;
+    EXPECT_EQ(SERVO_OK, smrc_arx_init(&arx, &ac, g_store.data(), (int32_t)g_store.size()));
+    EXPECT_EQ(SERVO_OK, smrc_pp_init(&pp, &pc, g_store2.data(), (int32_t)g_store2.size()));
+    double y = 0.0, y1 = 0.0, u1 = 0.0, worst = 0.0, umax = 0.0;
+    int lag_n_ticks = 0;
+    for (int k = 0; k < 6 * kN; ++k) {
+        const double r = 20.0 * std::sin(2.0 * kPi * k / kN);
+        const double rn = 20.0 * std::sin(2.0 * kPi * (k + 1) / kN);
+        float ua = 0.0f, up = 0.0f;
+        EXPECT_EQ(SERVO_OK, smrc_arx_compute(&arx, (float)y, (float)r, (float)rn, &ua));
+        EXPECT_EQ(SERVO_OK, smrc_pp_compute(&pp, (float)y, (float)r, (float)rn, &up));
+        // pp engages lag N SMRC_PP_HIST ticks after (18) (its d_N history must be of the
+        // period): compare the ticks where both run the same lag.
+        if (pp.tick.lag == arx.tick.lag) {
+            worst = std::max(worst, std::fabs((double)up - ua));
+        }
+        umax = std::max(umax, std::fabs((double)ua));
+        lag_n_ticks += (pp.tick.lag == n && n > 1) ? 1 : 0;
+        // Both record the arx command: the histories stay the same plant's past.
+        smrc_arx_record(&arx, (float)y, (float)r, ua);
+        smrc_pp_record(&pp, (float)y, (float)r, ua);
+        const double w = 0.05 * std::sin(2.0 * kPi * k / kN) + 0.02 * std::sin(6.0 * kPi * k / kN);
+        const double yn = -m.a[0] * y - m.a[1] * y1 + m.b[0] * ua + m.b[1] * u1 + w;
+        y1 = y;
+        y = yn;
+        u1 = ua;
+    }
+    if (n > 1) {
+        EXPECT_GT(lag_n_ticks, 4 * kN); // lag N ran (it engages a few ticks after (18) does)
+    }
+    return worst / umax;
+}
+
+} // namespace
+
+// Float rounding only: the two forms add the same terms in a different order. The bound
+// 2e-4 of max |u| is ~10^3 float ulps (the commands reach 1/(c2 b1) ~ 2x the error terms).
+TEST(SmrcPp, IsLaw18WhenRIsZeroLag1)
+{
+    EXPECT_LT(lockstep(1, SMRC_Q_OFF), 2e-4);
+}
+
+TEST(SmrcPp, IsLaw18WhenRIsZeroLagN)
+{
+    EXPECT_LT(lockstep(kN, SMRC_Q_OFF), 2e-4);
+}
+
+TEST(SmrcPp, IsLaw18WhenRIsZeroLagNWithQFilter)
+{
+    EXPECT_LT(lockstep(kN, SMRC_Q_FIR9), 2e-4);
+}
+
+TEST(SmrcPpDesign, PaperModelIsLaw18)
+{
+    const smrc_pp_model_t m = paper_model();
+    smrc_pp_spec_t sp;
+    smrc_pp_spec_default(&sp);
+    smrc_pp_design_t d{};
+    ASSERT_EQ(SERVO_OK, smrc_pp_design(&m, 0.01f, &sp, &d));
+    EXPECT_EQ(1, d.use_arx);
+    EXPECT_EQ(1, d.n_cancelled);
+    EXPECT_NEAR(-0.1952 / 0.5099, d.zero_re[0], 1e-5);
+    EXPECT_NEAR(0.5, d.z_pole, 1e-4); // the paper's c1 = -0.5 at 100 Hz
+    EXPECT_NEAR(-0.5, d.lag1.s[1], 1e-4);
+    EXPECT_NEAR(-0.5, d.lagn.s[1], 1e-4);
+    for (int j = 0; j < 2; ++j) {
+        EXPECT_NEAR(0.0, d.lag1.r[j], 1e-5);
+        EXPECT_NEAR(0.0, d.lagn.r[j], 1e-5);
+    }
+    EXPECT_NEAR(0.0, d.learn, 1e-5);     // H = A R / D = 0: one period learns
+    EXPECT_NEAR(2.0, d.e_s1, 1e-3);      // 1 / (1 - |c1|): today's guard
+    EXPECT_NEAR(2.0, smrc_pp_e_bound_lag1(&d, 1.0f, 0.0f), 1e-3);
+}
+
+namespace
+{
+// P(z) for p in q^-1 powers, at z.
+std::complex<double> at(const std::vector<double> &p, std::complex<double> z)
+{
+    std::complex<double> acc = 0.0;
+    for (size_t i = 0; i < p.size(); ++i) {
+        acc += p[i] * std::pow(z, -(double)i);
+    }
+    return acc;
+}
+std::vector<double> conv(const std::vector<double> &a, const std::vector<double> &b)
+{
+    std::vector<double> o(a.size() + b.size() - 1, 0.0);
+    for (size_t i = 0; i < a.size(); ++i) {
+        for (size_t j = 0; j < b.size(); ++j) {
+            o[i + j] += a[i] * b[j];
+        }
+    }
+    return o;
+}
+std::vector<double> add(std::vector<double> a, const std::vector<double> &b)
+{
+    a.resize(std::max(a.size(), b.size()), 0.0);
+    for (size_t i = 0; i < b.size(); ++i) {
+        a[i] += b[i];
+    }
+    return a;
+}
+} // namespace
+
+// A zero outside the unit circle (mass 6 kg axis, b2/b1 = 1.04): kept. The returned surfaces
+// solve A (1 - q^-1) R1 + B S1 = k D1 and A R_N + B S_N = k D_N with D's roots where asked.
+TEST(SmrcPpDesign, PlacesThePolesAndKeepsAnOutsideZero)
+{
+    smrc_pp_model_t m{};
+    m.na = 2;
+    m.nb = 2;
+    m.a[0] = -0.86285f;
+    m.a[1] = -0.12243f;
+    m.b[0] = 0.37671f;
+    m.b[1] = 0.39288f;
+    smrc_pp_spec_t sp;
+    smrc_pp_spec_default(&sp);
+    sp.pole_hz = 25.0f;
+    smrc_pp_design_t d{};
+    ASSERT_EQ(SERVO_OK, smrc_pp_design(&m, 0.01f, &sp, &d));
+    EXPECT_EQ(0, d.use_arx);
+    EXPECT_EQ(0, d.n_cancelled);
+    const double zp = std::exp(-2.0 * kPi * 25.0 * 0.01);
+    EXPECT_NEAR(zp, d.z_pole, 1e-5);
+    const std::vector<double> a = {1.0, m.a[0], m.a[1]};
+    const std::vector<double> b = {m.b[0], m.b[1]};
+    const std::vector<double> a1 = conv(a, {1.0, -1.0});
+    const std::vector<double> r1 = {d.lag1.r[0], d.lag1.r[1]};
+    const std::vector<double> s1 = {d.lag1.s[0], d.lag1.s[1], d.lag1.s[2]};
+    const std::vector<double> d1 = add(conv(a1, r1), conv(b, s1));
+    // D1 = k (1 - zp q^-1) (deadbeat rest): a root at zp, and at 0 (coefficients past 1 vanish).
+    EXPECT_NEAR(0.0, std::abs(at(d1, zp)) / std::abs(d1[0]), 1e-4);
+    for (size_t i = 2; i < d1.size(); ++i) {
+        EXPECT_NEAR(0.0, d1[i] / d1[0], 1e-4) << i;
+    }
+    const std::vector<double> rn = {d.lagn.r[0], d.lagn.r[1]};
+    const std::vector<double> sn = {d.lagn.s[0], d.lagn.s[1]};
+    const std::vector<double> dn = add(conv(a, rn), conv(b, sn));
+    EXPECT_NEAR(0.0, std::abs(at(dn, zp)) / std::abs(dn[0]), 1e-4);
+    EXPECT_NEAR(0.0, dn[2] / dn[0], 1e-4);
+    // The zero stays: 1 + (b2/b1) q^-1 is not a factor of D (which is (1 - zp q^-1) alone).
+    EXPECT_NEAR(-m.b[1] / m.b[0], d.zero_re[0], 1e-5);
+    // Maximum modulus: max |H| >= 1 without a Q filter, so the design needs one.
+    EXPECT_GE(d.learn_q[SMRC_Q_OFF], 1.0f);
+    EXPECT_NE(SMRC_Q_OFF, d.q_filter);
+    EXPECT_LE(d.learn, SMRC_PP_LEARN_MAX);
+}
+
+TEST(SmrcPpDesign, AutoPoleReachesTheLearningMargin)
+{
+    smrc_pp_model_t m{};
+    m.na = 2;
+    m.nb = 2;
+    m.a[0] = -0.86285f;
+    m.a[1] = -0.12243f;
+    m.b[0] = 0.37671f;
+    m.b[1] = 0.39288f;
+    smrc_pp_spec_t sp;
+    smrc_pp_spec_default(&sp);
+    smrc_pp_design_t d{};
+    ASSERT_EQ(SERVO_OK, smrc_pp_design(&m, 0.01f, &sp, &d));
+    EXPECT_LE(d.h1, SMRC_PP_H1_MAX);
+    EXPECT_GT(d.pole_hz, SMRC_PP_POLE_HZ_MIN);
+    // The slowest such pole: one step slower misses the margin.
+    sp.pole_hz = d.pole_hz / SMRC_PP_POLE_STEP;
+    smrc_pp_design_t slower{};
+    ASSERT_EQ(SERVO_OK, smrc_pp_design(&m, 0.01f, &sp, &slower));
+    EXPECT_GT(slower.h1, SMRC_PP_H1_MAX);
+    EXPECT_GT(smrc_pp_e_bound_lagn(&d, 1.0f, 1.0f), 0.0f);
+}
+
+TEST(SmrcPpDesign, Refusals)
+{
+    smrc_pp_spec_t sp;
+    smrc_pp_spec_default(&sp);
+    smrc_pp_design_t d{};
+    d.pole_hz = 123.0f;
+    smrc_pp_model_t m = paper_model();
+    m.b[0] = 0.0f;
+    EXPECT_EQ(SERVO_E_CB_ZERO, smrc_pp_design(&m, 0.01f, &sp, &d));
+    m = paper_model();
+    m.a[1] = NAN;
+    EXPECT_EQ(SERVO_E_NOT_FINITE, smrc_pp_design(&m, 0.01f, &sp, &d));
+    m = paper_model();
+    m.na = 5;
+    EXPECT_EQ(SERVO_E_NX_RANGE, smrc_pp_design(&m, 0.01f, &sp, &d));
+    // B with a zero at z = 1 shares the root of A (1 - q^-1): no surface places that pole.
+    m = paper_model();
+    m.b[1] = -m.b[0];
+    EXPECT_EQ(SERVO_E_UNCONTROLLABLE, smrc_pp_design(&m, 0.01f, &sp, &d));
+    m = paper_model();
+    sp.pole_hz = 60.0f; // 0.6 of the sample rate: above Nyquist
+    EXPECT_EQ(SERVO_E_RANGE, smrc_pp_design(&m, 0.01f, &sp, &d));
+    // A zero outside, a slow pole and no Q filter allowed: max |H| >= 1, refused.
+    smrc_pp_spec_default(&sp);
+    sp.pole_hz = 11.0f;
+    sp.q_filter = SMRC_Q_OFF;
+    m.b[1] = 1.5f * m.b[0];
+    EXPECT_EQ(SERVO_E_UNSTABLE, smrc_pp_design(&m, 0.01f, &sp, &d));
+    EXPECT_EQ(123.0f, d.pole_hz); // untouched by every refusal
+}
+
+TEST(SmrcPpDesign, Roots)
+{
+    // (z - 0.5)(z + 0.25)(z^2 + 0.81) = z^4 - 0.25 z^3 + 0.685 z^2 - 0.2025 z - 0.10125
+    const float p[5] = {1.0f, -0.25f, 0.685f, -0.2025f, -0.10125f};
+    float re[4], im[4];
+    ASSERT_EQ(4, smrc_pp_roots(p, 4, re, im));
+    int found = 0;
+    for (int i = 0; i < 4; ++i) {
+        const std::complex<double> z(re[i], im[i]);
+        for (std::complex<double> want : {std::complex<double>(0.5, 0), std::complex<double>(-0.25, 0),
+                                          std::complex<double>(0, 0.9), std::complex<double>(0, -0.9)}) {
+            found += (std::abs(z - want) < 1e-4) ? 1 : 0;
+        }
+    }
+    EXPECT_EQ(4, found);
+}
+
+// The axis (18) cannot run: b2/b1 = 1.5 (zero at -1.5). A periodic disturbance; (18) diverges,
+// smrc_pp from the design step learns it: the last period's error is below 2 % of the first's.
+TEST(SmrcPp, LearnsWhereLaw18Diverges)
+{
+    smrc_pp_model_t m = paper_model();
+    m.b[1] = 1.5f * m.b[0];
+    smrc_pp_spec_t sp;
+    smrc_pp_spec_default(&sp);
+    smrc_pp_design_t d{};
+    ASSERT_EQ(SERVO_OK, smrc_pp_design(&m, 0.01f, &sp, &d));
+    ASSERT_EQ(0, d.use_arx);
+    auto run = [&](bool use_pp, double *first, double *last) {
+        smrc_pp_config_t pc{};
+        pc.na = 2;
+        pc.nb = 2;
+        for (int i = 0; i < 4; ++i) {
+            pc.a[i] = m.a[i];
+            pc.b[i] = m.b[i];
+        }
+        pc.lag1 = d.lag1;
+        pc.lagn = d.lagn;
+        pc.gains = gains(kN, d.q_filter);
+        pc.gains.law.eps = 0.0f; // linear reaching: the learning alone
+        smrc_arx_config_t ac{};
+        ac.a1 = m.a[0];
+        ac.a2 = m.a[1];
+        ac.b1 = m.b[0];
+        ac.b2 = m.b[1];
+        ac.c1 = -0.5f;
+        ac.c2 = 1.0f;
+        ac.gains = pc.gains;
+        smrc_pp_t pp;
+        smrc_arx_t arx;
+        EXPECT_EQ(SERVO_OK, smrc_pp_init(&pp, &pc, g_store.data(), (int32_t)g_store.size()));
+        EXPECT_EQ(SERVO_OK, smrc_arx_init(&arx, &ac, g_store2.data(), (int32_t)g_store2.size()));
+        double y = 0.0, y1 = 0.0, u1 = 0.0;
+        *first = 0.0;
+        *last = 0.0;
+        for (int k = 0; k < 12 * kN; ++k) {
+            float u = 0.0f;
+            const servo_err_t e = use_pp ? smrc_pp_compute(&pp, (float)y, 0.0f, 0.0f, &u)
+                                         : smrc_arx_compute(&arx, (float)y, 0.0f, 0.0f, &u);
+            if (e != SERVO_OK || std::fabs(y) > 1e6) {
+                *last = INFINITY;
+                return;
+            }
+            if (use_pp) {
+                smrc_pp_record(&pp, (float)y, 0.0f, u);
+            } else {
+                smrc_arx_record(&arx, (float)y, 0.0f, u);
+            }
+            const double w = 0.05 * std::sin(2.0 * kPi * k / kN) + 0.02 * std::sin(6.0 * kPi * k / kN);
+            const double yn = -m.a[0] * y - m.a[1] * y1 + m.b[0] * u + m.b[1] * u1 + w;
+            y1 = y;
+            y = yn;
+            u1 = u;
+            if (k >= kN && k < 2 * kN) {
+                *first = std::max(*first, std::fabs(y));
+            }
+            if (k >= 11 * kN) {
+                *last = std::max(*last, std::fabs(y));
+            }
+        }
+    };
+    double f18 = 0.0, l18 = 0.0, fpp = 0.0, lpp = 0.0;
+    run(false, &f18, &l18);
+    run(true, &fpp, &lpp);
+    EXPECT_FALSE(std::isfinite(l18) && l18 < 1.0) << "law (18) on a zero at -1.5: " << l18;
+    ASSERT_TRUE(std::isfinite(lpp));
+    EXPECT_LT(lpp, 0.02 * fpp) << "first period " << fpp << " last " << lpp;
+}
