@@ -3,6 +3,7 @@
 #include "servo/smrc_pp_design.h"
 
 #include <math.h>
+#include <stdbool.h>
 #include <stddef.h>
 
 #include "servo/fmath.h"
@@ -12,7 +13,7 @@
 #define PP_SYL_MAX (2 * SMRC_PP_ORDER_MAX + 1)   /* unknowns: nb + na + 1 <= 9 */
 #define PP_RESID_REL 1.0e-3f                     /* Sylvester solution checked back to this */
 #define PP_DK_ITER 800
-#define PP_COPRIME_MIN 1.0e-3f                   /* |pivot| relative: A' and B share a root */
+#define PP_COPRIME_MIN 1.0e-6f                   /* pivot relative to the largest entry: singular */
 
 typedef struct {
     float re, im;
@@ -99,6 +100,18 @@ int32_t smrc_pp_roots(const float *p, int32_t deg, float *re, float *im)
     return -1;
 }
 
+/* exp(-x) for 0 <= x <= pi (the core has no expf): Taylor to the 5th power at x / 64 (remainder
+ * below 3e-11), then squared six times (float rounding grows to about 64 ulp: 4e-6 relative). */
+static float pp_exp_neg(float x)
+{
+    const float y = -x / 64.0f;
+    float e = 1.0f + y * (1.0f + y * (0.5f + y * ((1.0f / 6.0f) + y * ((1.0f / 24.0f) + y * (1.0f / 120.0f)))));
+    for (int32_t i = 0; i < 6; ++i) {
+        e = e * e;
+    }
+    return e;
+}
+
 /* out = a * b (degrees da, db). */
 static void pp_conv(const float *a, int32_t da, const float *b, int32_t db, float *out)
 {
@@ -117,9 +130,9 @@ static pp_c_t pp_eval(const float *p, int32_t deg, float w)
 {
     pp_c_t acc = pp_c(0.0f, 0.0f);
     for (int32_t i = 0; i <= deg; ++i) {
-        const float ph = -w * (float)i;
-        acc.re += p[i] * cosf(ph);
-        acc.im += p[i] * sinf(ph);
+        const float turns = -w * (float)i / (2.0f * PP_PI);
+        acc.re += p[i] * fmath_cos_turns(turns);
+        acc.im += p[i] * fmath_sin_turns(turns);
     }
     return acc;
 }
@@ -175,6 +188,9 @@ static servo_err_t pp_diophantine(const float *ap, int32_t dap, const float *b, 
         }
     }
     float x[PP_SYL_MAX];
+    for (int32_t i = 0; i < PP_SYL_MAX; ++i) {
+        x[i] = 0.0f;
+    }
     for (int32_t i = n - 1; i >= 0; --i) {
         float acc = m[i][n];
         for (int32_t j = i + 1; j < n; ++j) {
@@ -236,8 +252,14 @@ static void pp_target(const float *bplus, int32_t dbp, float zp, int32_t extra_a
 static float pp_l1(const float *num, int32_t dnum, const float *den, int32_t dden, const float *h,
                    int32_t taps)
 {
-    float yh[PP_DEG_MAX + 1] = {0.0f};
-    float win[SMRC_PERIOD_TAPS_MAX] = {0.0f};
+    float yh[PP_DEG_MAX + 1];
+    float win[SMRC_PERIOD_TAPS_MAX];
+    for (int32_t i = 0; i <= PP_DEG_MAX; ++i) {
+        yh[i] = 0.0f;
+    }
+    for (int32_t i = 0; i < SMRC_PERIOD_TAPS_MAX; ++i) {
+        win[i] = 0.0f;
+    }
     float sum = 0.0f;
     const int32_t nt = (h != NULL) ? taps : 1;
     for (int32_t n = 0; n < SMRC_PP_IMPULSE_LEN + nt; ++n) {
@@ -341,7 +363,10 @@ static servo_err_t pp_design_at(const smrc_pp_model_t *m, float ts_s, const smrc
         }
         for (int32_t i = 0; i < nb - 1; ++i) {
             const float mod = sqrtf((zr[i] * zr[i]) + (zi[i] * zi[i]));
-            if (mod >= spec->cancel_radius) {
+            /* A positive real zero inside the unit circle becomes a slow, non-oscillating mode of
+             * u when cancelled: taken up to SMRC_PP_CANCEL_POS_MAX whatever the radius. */
+            const bool pos_real = (zi[i] == 0.0f && zr[i] > 0.0f && zr[i] < SMRC_PP_CANCEL_POS_MAX);
+            if (mod >= spec->cancel_radius && !pos_real) {
                 continue;
             }
             if (zi[i] == 0.0f) {
@@ -371,7 +396,7 @@ static servo_err_t pp_design_at(const smrc_pp_model_t *m, float ts_s, const smrc
         d.zero_re[i] = 0.0f;
         d.zero_im[i] = 0.0f;
     }
-    const float zp = expf(-2.0f * PP_PI * spec->pole_hz * ts_s);
+    const float zp = pp_exp_neg(2.0f * PP_PI * spec->pole_hz * ts_s);
     d.z_pole = zp;
     /* Lag 1: A (1 - q^-1) R1 + B S1 = D1. */
     float a1p[SMRC_PP_ORDER_MAX + 2];
@@ -408,7 +433,8 @@ static servo_err_t pp_design_at(const smrc_pp_model_t *m, float ts_s, const smrc
     float maxr = zp;
     for (int32_t i = 0; i < nb - 1; ++i) {
         const float mod = sqrtf((d.zero_re[i] * d.zero_re[i]) + (d.zero_im[i] * d.zero_im[i]));
-        maxr = (mod < spec->cancel_radius && mod > maxr) ? mod : maxr;
+        const bool pos_real = (d.zero_im[i] == 0.0f && d.zero_re[i] > 0.0f && d.zero_re[i] < SMRC_PP_CANCEL_POS_MAX);
+        maxr = ((mod < spec->cancel_radius || pos_real) && mod > maxr) ? mod : maxr;
     }
     d.max_root_1 = maxr;
     d.max_root_n = maxr;
@@ -439,9 +465,10 @@ static servo_err_t pp_design_at(const smrc_pp_model_t *m, float ts_s, const smrc
             const pp_c_t h = pp_div(pp_eval(arn, na + nb - 1, w), pp_eval(dns, na + nb - 1, w));
             pp_c_t qv = pp_c(0.0f, 0.0f);
             for (int32_t j = 0; j < per.taps; ++j) {
-                const float ph = w * (float)(per.lead - j);
-                qv.re += per.h[j] * cosf(ph);
-                qv.im += per.h[j] * sinf(ph);
+                const int32_t off = per.lead - j;
+                const float turns = w * (float)off / (2.0f * PP_PI);
+                qv.re += per.h[j] * fmath_cos_turns(turns);
+                qv.im += per.h[j] * fmath_sin_turns(turns);
             }
             const float v = pp_abs(pp_mul(h, qv));
             worst = (v > worst) ? v : worst;
@@ -496,8 +523,10 @@ servo_err_t smrc_pp_design(const smrc_pp_model_t *m, float ts_s, const smrc_pp_s
      * a model whose zeros are all cancelled has H = 0 and keeps the first pole. */
     smrc_pp_spec_t sp = *spec;
     servo_err_t last = SERVO_E_UNSTABLE;
-    for (float f = SMRC_PP_POLE_HZ_MIN; f * ts_s < 0.45f; f *= SMRC_PP_POLE_STEP) {
+    float f = SMRC_PP_POLE_HZ_MIN;
+    for (int32_t step = 0; step < SMRC_PP_POLE_STEPS_MAX && (f * ts_s) < 0.45f; ++step) {
         sp.pole_hz = f;
+        f *= SMRC_PP_POLE_STEP;
         smrc_pp_design_t d;
         last = pp_design_at(m, ts_s, &sp, &d);
         if (last == SERVO_OK && d.h1 <= SMRC_PP_H1_MAX) {

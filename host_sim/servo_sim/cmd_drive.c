@@ -244,8 +244,12 @@ static void drive_model_frames(const char *path, drive_log_t *log)
     if (ident_model_load(path, &m, err, sizeof err) != 0) {
         cli_fail("drive", "--model: %s", err);
     }
+    if (m.na != 2 || m.nb != 2) {
+        cli_fail("drive", "--model: %s is ARX(%ld,%ld); the drive takes ARX(2,2)", path,
+                 (long)m.na, (long)m.nb);
+    }
     const char *const names[4] = {"a1", "a2", "b1", "b2"};
-    const double vals[4] = {m.a1, m.a2, m.b1, m.b2};
+    const double vals[4] = {m.a[0], m.a[1], m.b[0], m.b[1]};
     drive_log_t out = {NULL, 0, 0, log->t0_s};
     for (int j = 0; j < 4; ++j) {
         const int32_t idx = drive_param_index(names[j]);

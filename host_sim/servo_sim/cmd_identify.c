@@ -1,6 +1,8 @@
 /* SPDX-License-Identifier: MIT */
-/* servo_sim identify: ARX(2,2) least squares from an excitation run or a CSV of u and y. */
+/* servo_sim identify: ARX(na, nb) least squares, the order chosen by validation (--order auto)
+ * or given, from an excitation run or a CSV of u and y. */
 #include <errno.h>
+#include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -10,23 +12,87 @@
 #include "sim/identify.h"
 #include "sim/plants.h"
 
-static void id_json(const char *source, int32_t samples, const ident_result_t *f)
+/* Default excitation, in seconds (the sample counts follow from the plant's Ts). */
+#define ID_BIT_S 0.02
+#define ID_RUN_S 30.0
+
+/* "key": [[re, im], ...] of the model's zeros. */
+static void id_zeros(const sim_model_t *m, int *first)
+{
+    double re[SIM_ARX_ORDER_MAX], im[SIM_ARX_ORDER_MAX];
+    const int nz = ident_model_zeros(m, re, im);
+    fprintf(stdout, "%s\"zeros\": [", *first ? "" : ", ");
+    *first = 0;
+    for (int i = 0; i < nz; ++i) {
+        fputs((i > 0) ? ", [" : "[", stdout);
+        json_num(stdout, re[i]);
+        fputs(", ", stdout);
+        json_num(stdout, im[i]);
+        fputc(']', stdout);
+    }
+    fputc(']', stdout);
+}
+
+static void id_json(const char *source, int32_t samples, double ts_s, const ident_result_t *f,
+                    double validation_nrmse, int32_t fit_samples, const ident_select_t *sel)
 {
     int first = 1;
+    const sim_model_t *m = &f->model;
     fputc('{', stdout);
     json_ks(stdout, &first, "source", source);
     json_kv(stdout, &first, "samples", (double)samples);
-    json_kv(stdout, &first, "a1", f->model.a1);
-    json_kv(stdout, &first, "a2", f->model.a2);
-    json_kv(stdout, &first, "b1", f->model.b1);
-    json_kv(stdout, &first, "b2", f->model.b2);
-    json_karr(stdout, &first, "std_err", f->std_err, 4);
+    json_kv(stdout, &first, "ts_s", ts_s);
+    json_ks(stdout, &first, "order", (sel != NULL) ? "auto" : "fixed");
+    json_kv(stdout, &first, "na", (double)m->na);
+    json_kv(stdout, &first, "nb", (double)m->nb);
+    json_karr(stdout, &first, "a", m->a, m->na);
+    json_karr(stdout, &first, "b", m->b, m->nb);
+    json_karr(stdout, &first, "std_err", f->std_err, m->na + m->nb);
+    id_zeros(m, &first);
     json_kv(stdout, &first, "residual_rms_mm", f->residual_rms_mm);
     json_kv(stdout, &first, "r2_increment", f->r2_increment);
     json_kv(stdout, &first, "nrmse_increment", f->nrmse_increment);
+    json_kv(stdout, &first, "fit_samples", (double)fit_samples);
+    json_kv(stdout, &first, "validation_nrmse", validation_nrmse);
+    if (sel != NULL) {
+        fputs(", \"candidates\": [", stdout);
+        for (int32_t i = 0; i < sel->count; ++i) {
+            const ident_candidate_t *c = &sel->cand[i];
+            fprintf(stdout, "%s{\"na\": %ld, \"nb\": %ld, \"nrmse\": ", (i > 0) ? ", " : "",
+                    (long)c->na, (long)c->nb);
+            json_num(stdout, c->nrmse);
+            fputc('}', stdout);
+        }
+        fputc(']', stdout);
+    }
     const double paper[4] = {PLANT_PAPER_A1, PLANT_PAPER_A2, PLANT_PAPER_B1, PLANT_PAPER_B2};
     json_karr(stdout, &first, "paper", paper, 4);
     fputs("}\n", stdout);
+}
+
+/* --order auto | NA,NB */
+static void id_order(const char *cmd, const char *v, int32_t *na, int32_t *nb)
+{
+    if (strcmp(v, "auto") == 0) {
+        *na = 0;
+        *nb = 0;
+        return;
+    }
+    char *end = NULL;
+    errno = 0;
+    const long a = strtol(v, &end, 10);
+    if (end != v && *end == ',' && errno == 0) {
+        const char *w = end + 1;
+        const long b = strtol(w, &end, 10);
+        if (end != w && *end == '\0' && errno == 0 && a >= 1 && a <= SIM_ARX_ORDER_MAX &&
+            b >= 1 && b <= SIM_ARX_ORDER_MAX) {
+            *na = (int32_t)a;
+            *nb = (int32_t)b;
+            return;
+        }
+    }
+    cli_fail(cmd, "--order: '%s' is not auto or NA,NB with NA, NB in 1..%d", v,
+             SIM_ARX_ORDER_MAX);
 }
 
 int cmd_identify(int argc, char **argv)
@@ -39,9 +105,10 @@ int cmd_identify(int argc, char **argv)
     ident_excite_t kind = IDENT_PRBS;
     double amp = 1.0;
     double noise = 0.0;
-    int32_t hold = 2;
-    int32_t samples = 3000;
+    int32_t hold = 0;    /* 0: the default for the plant's rate (id_defaults) */
+    int32_t samples = 0; /* 0: likewise */
     int32_t seed = 7;
+    int32_t na = 0, nb = 0; /* 0: auto */
     for (int i = 1; i < argc; ++i) {
         const char *o = argv[i];
         if (strcmp(o, "--plant") == 0) {
@@ -54,6 +121,8 @@ int cmd_identify(int argc, char **argv)
             out_path = cli_value(cmd, argc, argv, &i);
         } else if (strcmp(o, "--trace") == 0) {
             trace_path = cli_value(cmd, argc, argv, &i);
+        } else if (strcmp(o, "--order") == 0) {
+            id_order(cmd, cli_value(cmd, argc, argv, &i), &na, &nb);
         } else if (strcmp(o, "--excite") == 0) {
             const char *v = cli_value(cmd, argc, argv, &i);
             if (strcmp(v, "prbs") == 0) {
@@ -81,7 +150,7 @@ int cmd_identify(int argc, char **argv)
             seed = cli_int(cmd, o, cli_value(cmd, argc, argv, &i), 0, INT32_MAX);
         } else {
             cli_fail(cmd, "unknown option '%s' (want --plant --axis --excite --amp --hold "
-                          "--samples --seed --noise --trace --csv --out)", o);
+                          "--samples --seed --noise --order --trace --csv --out)", o);
         }
     }
     char err[512];
@@ -89,15 +158,31 @@ int cmd_identify(int argc, char **argv)
     double *u = NULL;
     double *y = NULL;
     int32_t n = 0;
+    /* The rate: of the plant run, or (--csv) the rate the CSV is taken to be logged at, that of
+     * --plant's axis (default 0.01 s), written as the model file's ts_s. */
+    plant_t plant;
+    if (sim_plant_open(plant_name, &plant) != 0) {
+        cli_fail(cmd, "--plant: '%s' is not one of %s", plant_name, sim_plant_names());
+    }
+    const double ts_s = plant.ts_s;
     if (csv_in != NULL) {
         if (ident_csv_load(csv_in, &u, &y, &n, err, sizeof err) != 0) {
             cli_fail(cmd, "%s", err);
         }
         snprintf(source, sizeof source, "csv:%s", csv_in);
     } else {
-        plant_t plant;
-        if (sim_plant_open(plant_name, &plant) != 0) {
-            cli_fail(cmd, "--plant: '%s' is not one of %s", plant_name, sim_plant_names());
+        /* Defaults: the same experiment in physical time at any rate, a PRBS bit of 20 ms and a
+         * 30 s run (at the paper's 100 Hz: 2 samples per bit, 3000 samples, as always). At
+         * 1 kHz and 10 kHz a fixed 2 x 3000 samples would be 2 ms / 3 s and 0.2 ms / 0.3 s: too
+         * short to see the velocity loop's slow pole (PI zero at 92 1/s), and at 10 kHz the
+         * position increment (0.5 counts RMS) is the encoder's quantisation. */
+        if (hold <= 0) {
+            const long h = lround(ID_BIT_S / plant.ts_s);
+            hold = (int32_t)((h < 1) ? 1 : (h > 1000) ? 1000 : h);
+        }
+        if (samples <= 0) {
+            const double ns = floor(ID_RUN_S / plant.ts_s + 0.5);
+            samples = (int32_t)((ns < 8.0) ? 8.0 : (ns > 10000000.0) ? 10000000.0 : ns);
         }
         n = samples;
         u = malloc((size_t)n * sizeof *u);
@@ -122,16 +207,36 @@ int cmd_identify(int argc, char **argv)
         }
         fclose(f);
     }
+    static ident_select_t sel;
     ident_result_t fit;
-    const int rc = ident_arx22(u, y, n, &fit, err, sizeof err);
+    double vnrmse = NAN;
+    const int32_t n_fit = (int32_t)floor(IDENT_FIT_FRACTION_DEFAULT * (double)n);
+    int rc;
+    if (na == 0) {
+        rc = ident_arx_select(u, y, n, SIM_ARX_ORDER_MAX, SIM_ARX_ORDER_MAX,
+                              IDENT_FIT_FRACTION_DEFAULT, &sel, err, sizeof err);
+        if (rc == 0) {
+            fit = sel.fit;
+            vnrmse = sel.validation_nrmse;
+        }
+    } else {
+        rc = ident_arx(u, y, n, na, nb, &fit, err, sizeof err);
+        /* The same validation figure as auto's: fit on the first 70 %, free run on the rest. */
+        ident_result_t part;
+        char why[256];
+        if (rc == 0 && n - n_fit >= 8 &&
+            ident_arx(u, y, n_fit, na, nb, &part, why, sizeof why) == 0) {
+            vnrmse = ident_sim_nrmse(&part.model, u, y, n_fit, n);
+        }
+    }
     free(u);
     free(y);
     if (rc != 0) {
         cli_fail(cmd, "%s: %s", source, err);
     }
-    if (out_path != NULL && ident_model_save(out_path, &fit, source, err, sizeof err) != 0) {
+    if (out_path != NULL && ident_model_save(out_path, &fit, ts_s, source, err, sizeof err) != 0) {
         cli_fail(cmd, "--out: %s", err);
     }
-    id_json(source, n, &fit);
+    id_json(source, n, ts_s, &fit, vnrmse, n_fit, (na == 0) ? &sel : NULL);
     return 0;
 }

@@ -124,8 +124,8 @@ static int report_identify(void)
     printf("|---|---|---|---|---|---|---|\n");
     printf("| paper | %.4f | %.4f | %.4f | %.4f | | |\n", PLANT_PAPER_A1, PLANT_PAPER_A2,
            PLANT_PAPER_B1, PLANT_PAPER_B2);
-    printf("| pmslm | %.4f | %.4f | %.4f | %.4f | %.1f | %.5f |\n", f.model.a1, f.model.a2,
-           f.model.b1, f.model.b2, f.residual_rms_mm * 1e3, f.r2_increment);
+    printf("| pmslm | %.4f | %.4f | %.4f | %.4f | %.1f | %.5f |\n", f.model.a[0], f.model.a[1],
+           f.model.b[0], f.model.b[1], f.residual_rms_mm * 1e3, f.r2_increment);
     printf("\n");
     return 0;
 }

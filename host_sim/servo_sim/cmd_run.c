@@ -65,6 +65,10 @@ static void run_print_json(FILE *f, const sim_run_cfg_t *cfg, const sim_run_resu
     json_kv(f, &first, "QSM", have_b ? (double)b.qsm : NAN);
     json_kv(f, &first, "MDR", have_b ? (double)b.mdr : NAN);
     json_kv(f, &first, "first_smrc_k", (double)r->first_smrc_k);
+    json_ks(f, &first, "form", (r->form_used == SIM_FORM_PP) ? "pp" : "18");
+    json_kv(f, &first, "pole_hz", r->pole_hz_used);
+    const char *qu = smrc_q_name(r->q_used);
+    json_ks(f, &first, "q_used", (qu != NULL) ? qu : "?");
     json_kv(f, &first, "max_abs_u", r->max_abs_u);
     json_kv(f, &first, "steady_from_window", (double)RUN_STEADY_FROM_WINDOW);
     json_kv(f, &first, "steady_max_abs_s",
@@ -75,8 +79,16 @@ static void run_print_json(FILE *f, const sim_run_cfg_t *cfg, const sim_run_resu
             sim_max_from(r->rms_e_mm, r->windows, RUN_STEADY_FROM_WINDOW));
     const sim_steady_t st = sim_steady(r, cfg->n_period, RUN_STEADY_FROM_WINDOW);
     json_kv(f, &first, "steady_acf_lag_N", st.acf_lag_n);
-    const double model[4] = {cfg->model.a1, cfg->model.a2, cfg->model.b1, cfg->model.b2};
-    json_karr(f, &first, "model", model, 4);
+    /* a1..a_na then b1..b_nb: [a1, a2, b1, b2] for the ARX(2,2) model. */
+    double model[2 * SIM_ARX_ORDER_MAX];
+    int32_t nm = 0;
+    for (int32_t j = 0; j < cfg->model.na && j < SIM_ARX_ORDER_MAX; ++j) {
+        model[nm++] = cfg->model.a[j];
+    }
+    for (int32_t j = 0; j < cfg->model.nb && j < SIM_ARX_ORDER_MAX; ++j) {
+        model[nm++] = cfg->model.b[j];
+    }
+    json_karr(f, &first, "model", model, nm);
     json_karr(f, &first, "max_abs_s", r->max_abs_s, r->windows);
     json_karr(f, &first, "max_abs_e_mm", r->max_abs_e_mm, r->windows);
     json_karr(f, &first, "rms_e_mm", r->rms_e_mm, r->windows);
@@ -247,6 +259,24 @@ int cmd_run(int argc, char **argv)
                 0) {
                 cli_fail(cmd, "--model: %s", err);
             }
+        } else if (strcmp(o, "--form") == 0) {
+            const char *v = cli_value(cmd, argc, argv, &i);
+            if (strcmp(v, "auto") == 0) {
+                cfg.form = SIM_FORM_AUTO;
+            } else if (strcmp(v, "18") == 0) {
+                cfg.form = SIM_FORM_18;
+            } else if (strcmp(v, "pp") == 0) {
+                cfg.form = SIM_FORM_PP;
+            } else {
+                cli_fail(cmd, "--form: '%s' is not auto, 18 or pp", v);
+            }
+        } else if (strcmp(o, "--pole") == 0) {
+            cfg.pole_hz = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
+            if (!(cfg.pole_hz >= 0.0)) {
+                cli_fail(cmd, "--pole must be >= 0 Hz (0: the design's rule)");
+            }
+        } else if (strcmp(o, "--pid-tuned") == 0) {
+            cfg.pid_tuned = 1;
         } else if (strcmp(o, "--compare") == 0) {
             compare = cli_value(cmd, argc, argv, &i);
         } else if (strcmp(o, "--disturbance") == 0) {

@@ -39,7 +39,7 @@ set(_hs ${_src}/host_sim)
 set(_host
   ${_hs}/plant/src/plant_paper.c ${_hs}/plant/src/plant_pmslm.c ${_hs}/plant/src/plants.c
   ${_hs}/sim/src/identify.c ${_hs}/sim/src/disturbance.c ${_hs}/sim/src/reference.c
-  ${_hs}/sim/src/sim_run.c ${_hs}/sim/src/scenario.c)
+  ${_hs}/sim/src/sim_run.c ${_hs}/sim/src/scenario.c ${_hs}/sim/src/pid_tune.c)
 set(_board ${_src}/boards/host/src/host_hal.c)
 set(_sim_cli ${_hs}/servo_sim/cli.c ${_hs}/servo_sim/drive_can.c ${_hs}/socketcan/src/socketcan.c)
 file(GLOB_RECURSE _headers ${_src}/firmware/*.h ${_src}/hal/*.h ${_src}/boards/host/*.h ${_hs}/*.h)

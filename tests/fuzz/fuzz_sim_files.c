@@ -8,8 +8,9 @@
  *   byte 0 mod 3: 0 model file, 1 identification CSV, 2 disturbance CSV; then the file's bytes.
  *
  * Checked (abort() on a violation): no crash, leak or UB; a refusal says "FILE:..." (the path
- * first) and leaves the outputs untouched; an accepted model has finite a1, a2, b1, b2 and
- * |b1| > 1e-6; an accepted CSV has at least one sample, only finite values and no more samples than
+ * first) and leaves the outputs untouched; an accepted model has 1 <= na, nb <= 4, finite
+ * coefficients, zeros past the order, |b1| > 1e-6 and no ts_s or a positive one (ident_model_load
+ * accepts the same model or refuses on the rate alone); an accepted CSV has at least one sample, only finite values and no more samples than
  * lines (one value per line: a line is never read as two).
  */
 #define _GNU_SOURCE /* memfd_create */
@@ -75,14 +76,35 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     char err[512];
     err[0] = '\0';
     if (which == 0) {
-        sim_model_t m = {1.5, 2.5, 3.5, 4.5};
-        const int rc = ident_model_load(g_path, &m, err, sizeof err);
+        /* A sentinel no file can produce (na 7), compared byte for byte on a refusal. */
+        sim_model_t m;
+        memset(&m, 0x5A, sizeof m);
+        m.na = 7;
+        m.nb = -3;
+        const sim_model_t before = m;
+        double ts = -2.0;
+        const int rc = ident_model_load_ts(g_path, &m, &ts, err, sizeof err);
         if (rc == 0) {
-            FUZZ_CHECK(isfinite(m.a1) && isfinite(m.a2) && isfinite(m.b1) && isfinite(m.b2) && fabs(m.b1) > 1e-6,
-                       "model %g %g %g %g", m.a1, m.a2, m.b1, m.b2);
+            FUZZ_CHECK(m.na >= 1 && m.na <= SIM_ARX_ORDER_MAX && m.nb >= 1 && m.nb <= SIM_ARX_ORDER_MAX,
+                       "order %d,%d", (int)m.na, (int)m.nb);
+            for (int i = 0; i < SIM_ARX_ORDER_MAX; ++i) {
+                FUZZ_CHECK(isfinite(m.a[i]) && isfinite(m.b[i]), "a%d %g b%d %g", i + 1, m.a[i], i + 1, m.b[i]);
+                FUZZ_CHECK((i < m.na || m.a[i] == 0.0) && (i < m.nb || m.b[i] == 0.0), "coefficient %d past the order",
+                           i + 1);
+            }
+            FUZZ_CHECK(fabs(m.b[0]) > 1e-6, "b1 %g", m.b[0]);
+            FUZZ_CHECK(ts == 0.0 || (isfinite(ts) && ts > 0.0), "ts_s %g", ts);
+            /* ident_model_load: the same file, plus the 100 Hz check, same model when accepted. */
+            sim_model_t m2 = before;
+            const int rc2 = ident_model_load(g_path, &m2, err, sizeof err);
+            if (rc2 == 0) {
+                FUZZ_CHECK(memcmp(&m, &m2, sizeof m) == 0, "ident_model_load disagrees");
+            } else {
+                FUZZ_CHECK(rc2 == -1 && memcmp(&m2, &before, sizeof m2) == 0 && ts != 0.0, "rc %d", rc2);
+                check_err(err);
+            }
         } else {
-            FUZZ_CHECK(rc == -1 && m.a1 == 1.5 && m.a2 == 2.5 && m.b1 == 3.5 && m.b2 == 4.5, "rc %d, model written",
-                       rc);
+            FUZZ_CHECK(rc == -1 && memcmp(&m, &before, sizeof m) == 0 && ts == -2.0, "rc %d, model written", rc);
             check_err(err);
         }
     } else if (which == 1) {

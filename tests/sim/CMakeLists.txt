@@ -8,10 +8,18 @@ servo_add_gtest(test_experiments SOURCES test_experiments.cpp DEPENDS sim_tools 
 set(DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
 
 servo_cli_test(sim.identify_pmslm_prints_the_fit LABELS sim RC 0
+  ARGS identify --plant pmslm --order 2,2
+  STDOUT "\"na\": 2, \"nb\": 2, \"a\": \\[-0\\.8[5-9][0-9]*, -0\\.1[0-5][0-9]*\\], \"b\": \\[0\\.[45][0-9]*, 0\\.[12][0-9]*\\].*\"r2_increment\"")
+# --order auto (the default): every ARX(na, nb) up to (4, 4) validated on the last 30 %; on the
+# default axis ARX(2,4) validates best (NRMSE 0.0061; ARX(2,3) 0.0066, ARX(2,2) 0.036).
+servo_cli_test(sim.identify_pmslm_chooses_the_order LABELS sim RC 0
   ARGS identify --plant pmslm
-  STDOUT "\"a1\": -0\\.8[5-9][0-9]*, \"a2\": -0\\.1[0-5][0-9]*, \"b1\": 0\\.[45][0-9]*, \"b2\": 0\\.[12][0-9]*.*\"r2_increment\"")
+  STDOUT "\"order\": \"auto\", \"na\": 2, \"nb\": 4, .*\"zeros\": \\[\\[.*\"validation_nrmse\": 0\\.00[0-9]*, \"candidates\": \\[{\"na\": 1, \"nb\": 1, \"nrmse\": [0-9.e-]+}, .*{\"na\": 4, \"nb\": 4, \"nrmse\": [0-9.e-]+}\\]")
+servo_cli_test(sim.identify_refuses_a_bad_order LABELS sim RC 2
+  ARGS identify --plant pmslm --order 5,2
+  STDERR "--order: '5,2' is not auto or NA,NB with NA, NB in 1\\.\\.4")
 servo_cli_test(sim.identified_model_file_runs LABELS sim RC 0
-  PRE identify --plant pmslm --out {TMP}/pmslm.model
+  PRE identify --plant pmslm --order 2,2 --out {TMP}/pmslm.model
   ARGS run --scenario pmslm-tracking-smrc --periods 3 --model {TMP}/pmslm.model
   STDOUT "\"model\": \\[-0\\.8")
 servo_cli_test(sim.identify_from_a_run_trace LABELS sim RC 0
@@ -37,9 +45,13 @@ servo_cli_test(sim.compare_refuses_unknown_controller LABELS sim RC 2
 # servo_sim drive --model: the identified model reaches the firmware over its own protocol,
 # SET_PARAM of a1, a2, b1, b2 (indices 10..13) each answered by REPLY cmd 0x0A reason 0.
 servo_cli_test(sim.drive_takes_the_identified_model_over_can LABELS sim RC 0
-  PRE identify --plant pmslm --out {TMP}/pmslm.model
+  PRE identify --plant pmslm --order 2,2 --out {TMP}/pmslm.model
   ARGS drive --plant pmslm --model {TMP}/pmslm.model --log ${PROJECT_SOURCE_DIR}/tests/app/data/session.log
   STDOUT "031#0A000A0000000000\n.*031#0A000B0000000000\n.*031#0A000C0000000000\n.*031#0A000D0000000000\n")
+servo_cli_test(sim.drive_refuses_a_model_of_another_order LABELS sim RC 2
+  PRE identify --plant pmslm --order 3,3 --out {TMP}/pmslm33.model
+  ARGS drive --plant pmslm --model {TMP}/pmslm33.model --log ${PROJECT_SOURCE_DIR}/tests/app/data/session.log
+  STDERR "pmslm33\\.model is ARX\\(3,3\\); the drive takes ARX\\(2,2\\)")
 servo_cli_test(sim.drive_refuses_a_bad_model_file LABELS sim RC 2
   ARGS drive --model ${DATA}/bad_model.txt --log ${PROJECT_SOURCE_DIR}/tests/app/data/session.log
   STDERR "bad_model\\.txt:3: value of 'a2' is not a finite number")
@@ -55,3 +67,5 @@ servo_cli_test(sim.axis_refuses_an_inadmissible_set LABELS sim RC 2
   ARGS identify --plant pmslm --axis latency_s=0.02
   STDERR "latency_s=0.02 refused: latency must be shorter than the control period")
 servo_add_gtest(test_qfilter SOURCES test_qfilter.cpp DEPENDS sim_tools LABELS sim)
+# The PID baseline's tuning rule (sim/pid_tune.h) on identified axes, re-checked with pid_step.
+servo_add_gtest(test_pid_tune SOURCES test_pid_tune.cpp DEPENDS sim_tools LABELS sim)

@@ -53,8 +53,6 @@ extern "C" {
 /** Length of the short rings: S has up to na + 1 terms, R nb. */
 #define SMRC_PP_HIST (SMRC_PP_ORDER_MAX + 1)
 
-/** Floats of history storage the law needs for period n_period (ring of (y, u)). */
-#define SMRC_PP_HIST_FLOATS(n_period) (2 * ((int32_t)(n_period) + 1))
 
 /** One lag's sliding surface. */
 typedef struct {
@@ -90,8 +88,10 @@ typedef struct {
     int32_t fresh_lag_n;    /**< lag N once fresh reaches this; INT32_MAX for N = 1 */
     /* Short rings, index 0 = the latest recorded tick (k-1 at compute time). */
     float e_h[SMRC_PP_HIST];
-    float d1y[SMRC_PP_HIST], d1u[SMRC_PP_HIST];
-    float dny[SMRC_PP_HIST], dnu[SMRC_PP_HIST];
+    float d1y[SMRC_PP_HIST];
+    float d1u[SMRC_PP_HIST];
+    float dny[SMRC_PP_HIST];
+    float dnu[SMRC_PP_HIST];
     /* Period reads of the last compute (reused by its record): valid when reads_valid. */
     int32_t reads_valid;
     float py_k_n;           /**< (P y)[k-N] */

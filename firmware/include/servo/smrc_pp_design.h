@@ -44,6 +44,9 @@
 extern "C" {
 #endif
 
+/** Positive real zeros below this are cancelled whatever cancel_radius (a slow, non-oscillating
+ *  mode of u; the ARX fit puts such zeros where a fraction of a tick of latency is). */
+#define SMRC_PP_CANCEL_POS_MAX 0.9f
 /** Let the design choose the Q filter. */
 #define SMRC_PP_Q_AUTO (-1)
 /** Largest max_w |Q H| the design accepts: a 10 % margin below the small-gain limit 1. */
@@ -59,6 +62,8 @@ extern "C" {
 #define SMRC_PP_POLE_HZ_MIN 11.0318f
 #define SMRC_PP_POLE_STEP 1.1f
 #define SMRC_PP_H1_MAX 0.8f
+/** Bound on the search: 11 Hz x 1.1^80 is beyond every Nyquist the drive accepts (40 kHz). */
+#define SMRC_PP_POLE_STEPS_MAX 80
 
 /** The requested sliding dynamics. */
 typedef struct {

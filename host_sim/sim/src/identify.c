@@ -1,5 +1,6 @@
 /* SPDX-License-Identifier: MIT */
-/* ARX(2,2) least squares by Givens QR, excitation signals, model and CSV files. */
+/* ARX(na, nb) least squares by Givens QR, order selection by simulated-output validation,
+ * the model's zeros, excitation signals, model and CSV files. */
 #include "sim/identify.h"
 
 #include <errno.h>
@@ -12,17 +13,17 @@
 #include "sim/plant.h"
 #include "sim/plants.h"
 
-#define IDENT_NP 4
 #define IDENT_LINE_MAX 1024
 
-/* Rotate one row [phi, t] into the triangular factor R and the rotated right-hand side qt. */
-static void ident_givens_add(double r[IDENT_NP][IDENT_NP], double qt[IDENT_NP],
-                             const double phi[IDENT_NP], double t)
+/* Rotate one row [phi, t] of np regressors into the triangular factor R (np x np, the upper
+ * left of r) and the rotated right-hand side qt. */
+static void ident_givens_add(double r[IDENT_NP_MAX][IDENT_NP_MAX], double qt[IDENT_NP_MAX],
+                             const double phi[IDENT_NP_MAX], double t, int np)
 {
-    double a[IDENT_NP + 1];
-    memcpy(a, phi, sizeof(double) * IDENT_NP);
-    a[IDENT_NP] = t;
-    for (int j = 0; j < IDENT_NP; ++j) {
+    double a[IDENT_NP_MAX + 1];
+    memcpy(a, phi, sizeof(double) * (size_t)np);
+    a[np] = t;
+    for (int j = 0; j < np; ++j) {
         if (a[j] == 0.0) {
             continue;
         }
@@ -30,30 +31,60 @@ static void ident_givens_add(double r[IDENT_NP][IDENT_NP], double qt[IDENT_NP],
         const double c = r[j][j] / h;
         const double s = a[j] / h;
         r[j][j] = h;
-        for (int l = j + 1; l < IDENT_NP; ++l) {
+        for (int l = j + 1; l < np; ++l) {
             const double rl = r[j][l];
             r[j][l] = c * rl + s * a[l];
             a[l] = -s * rl + c * a[l];
         }
         const double q = qt[j];
-        qt[j] = c * q + s * a[IDENT_NP];
-        a[IDENT_NP] = -s * q + c * a[IDENT_NP];
+        qt[j] = c * q + s * a[np];
+        a[np] = -s * q + c * a[np];
     }
 }
 
-static void ident_row(const double *u, const double *y, int32_t k, double phi[IDENT_NP])
+/* Regressor row at k: -y[k], ..., -y[k+1-na], u[k], ..., u[k+1-nb]. */
+static void ident_row(const double *u, const double *y, int32_t k, int na, int nb,
+                      double phi[IDENT_NP_MAX])
 {
-    phi[0] = -y[k];
-    phi[1] = -y[k - 1];
-    phi[2] = u[k];
-    phi[3] = u[k - 1];
+    for (int i = 0; i < na; ++i) {
+        phi[i] = -y[k - i];
+    }
+    for (int j = 0; j < nb; ++j) {
+        phi[na + j] = u[k - j];
+    }
 }
 
-int ident_arx22(const double *u, const double *y, int32_t n, ident_result_t *out, char *err,
-                size_t err_len)
+/* First row index: the oldest sample a row reads is k + 1 - max(na, nb) >= 0. */
+static int32_t ident_k0(int32_t na, int32_t nb)
 {
-    if (n < 8) {
-        snprintf(err, err_len, "%ld samples: need at least 8", (long)n);
+    return ((na > nb) ? na : nb) - 1;
+}
+
+static int ident_order_ok(int32_t na, int32_t nb)
+{
+    return na >= 1 && na <= SIM_ARX_ORDER_MAX && nb >= 1 && nb <= SIM_ARX_ORDER_MAX;
+}
+
+int ident_arx(const double *u, const double *y, int32_t n, int32_t na, int32_t nb,
+              ident_result_t *out, char *err, size_t err_len)
+{
+    if (!ident_order_ok(na, nb)) {
+        snprintf(err, err_len, "ARX(%ld,%ld): na and nb must be in 1..%d", (long)na, (long)nb,
+                 SIM_ARX_ORDER_MAX);
+        return -1;
+    }
+    const int np = (int)(na + nb);
+    const int32_t k0 = ident_k0(na, nb);
+    /* Rows n - 1 - k0 must exceed the parameters (a residual variance), and 8 samples at least. */
+    int32_t need = k0 + np + 2;
+    need = (need > 8) ? need : 8;
+    if (n < need) {
+        if (need == 8) {
+            snprintf(err, err_len, "%ld samples: need at least 8", (long)n);
+        } else {
+            snprintf(err, err_len, "%ld samples: need at least %ld for ARX(%ld,%ld)", (long)n,
+                     (long)need, (long)na, (long)nb);
+        }
         return -1;
     }
     for (int32_t k = 0; k < n; ++k) {
@@ -62,39 +93,42 @@ int ident_arx22(const double *u, const double *y, int32_t n, ident_result_t *out
             return -1;
         }
     }
-    double r[IDENT_NP][IDENT_NP];
-    double qt[IDENT_NP];
+    double r[IDENT_NP_MAX][IDENT_NP_MAX];
+    double qt[IDENT_NP_MAX];
     memset(r, 0, sizeof r);
     memset(qt, 0, sizeof qt);
-    for (int32_t k = 1; k + 1 < n; ++k) {
-        double phi[IDENT_NP];
-        ident_row(u, y, k, phi);
-        ident_givens_add(r, qt, phi, y[k + 1]);
+    for (int32_t k = k0; k + 1 < n; ++k) {
+        double phi[IDENT_NP_MAX];
+        ident_row(u, y, k, (int)na, (int)nb, phi);
+        ident_givens_add(r, qt, phi, y[k + 1], np);
     }
     double rmax = 0.0;
-    for (int j = 0; j < IDENT_NP; ++j) {
+    for (int j = 0; j < np; ++j) {
         rmax = (fabs(r[j][j]) > rmax) ? fabs(r[j][j]) : rmax;
     }
-    double th[IDENT_NP];
-    for (int j = IDENT_NP - 1; j >= 0; --j) {
+    double th[IDENT_NP_MAX];
+    for (int j = np - 1; j >= 0; --j) {
         if (!(fabs(r[j][j]) > 1e-12 * rmax)) {
             snprintf(err, err_len, "the data do not excite the model (regressor %d is dependent "
                                    "on the others): use a richer excitation", j + 1);
             return -1;
         }
         double acc = qt[j];
-        for (int l = j + 1; l < IDENT_NP; ++l) {
+        for (int l = j + 1; l < np; ++l) {
             acc -= r[j][l] * th[l];
         }
         th[j] = acc / r[j][j];
     }
     /* Fit quality on the increment, where an integrating plant's R^2 is not trivially 1. */
-    const int32_t rows = n - 2;
+    const int32_t rows = n - 1 - k0;
     double se = 0.0, sd = 0.0, sd2 = 0.0;
-    for (int32_t k = 1; k + 1 < n; ++k) {
-        double phi[IDENT_NP];
-        ident_row(u, y, k, phi);
-        const double pred = th[0] * phi[0] + th[1] * phi[1] + th[2] * phi[2] + th[3] * phi[3];
+    for (int32_t k = k0; k + 1 < n; ++k) {
+        double phi[IDENT_NP_MAX];
+        ident_row(u, y, k, (int)na, (int)nb, phi);
+        double pred = th[0] * phi[0];
+        for (int j = 1; j < np; ++j) {
+            pred += th[j] * phi[j];
+        }
         const double e = y[k + 1] - pred;
         const double d = y[k + 1] - y[k];
         se += e * e;
@@ -104,35 +138,262 @@ int ident_arx22(const double *u, const double *y, int32_t n, ident_result_t *out
     const double mean_d = sd / (double)rows;
     const double var_d = sd2 / (double)rows - mean_d * mean_d;
     ident_result_t res;
-    res.model.a1 = th[0];
-    res.model.a2 = th[1];
-    res.model.b1 = th[2];
-    res.model.b2 = th[3];
+    memset(&res, 0, sizeof res);
+    res.model.na = na;
+    res.model.nb = nb;
+    for (int i = 0; i < na; ++i) {
+        res.model.a[i] = th[i];
+    }
+    for (int j = 0; j < nb; ++j) {
+        res.model.b[j] = th[na + j];
+    }
     res.rows = rows;
     res.residual_rms_mm = sqrt(se / (double)rows);
     res.r2_increment = (var_d > 0.0) ? 1.0 - (se / (double)rows) / var_d : NAN;
     res.nrmse_increment = (var_d > 0.0) ? res.residual_rms_mm / sqrt(var_d) : NAN;
     /* cov(theta) = sigma^2 (R^T R)^-1 = sigma^2 R^-1 R^-T: row norms of R^-1. */
-    const double sigma = sqrt(se / (double)(rows > IDENT_NP ? rows - IDENT_NP : 1));
-    for (int j = 0; j < IDENT_NP; ++j) {
-        double col[IDENT_NP];
-        for (int l = IDENT_NP - 1; l >= 0; --l) {
+    const double sigma = sqrt(se / (double)(rows > np ? rows - np : 1));
+    for (int j = 0; j < np; ++j) {
+        double col[IDENT_NP_MAX];
+        for (int l = np - 1; l >= 0; --l) {
             double acc = (l == j) ? 1.0 : 0.0;
-            for (int m = l + 1; m < IDENT_NP; ++m) {
+            for (int m = l + 1; m < np; ++m) {
                 acc -= r[l][m] * col[m];
             }
             col[l] = acc / r[l][l];
         }
         /* col = R^-1 e_j; accumulate the squared row norms of R^-1 from its columns. */
-        for (int l = 0; l < IDENT_NP; ++l) {
+        for (int l = 0; l < np; ++l) {
             res.std_err[l] = ((j == 0) ? 0.0 : res.std_err[l]) + col[l] * col[l];
         }
     }
-    for (int l = 0; l < IDENT_NP; ++l) {
+    for (int l = 0; l < np; ++l) {
         res.std_err[l] = sigma * sqrt(res.std_err[l]);
     }
     *out = res;
     return 0;
+}
+
+int ident_arx22(const double *u, const double *y, int32_t n, ident_result_t *out, char *err,
+                size_t err_len)
+{
+    return ident_arx(u, y, n, 2, 2, out, err, err_len);
+}
+
+double ident_sim_nrmse(const sim_model_t *m, const double *u, const double *y, int32_t from,
+                       int32_t to)
+{
+    if (m == NULL || !ident_order_ok(m->na, m->nb) || from < ident_k0(m->na, m->nb) ||
+        to - from < 2) {
+        return NAN;
+    }
+    const int32_t na = m->na;
+    const int32_t nb = m->nb;
+    /* hist[i]: the simulated y[k - i] (the measured one for k - i <= from). The model runs on
+     * the absolute y it was fitted on: an ARX model has no constant term, so running it on
+     * y - y[from] would change it by A(1) y[from] unless sum a = -1 exactly. The error is taken
+     * as (y - y[from]) - (sim - y[from]), which is y - sim: the start point adds nothing. */
+    double hist[SIM_ARX_ORDER_MAX];
+    for (int32_t i = 0; i < na; ++i) {
+        hist[i] = y[from - i];
+    }
+    double mean = 0.0;
+    for (int32_t k = from; k < to; ++k) {
+        mean += y[k];
+    }
+    mean /= (double)(to - from);
+    double se = 0.0, sv = 0.0;
+    for (int32_t k = from; k < to; ++k) {
+        const double e = y[k] - hist[0]; /* 0 at k = from */
+        se += e * e;
+        sv += (y[k] - mean) * (y[k] - mean);
+        if (k + 1 == to) {
+            break;
+        }
+        double next = 0.0;
+        for (int32_t i = 0; i < na; ++i) {
+            next -= m->a[i] * hist[i];
+        }
+        for (int32_t j = 0; j < nb; ++j) {
+            next += m->b[j] * u[k - j];
+        }
+        if (!isfinite(next) || fabs(next) > 1e150) {
+            return INFINITY;
+        }
+        for (int32_t i = na - 1; i > 0; --i) {
+            hist[i] = hist[i - 1];
+        }
+        hist[0] = next;
+    }
+    if (!(sv > 0.0)) {
+        return NAN;
+    }
+    return sqrt(se / sv);
+}
+
+int ident_arx_select(const double *u, const double *y, int32_t n, int32_t na_max, int32_t nb_max,
+                     double fit_fraction, ident_select_t *out, char *err, size_t err_len)
+{
+    if (!ident_order_ok(na_max, nb_max)) {
+        snprintf(err, err_len, "largest order ARX(%ld,%ld): na and nb must be in 1..%d",
+                 (long)na_max, (long)nb_max, SIM_ARX_ORDER_MAX);
+        return -1;
+    }
+    if (!(fit_fraction > 0.0 && fit_fraction < 1.0)) {
+        snprintf(err, err_len, "fit fraction %g is outside (0, 1)", fit_fraction);
+        return -1;
+    }
+    const int32_t n_fit = (int32_t)floor(fit_fraction * (double)n);
+    if (n_fit < 8 || n - n_fit < 8) {
+        snprintf(err, err_len, "%ld samples split %ld + %ld: need at least 8 to fit and 8 to "
+                               "validate", (long)n, (long)n_fit, (long)(n - n_fit));
+        return -1;
+    }
+    ident_select_t res;
+    memset(&res, 0, sizeof res);
+    res.fit_samples = n_fit;
+    res.chosen = -1;
+    double best = INFINITY;
+    char why[256];
+    for (int32_t na = 1; na <= na_max; ++na) {
+        for (int32_t nb = 1; nb <= nb_max; ++nb) {
+            ident_candidate_t *c = &res.cand[res.count++];
+            c->na = na;
+            c->nb = nb;
+            c->ok = 0;
+            c->nrmse = NAN;
+            ident_result_t f;
+            if (ident_arx(u, y, n_fit, na, nb, &f, why, sizeof why) != 0) {
+                continue;
+            }
+            c->nrmse = ident_sim_nrmse(&f.model, u, y, n_fit, n);
+            c->ok = !isnan(c->nrmse);
+            if (c->ok && c->nrmse < best) {
+                best = c->nrmse;
+            }
+        }
+    }
+    if (!(best < INFINITY)) {
+        snprintf(err, err_len, "no order up to ARX(%ld,%ld) could be fitted on %ld samples and "
+                               "validated on %ld (last reason: %s)", (long)na_max, (long)nb_max,
+                 (long)n_fit, (long)(n - n_fit), why);
+        return -1;
+    }
+    /* Parsimony: the lowest na + nb within 2 % of the best; then the smaller NRMSE, then na. */
+    for (int32_t i = 0; i < res.count; ++i) {
+        const ident_candidate_t *c = &res.cand[i];
+        if (!c->ok || !(c->nrmse <= best * (1.0 + IDENT_PARSIMONY_REL))) {
+            continue;
+        }
+        if (res.chosen < 0) {
+            res.chosen = i;
+            continue;
+        }
+        const ident_candidate_t *b = &res.cand[res.chosen];
+        const int32_t oc = c->na + c->nb;
+        const int32_t ob = b->na + b->nb;
+        if (oc < ob || (oc == ob && c->nrmse < b->nrmse)) {
+            res.chosen = i; /* na-major order: an exact tie keeps the smaller na */
+        }
+    }
+    const ident_candidate_t *ch = &res.cand[res.chosen];
+    res.validation_nrmse = ch->nrmse;
+    if (ident_arx(u, y, n, ch->na, ch->nb, &res.fit, why, sizeof why) != 0) {
+        snprintf(err, err_len, "ARX(%ld,%ld) refit on all %ld samples: %s", (long)ch->na,
+                 (long)ch->nb, (long)n, why);
+        return -1;
+    }
+    *out = res;
+    return 0;
+}
+
+/* p(x) for the monic cubic x^3 + c2 x^2 + c1 x + c0. */
+static double ident_cubic(double c2, double c1, double c0, double x)
+{
+    return ((x + c2) * x + c1) * x + c0;
+}
+
+/* Roots of q2 x^2 + q1 x + q0 (q2 != 0) into re, im; returns 2. */
+static int ident_quadratic(double q2, double q1, double q0, double *re, double *im)
+{
+    const double disc = q1 * q1 - 4.0 * q2 * q0;
+    if (disc >= 0.0) {
+        /* q = -(q1 + sign(q1) sqrt(disc)) / 2: roots q / q2 and q0 / q, no cancellation. */
+        const double q = -0.5 * (q1 + ((q1 >= 0.0) ? sqrt(disc) : -sqrt(disc)));
+        if (q == 0.0) { /* q1 = 0 and disc = 0: q0 = 0, a double root at 0 */
+            re[0] = re[1] = 0.0;
+        } else {
+            re[0] = q / q2;
+            re[1] = q0 / q;
+        }
+        im[0] = im[1] = 0.0;
+    } else {
+        re[0] = re[1] = -q1 / (2.0 * q2);
+        im[0] = sqrt(-disc) / (2.0 * fabs(q2));
+        im[1] = -im[0];
+    }
+    return 2;
+}
+
+int ident_model_zeros(const sim_model_t *m, double re[], double im[])
+{
+    if (m == NULL || !ident_order_ok(m->na, m->nb)) {
+        return -1;
+    }
+    /* B(z) = b[0] z^{nb-1} + ... + b[nb-1]; drop leading zeros (zeros at infinity). */
+    int32_t lead = 0;
+    while (lead < m->nb && m->b[lead] == 0.0) {
+        lead++;
+    }
+    const int32_t deg = m->nb - 1 - lead;
+    if (deg <= 0) {
+        return 0;
+    }
+    const double *c = &m->b[lead];
+    if (deg == 1) {
+        re[0] = -c[1] / c[0];
+        im[0] = 0.0;
+        return 1;
+    }
+    if (deg == 2) {
+        return ident_quadratic(c[0], c[1], c[2], re, im);
+    }
+    /* deg 3: monic x^3 + c2 x^2 + c1 x + c0; its real root lies in [-R, R], R the Cauchy bound,
+     * with p(-R) < 0 < p(R). Bisect to the last bit, polish with Newton, deflate. */
+    const double c2 = c[1] / c[0], c1 = c[2] / c[0], c0 = c[3] / c[0];
+    double bound = fabs(c2);
+    bound = (fabs(c1) > bound) ? fabs(c1) : bound;
+    bound = (fabs(c0) > bound) ? fabs(c0) : bound;
+    double lo = -(1.0 + bound), hi = 1.0 + bound;
+    for (int it = 0; it < 2200; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        if (mid <= lo || mid >= hi) {
+            break;
+        }
+        if (ident_cubic(c2, c1, c0, mid) < 0.0) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    double x = 0.5 * (lo + hi);
+    for (int it = 0; it < 3; ++it) {
+        const double d = (3.0 * x + 2.0 * c2) * x + c1;
+        if (d == 0.0) {
+            break;
+        }
+        const double xn = x - ident_cubic(c2, c1, c0, x) / d;
+        if (!(fabs(ident_cubic(c2, c1, c0, xn)) < fabs(ident_cubic(c2, c1, c0, x)))) {
+            break;
+        }
+        x = xn;
+    }
+    re[0] = x;
+    im[0] = 0.0;
+    /* x^3 + c2 x^2 + c1 x + c0 = (x - r)(x^2 + q1 x + q0). */
+    const double q1 = c2 + x;
+    const double q0 = c1 + x * q1;
+    return 1 + ident_quadratic(1.0, q1, q0, re + 1, im + 1);
 }
 
 void ident_excitation_init(ident_excitation_t *x, ident_excite_t kind, double amp_v, int32_t hold,
@@ -247,16 +508,41 @@ static int ident_blank(const char *s)
     return *s == '\0' || *s == '#';
 }
 
-int ident_model_load(const char *path, sim_model_t *model, char *err, size_t err_len)
+/* Keys of the model file: na, nb, a1..a4, b1..b4, ts_s. */
+enum { IK_NA = 0, IK_NB = 1, IK_A1 = 2, IK_B1 = IK_A1 + SIM_ARX_ORDER_MAX,
+       IK_TS = IK_B1 + SIM_ARX_ORDER_MAX, IK_COUNT };
+
+static void ident_key_name(int idx, char *buf, size_t len)
+{
+    if (idx == IK_NA) {
+        snprintf(buf, len, "na");
+    } else if (idx == IK_NB) {
+        snprintf(buf, len, "nb");
+    } else if (idx < IK_B1) {
+        snprintf(buf, len, "a%d", idx - IK_A1 + 1);
+    } else if (idx < IK_TS) {
+        snprintf(buf, len, "b%d", idx - IK_B1 + 1);
+    } else {
+        snprintf(buf, len, "ts_s");
+    }
+}
+
+int ident_model_load_ts(const char *path, sim_model_t *model, double *ts_out, char *err,
+                        size_t err_len)
 {
     FILE *f = fopen(path, "r");
     if (f == NULL) {
         snprintf(err, err_len, "%s: cannot open: %s", path, strerror(errno));
         return -1;
     }
-    static const char *const keys[5] = {"a1", "a2", "b1", "b2", "ts_s"};
-    double v[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
-    int seen[5] = {0, 0, 0, 0, 0};
+    double v[IK_COUNT];
+    int seen[IK_COUNT];
+    long at[IK_COUNT]; /* line of each key */
+    for (int i = 0; i < IK_COUNT; ++i) {
+        v[i] = 0.0;
+        seen[i] = 0;
+        at[i] = 0;
+    }
     char line[IDENT_LINE_MAX];
     long lineno = 0;
     int rc = 0;
@@ -292,14 +578,17 @@ int ident_model_load(const char *path, sim_model_t *model, char *err, size_t err
             key[--kl] = '\0';
         }
         int idx = -1;
-        for (int i = 0; i < 5; ++i) {
-            if (strcmp(key, keys[i]) == 0) {
+        for (int i = 0; i < IK_COUNT; ++i) {
+            char name[8];
+            ident_key_name(i, name, sizeof name);
+            if (strcmp(key, name) == 0) {
                 idx = i;
             }
         }
         if (idx < 0) {
-            snprintf(err, err_len, "%s:%ld: unknown key '%s' (want a1, a2, b1, b2, ts_s)", path,
-                     lineno, key);
+            snprintf(err, err_len, "%s:%ld: unknown key '%s' (want na, nb, a1..a%d, b1..b%d, "
+                                   "ts_s)", path, lineno, key, SIM_ARX_ORDER_MAX,
+                     SIM_ARX_ORDER_MAX);
             rc = -1;
         } else if (seen[idx]) {
             snprintf(err, err_len, "%s:%ld: key '%s' given twice", path, lineno, key);
@@ -308,51 +597,122 @@ int ident_model_load(const char *path, sim_model_t *model, char *err, size_t err
             snprintf(err, err_len, "%s:%ld: value of '%s' is not a finite number: '%s'", path,
                      lineno, key, eq + 1);
             rc = -1;
+        } else if ((idx == IK_NA || idx == IK_NB) &&
+                   !(v[idx] >= 1.0 && v[idx] <= (double)SIM_ARX_ORDER_MAX &&
+                     v[idx] == floor(v[idx]))) {
+            snprintf(err, err_len, "%s:%ld: %s = %g: the order must be an integer in 1..%d",
+                     path, lineno, key, v[idx], SIM_ARX_ORDER_MAX);
+            rc = -1;
+        } else if (idx == IK_TS && !(v[idx] > 0.0)) {
+            snprintf(err, err_len, "%s:%ld: ts_s = %g: the sampling period must be > 0", path,
+                     lineno, v[idx]);
+            rc = -1;
         } else {
             seen[idx] = 1;
+            at[idx] = lineno;
         }
     }
     fclose(f);
     if (rc != 0) {
         return -1;
     }
-    for (int i = 0; i < 4; ++i) {
-        if (!seen[i]) {
-            snprintf(err, err_len, "%s:%ld: end of file: key '%s' is missing", path, lineno,
-                     keys[i]);
+    const int32_t na = seen[IK_NA] ? (int32_t)v[IK_NA] : 2;
+    const int32_t nb = seen[IK_NB] ? (int32_t)v[IK_NB] : 2;
+    /* A coefficient past the order is an error at its line (na may come after it). */
+    for (int i = 0; i < SIM_ARX_ORDER_MAX; ++i) {
+        const int ka = IK_A1 + i, kb = IK_B1 + i;
+        if (i >= na && seen[ka]) {
+            snprintf(err, err_len, "%s:%ld: a%d is beyond the order: the file is ARX(%ld,%ld)%s",
+                     path, at[ka], i + 1, (long)na, (long)nb,
+                     seen[IK_NA] ? "" : " (no na: 2)");
+            return -1;
+        }
+        if (i >= nb && seen[kb]) {
+            snprintf(err, err_len, "%s:%ld: b%d is beyond the order: the file is ARX(%ld,%ld)%s",
+                     path, at[kb], i + 1, (long)na, (long)nb,
+                     seen[IK_NB] ? "" : " (no nb: 2)");
             return -1;
         }
     }
-    if (seen[4] && fabs(v[4] - PLANT_PAPER_TS_S) > 1e-9) {
-        snprintf(err, err_len, "%s: ts_s = %g, but the simulation runs at %g s", path, v[4],
-                 PLANT_PAPER_TS_S);
+    for (int i = 0; i < SIM_ARX_ORDER_MAX; ++i) {
+        if (i < na && !seen[IK_A1 + i]) {
+            snprintf(err, err_len, "%s: missing a%d (the file is ARX(%ld,%ld))", path, i + 1,
+                     (long)na, (long)nb);
+            return -1;
+        }
+    }
+    for (int i = 0; i < SIM_ARX_ORDER_MAX; ++i) {
+        if (i < nb && !seen[IK_B1 + i]) {
+            snprintf(err, err_len, "%s: missing b%d (the file is ARX(%ld,%ld))", path, i + 1,
+                     (long)na, (long)nb);
+            return -1;
+        }
+    }
+    if (!(fabs(v[IK_B1]) > 1e-6)) {
+        snprintf(err, err_len, "%s: b1 = %g: the law divides by b1", path, v[IK_B1]);
         return -1;
     }
-    if (!(fabs(v[2]) > 1e-6)) {
-        snprintf(err, err_len, "%s: b1 = %g: the law divides by b1", path, v[2]);
-        return -1;
+    sim_model_t m;
+    memset(&m, 0, sizeof m);
+    m.na = na;
+    m.nb = nb;
+    for (int i = 0; i < SIM_ARX_ORDER_MAX; ++i) {
+        m.a[i] = (i < na) ? v[IK_A1 + i] : 0.0;
+        m.b[i] = (i < nb) ? v[IK_B1 + i] : 0.0;
     }
-    model->a1 = v[0];
-    model->a2 = v[1];
-    model->b1 = v[2];
-    model->b2 = v[3];
+    *model = m;
+    if (ts_out != NULL) {
+        *ts_out = seen[IK_TS] ? v[IK_TS] : 0.0;
+    }
     return 0;
 }
 
-int ident_model_save(const char *path, const ident_result_t *fit, const char *source,
-                     char *err, size_t err_len)
+int ident_model_load(const char *path, sim_model_t *model, char *err, size_t err_len)
 {
+    sim_model_t m;
+    double ts = 0.0;
+    if (ident_model_load_ts(path, &m, &ts, err, err_len) != 0) {
+        return -1;
+    }
+    if (ts != 0.0 && fabs(ts - PLANT_PAPER_TS_S) > 1e-9) {
+        snprintf(err, err_len, "%s: ts_s = %g, but the simulation runs at %g s", path, ts,
+                 PLANT_PAPER_TS_S);
+        return -1;
+    }
+    *model = m;
+    return 0;
+}
+
+int ident_model_save(const char *path, const ident_result_t *fit, double ts_s,
+                     const char *source, char *err, size_t err_len)
+{
+    const sim_model_t *m = &fit->model;
+    if (!ident_order_ok(m->na, m->nb)) {
+        snprintf(err, err_len, "%s: ARX(%ld,%ld) is not a model order 1..%d", path, (long)m->na,
+                 (long)m->nb, SIM_ARX_ORDER_MAX);
+        return -1;
+    }
     FILE *f = fopen(path, "w");
     if (f == NULL) {
         snprintf(err, err_len, "%s: cannot write: %s", path, strerror(errno));
         return -1;
     }
-    fprintf(f, "# ARX(2,2): y[k+1] + a1 y[k] + a2 y[k-1] = b1 u[k] + b2 u[k-1]  (y mm, u V)\n");
+    fprintf(f, "# ARX(%ld,%ld): y[k+1] + a1 y[k] + ... + a%ld y[k+1-%ld] = b1 u[k] + ... + "
+               "b%ld u[k+1-%ld]  (y mm, u V)\n",
+            (long)m->na, (long)m->nb, (long)m->na, (long)m->na, (long)m->nb, (long)m->nb);
     fprintf(f, "# identified by servo_sim identify from %s: %ld rows, residual RMS %.3g mm, "
                "R^2 of the increment %.6f\n",
             source, (long)fit->rows, fit->residual_rms_mm, fit->r2_increment);
-    fprintf(f, "a1 = %.9g\na2 = %.9g\nb1 = %.9g\nb2 = %.9g\nts_s = %.9g\n", fit->model.a1,
-            fit->model.a2, fit->model.b1, fit->model.b2, PLANT_PAPER_TS_S);
+    fprintf(f, "na = %ld\nnb = %ld\n", (long)m->na, (long)m->nb);
+    for (int32_t i = 0; i < m->na; ++i) {
+        fprintf(f, "a%ld = %.9g\n", (long)(i + 1), m->a[i]);
+    }
+    for (int32_t j = 0; j < m->nb; ++j) {
+        fprintf(f, "b%ld = %.9g\n", (long)(j + 1), m->b[j]);
+    }
+    if (ts_s > 0.0) {
+        fprintf(f, "ts_s = %.9g\n", ts_s);
+    }
     if (fclose(f) != 0) {
         snprintf(err, err_len, "%s: write failed", path);
         return -1;

@@ -8,7 +8,10 @@
 #include "servo/fmath.h"
 #include "servo/pid.h"
 #include "servo/smrc_arx.h"
+#include "servo/smrc_pp.h"
+#include "servo/smrc_pp_design.h"
 #include "sim/disturbance.h"
+#include "sim/pid_tune.h"
 #include "sim/plants.h"
 
 /* Host history storage for the largest N the core supports. */
@@ -16,7 +19,8 @@ static float g_hist[SMRC_ARX_HIST_FLOATS(SERVO_N_MAX + SMRC_PERIOD_EXTRA_MAX)];
 
 sim_model_t sim_model_paper(void)
 {
-    const sim_model_t m = {PLANT_PAPER_A1, PLANT_PAPER_A2, PLANT_PAPER_B1, PLANT_PAPER_B2};
+    const sim_model_t m = {2, 2, {PLANT_PAPER_A1, PLANT_PAPER_A2, 0.0, 0.0},
+                           {PLANT_PAPER_B1, PLANT_PAPER_B2, 0.0, 0.0}};
     return m;
 }
 
@@ -154,10 +158,10 @@ int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *er
         return -1;
     }
     smrc_arx_config_t lc;
-    lc.a1 = (float)cfg->model.a1;
-    lc.a2 = (float)cfg->model.a2;
-    lc.b1 = (float)cfg->model.b1;
-    lc.b2 = (float)cfg->model.b2;
+    lc.a1 = (float)cfg->model.a[0];
+    lc.a2 = (float)cfg->model.a[1];
+    lc.b1 = (float)cfg->model.b[0];
+    lc.b2 = (float)cfg->model.b[1];
     lc.c1 = (float)cfg->c1;
     lc.c2 = (float)cfg->c2;
     lc.gains.law.rho = (float)cfg->rho;
@@ -169,16 +173,67 @@ int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *er
     lc.gains.period_frac = (cfg->law == SIM_LAW_SMRC) ? (float)cfg->n_frac : 0.0f;
     lc.gains.q_filter = (cfg->law == SIM_LAW_SMRC) ? cfg->q_filter : (int32_t)SMRC_Q_OFF;
     lc.gains.interp = cfg->interp;
+    const double ts = plant.ts_s;
+    /* The design step on the run's model: which form, and smrc_pp's surfaces and Q filter. */
+    smrc_pp_model_t pm;
+    pm.na = cfg->model.na;
+    pm.nb = cfg->model.nb;
+    for (int32_t i = 0; i < SMRC_PP_ORDER_MAX; ++i) {
+        pm.a[i] = (i < SIM_ARX_ORDER_MAX) ? (float)cfg->model.a[i] : 0.0f;
+        pm.b[i] = (i < SIM_ARX_ORDER_MAX) ? (float)cfg->model.b[i] : 0.0f;
+    }
+    smrc_pp_spec_t spec;
+    smrc_pp_spec_default(&spec);
+    spec.pole_hz = (float)cfg->pole_hz;
+    if (cfg->q_filter != (int32_t)SMRC_Q_OFF) {
+        spec.q_filter = cfg->q_filter;
+    }
+    smrc_pp_design_t dsg;
+    const servo_err_t de = smrc_pp_design(&pm, (float)ts, &spec, &dsg);
+    const int arx22 = (cfg->model.na == 2 && cfg->model.nb == 2);
+    int use_pp = 0;
+    if (cfg->form == SIM_FORM_PP || (cfg->form == SIM_FORM_AUTO && (!arx22 || (de == SERVO_OK && dsg.use_arx == 0)))) {
+        use_pp = 1;
+    }
+    if (use_pp && de != SERVO_OK) {
+        snprintf(err, err_len, "design step refused the model: %s", servo_err_name(de));
+        return -1;
+    }
+    if (!use_pp && !arx22) {
+        snprintf(err, err_len, "law (18) needs an ARX(2,2) model (this one is ARX(%ld,%ld))",
+                 (long)cfg->model.na, (long)cfg->model.nb);
+        return -1;
+    }
     smrc_arx_t law;
-    const servo_err_t le = smrc_arx_init(&law, &lc, g_hist, (int32_t)(sizeof g_hist / sizeof g_hist[0]));
+    smrc_pp_t ppl;
+    smrc_pp_config_t ppc;
+    memset(&ppc, 0, sizeof ppc);
+    const int32_t hist_floats = (int32_t)(sizeof g_hist / sizeof g_hist[0]);
+    servo_err_t le = SERVO_OK;
+    if (use_pp) {
+        ppc.na = pm.na;
+        ppc.nb = pm.nb;
+        for (int32_t i = 0; i < SMRC_PP_ORDER_MAX; ++i) {
+            ppc.a[i] = pm.a[i];
+            ppc.b[i] = pm.b[i];
+        }
+        ppc.lag1 = dsg.lag1;
+        ppc.lagn = dsg.lagn;
+        ppc.gains = lc.gains;
+        if (lc.gains.period_n > 1) {
+            ppc.gains.q_filter = dsg.q_filter; /* the design's (or the checked given) filter */
+        }
+        le = smrc_pp_init(&ppl, &ppc, g_hist, hist_floats);
+    } else {
+        le = smrc_arx_init(&law, &lc, g_hist, hist_floats);
+    }
     if (le != SERVO_OK) {
         snprintf(err, err_len, "law parameters refused: %s", servo_err_name(le));
         return -1;
     }
-    const double ts = plant.ts_s;
     /* The baseline: series PID; feed-forward = the model's inverse for a velocity ramp. */
     pid_state_t pid;
-    const double kv = (1.0 - cfg->model.a2) / (cfg->model.b1 + cfg->model.b2);
+    const double kv = (1.0 - cfg->model.a[1]) / (cfg->model.b[0] + cfg->model.b[1]);
     const double tau = cfg->pid.d_tau_s;
     pid_config_t pc;
     pc.kp = (float)cfg->pid.kp;
@@ -191,8 +246,25 @@ int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *er
     pc.u_max = (float)cfg->u_max;
     pc.kff_v = cfg->pid.feed_forward ? (float)kv : 0.0f;
     pc.kff_a = cfg->pid.feed_forward
-                   ? (float)((cfg->model.a2 + cfg->model.b2 * kv) / (cfg->model.b1 + cfg->model.b2))
+                   ? (float)((cfg->model.a[1] + cfg->model.b[1] * kv) / (cfg->model.b[0] + cfg->model.b[1]))
                    : 0.0f;
+    if (cfg->law == SIM_LAW_PID && cfg->pid_tuned != 0) {
+        /* The stated rule on the same model the sliding-mode law gets (pid_tune.h). */
+        pid_tune_result_t pt;
+        char terr[256];
+        if (pid_tune(cfg->model.a, cfg->model.na, cfg->model.b, cfg->model.nb, ts, NULL, &pt, terr,
+                     sizeof terr) != 0) {
+            snprintf(err, err_len, "PID tuning refused the model: %s", terr);
+            return -1;
+        }
+        pc.kp = (float)pt.kp;
+        pc.ki = (float)pt.ki;
+        pc.kd = (float)pt.kd;
+        pc.c1 = (float)pt.c1;
+        pc.c2 = (float)pt.c2;
+        pc.kff_v = (float)pt.kff_v;
+        pc.kff_a = (float)pt.kff_a;
+    }
     if (cfg->law == SIM_LAW_PID) {
         const servo_err_t pe = pid_init(&pid, &pc);
         if (pe != SERVO_OK) {
@@ -210,6 +282,9 @@ int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *er
     memset(&r, 0, sizeof r);
     r.windows = windows;
     r.first_smrc_k = -1;
+    r.form_used = use_pp ? SIM_FORM_PP : SIM_FORM_18;
+    r.pole_hz_used = use_pp ? (double)dsg.pole_hz : 0.0;
+    r.q_used = use_pp ? ppc.gains.q_filter : lc.gains.q_filter;
     r.max_abs_s = calloc((size_t)windows, sizeof(double));
     r.max_abs_e_mm = calloc((size_t)windows, sizeof(double));
     r.rms_e_mm = calloc((size_t)windows, sizeof(double));
@@ -235,7 +310,8 @@ int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *er
         const double rk = ref_at(&cfg->ref, k, ts);
         const double rn = ref_at(&cfg->ref, k + 1, ts);
         float u_req = 0.0f;
-        const servo_err_t ce = smrc_arx_compute(&law, (float)y, (float)rk, (float)rn, &u_req);
+        const servo_err_t ce = use_pp ? smrc_pp_compute(&ppl, (float)y, (float)rk, (float)rn, &u_req)
+                                      : smrc_arx_compute(&law, (float)y, (float)rk, (float)rn, &u_req);
         servo_err_t pe = SERVO_OK;
         if (cfg->law == SIM_LAW_PID) {
             /* s and the law's history are still kept, for the trace and a later switch. */
@@ -249,15 +325,20 @@ int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *er
             return -1;
         }
         const float u = fmath_clamp(u_req, (float)-cfg->u_max, (float)cfg->u_max);
-        smrc_arx_record(&law, (float)y, (float)rk, u);
-        if (law.tick.lag == cfg->n_period && cfg->n_period > 1 && r.first_smrc_k < 0 &&
+        if (use_pp) {
+            smrc_pp_record(&ppl, (float)y, (float)rk, u);
+        } else {
+            smrc_arx_record(&law, (float)y, (float)rk, u);
+        }
+        const smrc_tick_t *tick = use_pp ? &ppl.tick : &law.tick;
+        if (tick->lag == cfg->n_period && cfg->n_period > 1 && r.first_smrc_k < 0 &&
             cfg->law == SIM_LAW_SMRC) {
             r.first_smrc_k = k;
         }
         const double w = dist_at(&dist, k);
         const double e = plant.ops->position_mm(plant.self) - rk;
         const int32_t win = k / n;
-        const double as = fabs((double)law.tick.s);
+        const double as = fabs((double)tick->s);
         r.max_abs_s[win] = (as > r.max_abs_s[win]) ? as : r.max_abs_s[win];
         r.max_abs_e_mm[win] = (fabs(e) > r.max_abs_e_mm[win]) ? fabs(e) : r.max_abs_e_mm[win];
         sum_e2 += e * e;
@@ -271,7 +352,7 @@ int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *er
         r.u[k] = (double)u;
         if (csv != NULL) {
             fprintf(csv, "%ld,%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%ld,%.9g\n", (long)k, (double)k * ts,
-                    rk, y, e, (double)law.tick.s, (double)u, (long)law.tick.lag, w);
+                    rk, y, e, (double)tick->s, (double)u, (long)tick->lag, w);
         }
         plant.ops->step(plant.self, (double)u, w);
     }

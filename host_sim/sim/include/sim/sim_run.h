@@ -24,9 +24,15 @@ typedef enum {
     SIM_LAW_COUNT
 } sim_law_t;
 
-/** The ARX(2,2) model the law is designed on (may differ from the plant). */
+/** Largest ARX orders na, nb the host identifies and the laws accept. */
+#define SIM_ARX_ORDER_MAX 4
+/** ARX(na, nb) model: y[k+1] + a1 y[k] + ... + a_na y[k+1-na] = b1 u[k] + ... + b_nb u[k+1-nb].
+ *  a[i] is a_{i+1}, b[j] is b_{j+1}; entries past na / nb are 0. */
 typedef struct {
-    double a1, a2, b1, b2;
+    int32_t na;                  /**< 1..SIM_ARX_ORDER_MAX */
+    int32_t nb;                  /**< 1..SIM_ARX_ORDER_MAX */
+    double a[SIM_ARX_ORDER_MAX];
+    double b[SIM_ARX_ORDER_MAX];
 } sim_model_t;
 
 /** PID baseline gains (u per mm, per sample); the feed-forward comes from the run's model. */
@@ -56,7 +62,18 @@ typedef struct {
     sim_model_t model;      /**< model for the law (default: the paper's identified model) */
     double y0_offset_mm;    /**< initial position minus r[0] (0: start on the reference) */
     sim_pid_t pid;          /**< gains of SIM_LAW_PID */
+    int32_t pid_tuned;      /**< 1: SIM_LAW_PID's gains and feed-forward from pid_tune on model */
+    int32_t form;           /**< sim_form_t of SMC / SMRC */
+    double pole_hz;         /**< smrc_pp's dominant sliding pole (0: the design's auto rule) */
 } sim_run_cfg_t;
+
+/** Which form of the sliding-mode law a run uses. */
+typedef enum {
+    SIM_FORM_AUTO = 0, /**< the design step decides: (18) where it cancels a well-damped zero of
+                            an ARX(2,2) model, smrc_pp elsewhere */
+    SIM_FORM_18 = 1,   /**< law (18)/(16) as the paper (smrc_arx), whatever the model */
+    SIM_FORM_PP = 2    /**< smrc_pp with the design step's surfaces */
+} sim_form_t;
 
 /** Per-window results (arrays of `windows` entries, heap, host only). */
 typedef struct {
@@ -70,6 +87,9 @@ typedef struct {
     double *e_mm;           /**< per sample: true position - r (mm) */
     double *y_mm;           /**< per sample: measured position (mm) */
     double *u;              /**< per sample: applied command */
+    int32_t form_used;      /**< SIM_FORM_18 or SIM_FORM_PP (the sliding-mode laws) */
+    double pole_hz_used;    /**< smrc_pp: the sliding pole the design took */
+    int32_t q_used;         /**< the Q filter the law ran with */
 } sim_run_result_t;
 
 /** Steady-state figures of a run, from window from_window on. */
