@@ -195,11 +195,14 @@ int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *er
     if (cfg->form == SIM_FORM_PP || (cfg->form == SIM_FORM_AUTO && (!arx22 || (de == SERVO_OK && dsg.use_arx == 0)))) {
         use_pp = 1;
     }
+    if (cfg->law == SIM_LAW_PID && de != SERVO_OK) {
+        use_pp = 0; /* the baseline runs; the sliding law only keeps its trace where it can */
+    }
     if (use_pp && de != SERVO_OK) {
         snprintf(err, err_len, "design step refused the model: %s", servo_err_name(de));
         return -1;
     }
-    if (!use_pp && !arx22) {
+    if (!use_pp && !arx22 && cfg->law != SIM_LAW_PID) {
         snprintf(err, err_len, "law (18) needs an ARX(2,2) model (this one is ARX(%ld,%ld))",
                  (long)cfg->model.na, (long)cfg->model.nb);
         return -1;
