@@ -17,6 +17,7 @@
 extern "C" {
 #include "fake/hal_fake.h"
 #include "servo/app/servo_bg.h"
+#include "servo/app/servo_fault.h"
 #include "servo/app/servo_isr.h"
 #include "servo/app/servo_link.h"
 #include "servo/servo_err.h"
@@ -609,6 +610,54 @@ TEST_F(BgLink, ConfigurationIsNotDecidedOnATornStatus)
     EXPECT_EQ(reply_to(since(mark), CAN_CMD_SET_PARAM).reason, SERVO_E_STATE) << "enabled: refused";
     EXPECT_FLOAT_EQ(servo_get_params()->b1, 0.5099f);
 }
+
+// ================================================================ issue 19: the status without a write per tick
+// The interrupt writes no status; a read computes it from the interrupt's state after its last
+// tick (servo_isr_status_copy), so it is never older than that tick, whatever the tick rate.
+
+#ifndef BG_LINK_PREFIX
+TEST_F(BgLink, StatusIsTheLastTicksAfterEveryTick)
+{
+    enable();
+    const uint32_t t0 = status().tick;
+    for (uint32_t i = 1; i <= 25; ++i) {
+        hal_fake_isr(servo_isr); // no background pass in between: nothing but the read computes it
+        const servo_status_t s = status();
+        EXPECT_EQ(s.tick, t0 + i);
+        EXPECT_EQ(s.tick, servo_isr_tick());
+        EXPECT_EQ(s.state, (uint16_t)SERVO_STATE_HOLD);
+        EXPECT_EQ(s.ref_rest, 1u) << "HOLD at rest: exact at every read";
+    }
+}
+
+TEST_F(BgLink, StateChangeAndFaultAreSeenByTheFirstReadAfterTheirTick)
+{
+    enable();
+    ASSERT_EQ(status().state, (uint16_t)SERVO_STATE_HOLD);
+    servo_link_estop(); // taken by the next tick
+    hal_fake_isr(servo_isr);
+    const servo_status_t s = status();
+    EXPECT_NE(s.faults & SERVO_FAULT_ESTOP, 0u);
+    EXPECT_NE(s.state, (uint16_t)SERVO_STATE_HOLD);
+}
+
+TEST_F(BgLink, StatusReadOverlappedByATickIsTheNewerTicksWhole)
+{
+    enable();
+    step(3);
+    const servo_status_t before = status();
+    hal_fake_isr(servo_isr); // a tick the read has to compute
+    hal_fake.preempt_hook = isr_here; // and one more in the middle of the computation
+    hal_fake.preempt_at = 1;
+    hal_fake.preempt_points = 0;
+    servo_status_t s{};
+    EXPECT_TRUE(servo_link_status_read(&s));
+    hal_fake.preempt_hook = nullptr;
+    EXPECT_EQ(s.tick, before.tick + 2u) << "the copy the tick overlapped was retried";
+    EXPECT_EQ(s.tick, servo_isr_tick());
+    EXPECT_EQ(s.state, before.state);
+}
+#endif
 
 // ================================================================ defect 9: the active gains
 

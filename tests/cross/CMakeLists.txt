@@ -235,3 +235,34 @@ set_tests_properties(cross.template_on_host PROPERTIES LABELS "cross")
 foreach(part stm32g474 misra tidy)
   include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake)
 endforeach()
+
+# ---- Issue 19: no soft double and no 64-bit division on the control interrupt's path. The call
+# graph of servo_isr in the STM32G474 image (cross.stm32g474_build's tree) and in the mps2-an386
+# PIL image (tests/pil: cross.isr_callgraph_mps2_an386) is walked over objdump's disassembly
+# (check_isr_callgraph.py); any __aeabi_d* / __*df* / __aeabi_f2lz / __aeabi_l2f /
+# __aeabi_ldivmod / __udivmoddi4 ... helper reachable from it fails. The fixtures prove the check
+# can fail: a servo_isr calling each kind of helper through a callee must be caught, by name.
+find_program(ARM_OBJDUMP arm-none-eabi-objdump)
+if(ARM_GCC AND ARM_OBJDUMP)
+  set(ISR_CALLGRAPH ${CMAKE_CURRENT_SOURCE_DIR}/check_isr_callgraph.py)
+  set_tests_properties(cross.stm32g474_build PROPERTIES FIXTURES_SETUP g474_image)
+  add_test(NAME cross.isr_callgraph_stm32g474
+    COMMAND ${Python3_EXECUTABLE} ${ISR_CALLGRAPH} --objdump ${ARM_OBJDUMP}
+            --elf ${CMAKE_CURRENT_BINARY_DIR}/stm32g474/boards/stm32g474-nucleo/servo_g474.elf
+            --root servo_isr --indirect "servo_mode_event=act_*")
+  set_tests_properties(cross.isr_callgraph_stm32g474 PROPERTIES LABELS "cross" FIXTURES_REQUIRED g474_image)
+  foreach(fx "1;f2lz;__aeabi_f2lz" "2;ldivmod;__aeabi_ldivmod" "3;double;__aeabi_dmul")
+    list(GET fx 0 kind)
+    list(GET fx 1 tag)
+    list(GET fx 2 helper)
+    add_test(NAME cross.isr_callgraph_rejects_${tag}
+      COMMAND ${CMAKE_COMMAND} -DARM_GCC=${ARM_GCC} -DOBJDUMP=${ARM_OBJDUMP} -DPYTHON=${Python3_EXECUTABLE}
+              -DCHECK=${ISR_CALLGRAPH} -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/fixtures/isr_callgraph/bad_isr.c
+              -DKIND=${kind} -DHELPER=${helper} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/isr_callgraph/bad_${tag}.elf
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/isr_callgraph_fixture.cmake)
+    set_tests_properties(cross.isr_callgraph_rejects_${tag} PROPERTIES LABELS "cross"
+                         PASS_REGULAR_EXPRESSION "banned: ${helper} \\([^)]*\\) via servo_isr > isr_callee > ${helper}")
+  endforeach()
+elseif(SERVO_REQUIRE_ALL)
+  message(FATAL_ERROR "arm-none-eabi-gcc / objdump missing: the interrupt's call-graph check cannot run")
+endif()

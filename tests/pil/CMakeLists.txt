@@ -65,3 +65,15 @@ add_test(NAME pil.instruction_counts
           --image ${PIL_M4}/pil_paper.elf --nm ${PIL_ARM_NM} --count $<TARGET_FILE:pil_count>
           --expected ${CMAKE_CURRENT_SOURCE_DIR}/counts.txt --out ${CMAKE_CURRENT_BINARY_DIR}/counts)
 set_tests_properties(pil.instruction_counts PROPERTIES LABELS "pil" TIMEOUT 900 FIXTURES_REQUIRED pil_images)
+
+# Issue 19: no soft double, no float <-> int64 conversion and no 64-bit division reachable from
+# servo_isr in the PIL image (tests/cross/check_isr_callgraph.py; its fixtures and the STM32G474
+# image's check are in tests/cross). The plant's enable hook is the one indirect call of the HAL.
+find_program(PIL_ARM_OBJDUMP arm-none-eabi-objdump)
+if(PIL_ARM_OBJDUMP)
+  add_test(NAME cross.isr_callgraph_mps2_an386
+    COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/cross/check_isr_callgraph.py
+            --objdump ${PIL_ARM_OBJDUMP} --elf ${PIL_M4}/pil_paper.elf --root servo_isr
+            --indirect "servo_mode_event=act_*" --indirect "hal_drive_enable=paper_enable")
+  set_tests_properties(cross.isr_callgraph_mps2_an386 PROPERTIES LABELS "pil;cross" FIXTURES_REQUIRED pil_images)
+endif()

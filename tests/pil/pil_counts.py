@@ -12,7 +12,12 @@ servo_isr call is the i-th line of the image's trace (UART to a file), which giv
 and flags. Reported per control interrupt in HOLD, POSITIONING and TRACKING with SMRC engaged
 (median and max over the session's ticks in that state) and for the law (18) step alone (the
 image's law bench at lag N: compute, record, compute + record; max over the measured steps).
-Fails when a count exceeds the value in counts.txt by more than 5 %; --update rewrites it.
+Fails when a count exceeds the value in counts.txt by more than 5 %; --update rewrites it (and
+keeps its waive lines). Fails also, whatever counts.txt says, when a count of the control interrupt
+exceeds its ceiling (issue 19, CEILINGS below: median 400, max 600 instructions per tick in HOLD,
+POSITIONING and TRACKING, the ticks that enter and leave each state included), unless counts.txt
+holds a line "waive KEY reason": then it is reported, not failed (a target not met yet; delete the
+line once it is, and a law that breaks the ceiling again fails).
 --profile (not run by ctest) prints instead, per state, where servo_isr's instructions go:
 the instructions executed in each function itself, per tick (QEMU names the function on each
 log line).
@@ -24,6 +29,12 @@ import subprocess
 import sys
 
 WATCH = ("servo_isr", "smrc_arx_compute", "smrc_arx_record")
+# Hard ceilings (issue 19), instructions per tick on the M4F.
+CEILINGS = {}
+for _k in ("hold", "positioning", "tracking_smrc"):
+    CEILINGS["isr_%s_median" % _k] = 400
+    for _m in ("max", "entry_max", "exit_max"):
+        CEILINGS["isr_%s_%s" % (_k, _m)] = 600
 LAW_STEPS = 16  # PIL_LAW_STEPS in boards/qemu-mps2-an386/src/law_bench.c
 STATES = (("hold", "HOLD", lambda st, fl: st == 1),
           ("positioning", "POSITIONING", lambda st, fl: st == 2),
@@ -80,12 +91,21 @@ def main():
     got = {}
     rows = []
     for key, label, sel in STATES:
-        v = sorted(n for n, t in zip(isr, ticks) if sel(int(t[1], 16), int(t[2], 16)))
+        ins = [sel(int(t[1], 16), int(t[2], 16)) for t in ticks]
+        v = sorted(n for n, i in zip(isr, ins) if i)
         if not v:
             sys.exit("pil_counts: no tick in %s" % label)
+        # The tick that enters the state (its first) and the one that leaves it (the first tick
+        # after it, which the trace shows in the next state): the mode changes run in them.
+        entry = [n for j, n in enumerate(isr) if ins[j] and (j == 0 or not ins[j - 1])]
+        leave = [n for j, n in enumerate(isr) if j > 0 and ins[j - 1] and not ins[j]]
         got["isr_%s_median" % key] = v[len(v) // 2]
         got["isr_%s_max" % key] = v[-1]
+        got["isr_%s_entry_max" % key] = max(entry)
+        got["isr_%s_exit_max" % key] = max(leave) if leave else 0
         rows.append("| servo_isr, %s (%d ticks) | %d | %d |" % (label, len(v), v[len(v) // 2], v[-1]))
+        rows.append("| servo_isr, %s: entering tick (%d) / leaving tick (%d), max | %d | %d |" %
+                    (label, len(entry), len(leave), got["isr_%s_entry_max" % key], got["isr_%s_exit_max" % key]))
     got["law_compute_lagN"] = max(comp)
     got["law_record"] = max(rec)
     got["law_step_lagN"] = max(x + y for x, y in zip(comp, rec))
@@ -98,20 +118,35 @@ def main():
     with open(os.path.join(a.out, "counts.md"), "w", encoding="ascii") as f:
         f.write(table)
 
+    expected, waived = {}, {}
+    if os.path.exists(a.expected):
+        for line in open(a.expected, encoding="ascii"):
+            f = line.split()
+            if len(f) >= 2 and f[0] == "waive":
+                waived[f[1]] = line.rstrip("\n")
+            elif f and not f[0].startswith("#"):
+                expected[f[0]] = int(f[1])
+    bad = []
+    for k, lim in CEILINGS.items():
+        if got.get(k, 0) > lim:
+            if k in waived:
+                print("pil_counts: ceiling waived: %s: %d > %d (%s)" % (k, got[k], lim, waived[k]))
+            else:
+                bad.append("%s: %d > the ceiling %d (issue 19)" % (k, got[k], lim))
     if a.update:
         with open(a.expected, "w", encoding="ascii") as f:
             f.write("# Instructions executed on QEMU mps2-an386 (tests/pil/pil_counts.py; --update rewrites).\n"
-                    "# pil.instruction_counts fails when a measurement exceeds its value here by more than 5 %.\n")
+                    "# pil.instruction_counts fails when a measurement exceeds its value here by more than 5 %,\n"
+                    "# or a servo_isr count its ceiling (pil_counts.py CEILINGS: median 400, max 600) unless\n"
+                    "# a 'waive KEY reason' line below names it (a target not met yet; --update keeps them).\n")
             for k, v in got.items():
                 f.write("%s %d\n" % (k, v))
+            for k in waived:
+                f.write(waived[k] + "\n")
         print("pil_counts: %s updated" % a.expected)
-        return 0
-    expected = {}
-    for line in open(a.expected, encoding="ascii"):
-        f = line.split()
-        if f and not f[0].startswith("#"):
-            expected[f[0]] = int(f[1])
-    bad = []
+        for b in bad:
+            print("pil_counts: " + b)
+        return 1 if bad else 0
     for k, v in got.items():
         if k not in expected:
             bad.append("%s: %d measured, no stored value" % (k, v))

@@ -43,9 +43,115 @@ static void mp_two_sum(float a, float b, float *s, float *e)
     *s = x;
 }
 
+/* fmath_clamp's result (NaN -> lo), inline: it is on every tick's path. */
+static float mp_clamp(float x, float lo, float hi)
+{
+    if (!(x >= lo)) {
+        return lo;
+    }
+    return (x > hi) ? hi : x;
+}
+
+/*
+ * The integer conversions without the runtime library (issue 19): a Cortex-M4F converts float to
+ * and from 32-bit integers in hardware but not 64-bit ones (libgcc's __aeabi_f2lz goes through
+ * soft double, about 250-300 instructions), and has no 64-bit division (__aeabi_ldivmod). These
+ * give exactly what the C conversions and the division give (the same bits on every target: the
+ * host's traces stay those of the image), with 32-bit conversions and divisions, shifts,
+ * additions and multiplications only.
+ */
+/* (int64_t)v for a finite v with |v| <= 2^50: truncation toward zero. From 2^31 up a float is a
+ * whole number (its last mantissa bit weighs 2^8 or more); its magnitude splits exactly into
+ * 2^32 H + L: H = trunc(|v| 2^-32) < 2^18 and |v| - 2^32 H, a multiple of |v|'s ulp below 2^32
+ * (so at most 24 significant bits: exact), both converted by the hardware. */
+static int64_t mp_f2i64(float v)
+{
+    if (fabsf(v) < 2147483648.0f) {
+        return (int64_t)(int32_t)v; /* hardware conversion, truncation */
+    }
+    const float a = fabsf(v);
+    const uint32_t h = (uint32_t)(a * 2.3283064365386962890625e-10f); /* 2^-32, exact */
+    const uint32_t l = (uint32_t)(a - ((float)h * 4294967296.0f));
+    const uint64_t mag_u = (((uint64_t)h) << 32) | (uint64_t)l;
+    const int64_t mag = (int64_t)mag_u;
+    return (v < 0.0f) ? -mag : mag;
+}
+
+/* Bit length of x (0 for 0). */
+static uint32_t mp_bit_length(uint32_t x)
+{
+    uint32_t n = 0u;
+    uint32_t y = x;
+    if (y >= 0x10000u) {
+        n += 16u;
+        y >>= 16;
+    }
+    if (y >= 0x100u) {
+        n += 8u;
+        y >>= 8;
+    }
+    if (y >= 0x10u) {
+        n += 4u;
+        y >>= 4;
+    }
+    if (y >= 0x4u) {
+        n += 2u;
+        y >>= 2;
+    }
+    if (y >= 0x2u) {
+        n += 1u;
+        y >>= 1;
+    }
+    return n + y;
+}
+
+/* The float nearest to q (ties to even), as (float)q, for |q| < 2^63, times 2^-30 (exact: a
+ * power of two, no underflow). From 2^32 up the magnitude is shifted right by s, the bit length of
+ * its upper word (1..31), with the bits shifted out ORed into bit 0 (sticky): 32 significant bits,
+ * so that the hardware's rounding of that 32-bit value to 24 bits is the rounding of the whole;
+ * times 2^s and 2^-30, both exact. */
+static float mp_i64_to_mm(int64_t q)
+{
+    const bool neg = q < 0;
+    const uint64_t a = neg ? (0u - (uint64_t)q) : (uint64_t)q;
+    const uint32_t hi = (uint32_t)(a >> 32);
+    const uint32_t lo = (uint32_t)a;
+    float f;
+    if (hi == 0u) {
+        f = (float)lo * MOVE_PROFILE_Q_MM;
+    } else {
+        const uint32_t s = mp_bit_length(hi);
+        const uint32_t sticky = ((lo << (32u - s)) != 0u) ? 1u : 0u;
+        const uint32_t y = (hi << (32u - s)) | (lo >> s) | sticky;
+        const uint32_t scale = 1u << s;
+        f = ((float)y * (float)scale) * MOVE_PROFILE_Q_MM;
+    }
+    return neg ? -f : f;
+}
+
+/* q / d truncated toward zero (the C division), for 1 <= d <= 65535: schoolbook long division,
+ * 32 then 16 then 16 bits, each step a 32-bit division (the remainder < d < 2^16 and the next
+ * 16 bits fit in 32). */
+static int64_t mp_div_trunc(int64_t q, uint32_t d)
+{
+    const bool neg = q < 0;
+    const uint64_t a = neg ? (0u - (uint64_t)q) : (uint64_t)q;
+    const uint32_t hi = (uint32_t)(a >> 32);
+    const uint32_t lo = (uint32_t)a;
+    const uint32_t q1 = hi / d;
+    uint32_t r = hi - (q1 * d);
+    uint32_t x = (r << 16) | (lo >> 16);
+    const uint32_t q2 = x / d;
+    r = x - (q2 * d);
+    x = (r << 16) | (lo & 0xFFFFu);
+    const uint32_t q3 = x / d;
+    const uint64_t m = (((uint64_t)q1) << 32) | (((uint64_t)q2) << 16) | (uint64_t)q3;
+    return neg ? -(int64_t)m : (int64_t)m;
+}
+
 static int64_t mp_q(float x_mm)
 {
-    return (int64_t)fmath_clamp(x_mm * MP_Q_INV, -MP_Q_LIM, MP_Q_LIM);
+    return mp_f2i64(mp_clamp(x_mm * MP_Q_INV, -MP_Q_LIM, MP_Q_LIM));
 }
 
 int32_t move_profile_ma_len_for(float jerk_time_s, float ts_s)
@@ -63,9 +169,9 @@ int32_t move_profile_ma_len_for(float jerk_time_s, float ts_s)
 float move_profile_start(move_profile_t *mp, const move_profile_limits_t *lim, float p0_mm,
                          float v0_mm_s)
 {
-    mp->lim.v_max_mm_s = fmath_clamp(lim->v_max_mm_s, MP_V_MIN, MP_V_MAX);
-    mp->lim.a_max_mm_s2 = fmath_clamp(lim->a_max_mm_s2, MP_A_MIN, MP_A_MAX);
-    mp->lim.ts_s = fmath_clamp(lim->ts_s, MP_TS_MIN, MP_TS_MAX);
+    mp->lim.v_max_mm_s = mp_clamp(lim->v_max_mm_s, MP_V_MIN, MP_V_MAX);
+    mp->lim.a_max_mm_s2 = mp_clamp(lim->a_max_mm_s2, MP_A_MIN, MP_A_MAX);
+    mp->lim.ts_s = mp_clamp(lim->ts_s, MP_TS_MIN, MP_TS_MAX);
     mp->lim.ma_len = (lim->ma_len < 1) ? 1 : ((lim->ma_len > MOVE_PROFILE_MA_MAX) ? MOVE_PROFILE_MA_MAX : lim->ma_len);
     const int32_t m = mp->lim.ma_len;
     const float ts = mp->lim.ts_s;
@@ -81,8 +187,10 @@ float move_profile_start(move_profile_t *mp, const move_profile_limits_t *lim, f
      * written since the start holds ramp_p - ramp_v (m-1-j) (integers, so its exit from the sum
      * is exact), and their sum has a closed form. O(1) whatever m. */
     mp->ramp_p_q = mp_q(mp->p_raw_mm);
-    mp->ramp_v_q = (int64_t)fmath_clamp(mp->step_mm * MP_Q_INV, -MP_RAMP_V_LIM, MP_RAMP_V_LIM);
-    mp->sum_q = (int64_t)m * mp->ramp_p_q - mp->ramp_v_q * (((int64_t)m * (int64_t)(m - 1)) / 2);
+    mp->ramp_v_q = mp_f2i64(mp_clamp(mp->step_mm * MP_Q_INV, -MP_RAMP_V_LIM, MP_RAMP_V_LIM));
+    /* m (m-1) / 2 < 2^21: in 32 bits, exactly (no 64-bit division). */
+    const int32_t ramp_steps = (m * (m - 1)) / 2;
+    mp->sum_q = (int64_t)m * mp->ramp_p_q - mp->ramp_v_q * (int64_t)ramp_steps;
     mp->written = 0;
     mp->head = 0;
     /* At rest every entry equals p_raw; moving, only the newest does. */
@@ -178,8 +286,44 @@ static void move_profile_inner(move_profile_t *mp)
     mp->v_raw_mm_s = mp->step_mm / mp->lim.ts_s;
 }
 
+/*
+ * At rest (the window full of p_raw, no step, landed or stopping): what the full step below does
+ * then, without its arithmetic. The inner trapezoid lands again on d = +-0 (not stopping: p_raw =
+ * target, p_lo = +0, step = d) or keeps its zero step (stopping: step and step_lo +0, p_lo as it
+ * was), v_raw = +0; the slot leaving holds a float equal to p (the last ma_len entries all compared
+ * equal to it), so the sum does not change; run_len stays ma_len; the output is p. Bit for bit the
+ * state the full step leaves. Returns false when not at rest.
+ */
+static bool mp_step_at_rest(move_profile_t *mp)
+{
+    const int32_t m = mp->lim.ma_len;
+    if (mp->written < m || mp->run_len < m || mp->v_raw_mm_s != 0.0f || mp->step_mm != 0.0f ||
+        mp->step_lo_mm != 0.0f || mp->p_lo_mm != 0.0f || (!mp->stopping && mp->p_raw_mm != mp->target_mm)) {
+        return false;
+    }
+    if (!mp->stopping) {
+        const float d = (mp->target_mm - mp->p_raw_mm) - mp->p_lo_mm;
+        mp->p_raw_mm = mp->target_mm;
+        mp->p_lo_mm = 0.0f;
+        mp->step_mm = d;
+    } else {
+        mp->step_mm = 0.0f;
+    }
+    mp->step_lo_mm = 0.0f;
+    mp->v_raw_mm_s = 0.0f;
+    const float p = mp->p_raw_mm;
+    mp->ring_mm[mp->head] = p;
+    mp->head = (mp->head + 1 >= m) ? 0 : mp->head + 1;
+    mp->run_len = m;
+    mp->out_mm = p;
+    return true;
+}
+
 float move_profile_step(move_profile_t *mp)
 {
+    if (mp_step_at_rest(mp)) {
+        return mp->out_mm;
+    }
     const float p_before = mp->p_raw_mm;
     move_profile_inner(mp);
     const int32_t m = mp->lim.ma_len;
@@ -204,8 +348,8 @@ float move_profile_step(move_profile_t *mp)
      * monotonic, so the output never leaves the range of the window's values (a float x with
      * |x| >= 2^-7 mm is a whole number of 2^-30 mm, and so q(x) = x 2^30 exactly): no overshoot
      * of the target or of a soft limit by rounding. */
-    const int64_t mean_q = mp->sum_q / (int64_t)m; /* integer division: truncation intended */
-    mp->out_mm = (float)mean_q * MOVE_PROFILE_Q_MM;
+    const int64_t mean_q = mp_div_trunc(mp->sum_q, (uint32_t)m); /* truncation intended */
+    mp->out_mm = mp_i64_to_mm(mean_q); /* (float)mean_q * MOVE_PROFILE_Q_MM */
     if (mp->run_len >= m && mp->v_raw_mm_s == 0.0f) {
         mp->out_mm = p; /* exact rest: the fixed-point mean of equal floats can round */
     }

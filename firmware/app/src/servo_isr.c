@@ -8,6 +8,7 @@
 #include <math.h>
 #include <stdbool.h>
 
+#include "hal/hal_board.h"
 #include "hal/hal_drive.h"
 #include "hal/hal_encoder.h"
 #include "hal/hal_timer.h"
@@ -311,10 +312,19 @@ static uint16_t servo_isr_flags(const servo_isr_t *z)
     return (uint16_t)f;
 }
 
-/* Seqlock write of the status. */
-static void servo_isr_publish(const servo_isr_t *z)
+/*
+ * The status, computed from the interrupt's state (issue 19: not every tick in the interrupt, which
+ * no longer writes it at all). The background asks for it (servo_link_status_read ->
+ * servo_isr_status_copy) and gets the state as it stands after the interrupt's last completed
+ * tick: what the interrupt used to publish at the end of that tick, field for field, so no reader
+ * sees a value older than the last tick (staleness 0 ticks). A fault, a state change, ref_rest and
+ * on_path are therefore seen by the first read after the tick they happen in, exactly as before;
+ * servo_cfg's admission of a limit change decides on ref_rest / on_path as of the last tick (as
+ * before: the configuration it posts is taken at the start of a later tick, before that tick's
+ * commands can move the reference).
+ */
+static void servo_isr_status_fill(const servo_isr_t *z, servo_status_t *s)
 {
-    servo_status_t *s = servo_link_status_begin();
     s->tick = z->tick;
     s->state = (uint16_t)z->state;
     s->faults = z->faults;
@@ -341,8 +351,25 @@ static void servo_isr_publish(const servo_isr_t *z)
     const bool on_path = z->state == SERVO_STATE_TRACKING && trk_ref_on_path(&z->tref);
     s->ref_rest = rest ? 1u : 0u;
     s->on_path = on_path ? 1u : 0u;
-    servo_link_status_end();
 }
+
+uint32_t servo_isr_tick(void)
+{
+    const volatile uint32_t *t = &g_isr.tick;
+    return *t;
+}
+
+/* The interrupt can preempt the copy: it increments tick first thing, so an unchanged tick
+ * around the copy means no tick ran in between (one core; the interrupt runs to completion). */
+bool servo_isr_status_copy(servo_status_t *out)
+{
+    const uint32_t t0 = servo_isr_tick();
+    hal_board_barrier();
+    servo_isr_status_fill(&g_isr, out);
+    hal_board_barrier();
+    return servo_isr_tick() == t0;
+}
+
 
 void servo_isr(void)
 {
@@ -363,7 +390,7 @@ void servo_isr(void)
         z->u_v = 0.0f;
         hal_drive_set_command(0.0f);
     }
-    servo_isr_publish(z);
+    /* No status write: the background computes it from this state (servo_isr_status_copy). */
 }
 
 void servo_isr_init(const servo_rt_t *rt, uint16_t boot_faults)
@@ -384,7 +411,6 @@ void servo_isr_init(const servo_rt_t *rt, uint16_t boot_faults)
     if (faults != 0u) {
         servo_isr_fault(z, faults);
     }
-    servo_isr_publish(z);
 }
 
 bool servo_get_active_gains(smrc_gains_t *out)

@@ -3,6 +3,8 @@
  * boot). Background context throughout; the interrupt's side is inline in the header. */
 #include "servo/app/servo_link.h"
 
+#include "servo/app/servo_isr.h"
+
 #define SERVO_LINK_SNAP_TRIES 4 /* seqlock read attempts */
 
 servo_link_t g_servo_link;
@@ -14,6 +16,8 @@ void servo_link_init(void)
     g_servo_link.estop = 0;
     g_servo_link.disable = 0;
     g_servo_link.snap_seq = 0u;
+    g_servo_link.snap_src = 0u;
+    g_servo_link.snap_valid = 0;
     g_servo_link.gains_seq = 0u;
     mailbox_init(&g_servo_link.cmd);
     mailbox_init(&g_servo_link.res);
@@ -77,8 +81,34 @@ bool servo_link_disable_pending(void)
     return g_servo_link.disable != 0;
 }
 
+/* Recompute snap from the interrupt's state when a tick has run since it was computed (the
+ * background is its only writer, so snap_seq is even here unless a test simulates a write under
+ * way: then nothing is written). A copy that a tick overlapped is retried; if every try is
+ * overlapped snap stays as it was (the read below then returns it, or the last consistent copy). */
+static void servo_link_status_refresh(void)
+{
+    if ((g_servo_link.snap_seq & 1u) != 0u ||
+        (g_servo_link.snap_valid != 0 && servo_isr_tick() == g_servo_link.snap_src)) {
+        return;
+    }
+    servo_status_t fresh;
+    for (int32_t i = 0; i < SERVO_LINK_SNAP_TRIES; ++i) {
+        if (servo_isr_status_copy(&fresh)) {
+            g_servo_link.snap_seq = g_servo_link.snap_seq + 1u;
+            hal_board_barrier();
+            g_servo_link.snap = fresh;
+            hal_board_barrier();
+            g_servo_link.snap_seq = g_servo_link.snap_seq + 1u;
+            g_servo_link.snap_src = fresh.tick;
+            g_servo_link.snap_valid = 1;
+            return;
+        }
+    }
+}
+
 bool servo_link_status_read(servo_status_t *out)
 {
+    servo_link_status_refresh();
     for (int32_t i = 0; i < SERVO_LINK_SNAP_TRIES; ++i) {
         const uint32_t s1 = g_servo_link.snap_seq;
         hal_board_barrier();

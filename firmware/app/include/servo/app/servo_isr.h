@@ -92,7 +92,19 @@ bool servo_mode_enabled(servo_state_t st);
 void servo_isr_stall_reset(servo_isr_t *z);
 
 /**
- * Boot: bind the laws to their rings, configure everything from rt, publish the first status;
+ * The status as of the interrupt's last completed tick, computed from its state (the interrupt
+ * itself writes no status: issue 19). True when no tick ran during the copy (then *out is
+ * consistent); false: *out may mix two ticks, try again. Background context (or the interrupt's
+ * own context between ticks); servo_link_status_read is the one caller.
+ */
+bool servo_isr_status_copy(servo_status_t *out);
+
+/** The interrupt's tick count (servo_status_t.tick of its last completed tick). Any context. */
+uint32_t servo_isr_tick(void);
+
+/**
+ * Boot: bind the laws to their rings, configure everything from rt (the first status read computes
+ * the first status);
  * latch boot_faults (FAULT). Background context before the control timer starts.
  */
 void servo_isr_init(const servo_rt_t *rt, uint16_t boot_faults);

@@ -44,8 +44,12 @@ typedef struct {
     volatile int32_t disable;      /**< background sets, interrupt clears */
     mailbox_t cmd;                 /**< background -> interrupt */
     mailbox_t res;                 /**< interrupt -> background */
-    volatile uint32_t snap_seq;    /**< interrupt: odd while it writes snap */
-    servo_status_t snap;           /**< interrupt writes */
+    volatile uint32_t snap_seq;    /**< odd while snap is written */
+    servo_status_t snap;           /**< the status: the background computes it from the
+                                        interrupt's state when a tick has run since (the
+                                        interrupt writes no status, issue 19) */
+    uint32_t snap_src;             /**< background: the interrupt's tick snap was computed at */
+    int32_t snap_valid;            /**< background: snap holds a computed status (0 after boot) */
     servo_status_t snap_last;      /**< background: the last consistent copy it read */
     volatile uint32_t gains_seq;   /**< interrupt: odd while it writes gains */
     smrc_gains_t gains;            /**< interrupt writes at a configuration swap: the gains in use */
@@ -92,7 +96,11 @@ bool servo_link_disable_pending(void);
 /**
  * A consistent copy of the interrupt's latest status: true. False when every try overlapped a
  * write (not on one core, where the interrupt never nests, unless something preempts the reader for
- * ticks): *out is then the last consistent copy read, which may be stale. Background context.
+ * ticks): *out is then the last consistent copy read, which may be stale. When a tick has run since
+ * snap was last computed, it is first recomputed from the interrupt's state (servo_isr_status_copy,
+ * retried while a tick overlaps the copy), so a consistent copy is the status as of the last
+ * completed tick: never older (issue 19: the interrupt writes no status). Background context, or
+ * the interrupt's own context between its ticks (the PIL board's tick handler).
  */
 bool servo_link_status_read(servo_status_t *out);
 
@@ -155,21 +163,6 @@ static inline bool servo_link_cmd_take(mailbox_msg_t *m)
 static inline void servo_link_result_post(const mailbox_msg_t *m)
 {
     (void)mailbox_post(&g_servo_link.res, m);
-}
-
-/** Start writing the status: returns the record to fill. Interrupt context (or boot). */
-static inline servo_status_t *servo_link_status_begin(void)
-{
-    g_servo_link.snap_seq = g_servo_link.snap_seq + 1u;
-    hal_board_barrier();
-    return &g_servo_link.snap;
-}
-
-/** Finish writing the status. Interrupt context (or boot). */
-static inline void servo_link_status_end(void)
-{
-    hal_board_barrier();
-    g_servo_link.snap_seq = g_servo_link.snap_seq + 1u;
 }
 
 /** Publish the gains a configuration swap put in use (a swap only: nothing per tick). Interrupt
