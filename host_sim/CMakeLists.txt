@@ -24,6 +24,7 @@ servo_add_program(servo_sim
     servo_sim/cmd_identify.c
     servo_sim/cmd_drive.c
     servo_sim/cmd_params.c
+    servo_sim/cmd_design.c
     servo_sim/drive_can.c
   DEPENDS sim_tools sim_plant servo_app servo_board_host servo_socketcan
   OPTIONS -Wall -Wextra -Wshadow -Werror)

@@ -91,18 +91,28 @@ static int32_t smrc_pp_ring_length(const smrc_pp_config_t *cfg)
     return cfg->gains.period_n + 1 + extra;
 }
 
-static void smrc_pp_lag_derive(smrc_pp_lag_t *l, const smrc_pp_surface_t *sf, float b1)
+static void smrc_pp_lag_derive(smrc_pp_lag_t *l, const smrc_pp_surface_t *sf, const float *a,
+                               const float *b)
 {
-    l->surf = *sf;
-    l->inv_g = 1.0f / (b1 + sf->r[0]);
+    for (int32_t i = 0; i < SMRC_PP_ORDER_MAX; ++i) {
+        l->se[i] = sf->s[i + 1];
+        l->sr[i] = sf->r[i];
+    }
+    l->ka0 = -a[0];
+    for (int32_t i = 0; i < SMRC_PP_ORDER_MAX - 1; ++i) {
+        l->ke[i] = sf->s[i + 2];
+        l->ka[i] = -a[i + 1];
+        l->kd[i] = sf->r[i + 1] + b[i + 1];
+    }
+    l->inv_g = 1.0f / (b[0] + sf->r[0]);
 }
 
 static void smrc_pp_derive(smrc_pp_t *st, const smrc_pp_config_t *cfg, bool new_read)
 {
     st->cfg = *cfg;
-    smrc_pp_lag_derive(&st->l1, &cfg->lag1, cfg->b[0]);
+    smrc_pp_lag_derive(&st->l1, &cfg->lag1, cfg->a, cfg->b);
     if (cfg->gains.period_n > 1) {
-        smrc_pp_lag_derive(&st->ln, &cfg->lagn, cfg->b[0]);
+        smrc_pp_lag_derive(&st->ln, &cfg->lagn, cfg->a, cfg->b);
     } else {
         st->ln = st->l1;
     }
@@ -165,13 +175,16 @@ void smrc_pp_reset(smrc_pp_t *st)
 {
     delay_line_reset(&st->hist);
     st->fresh = 0;
-    for (int32_t i = 0; i < SMRC_PP_HIST; ++i) {
-        st->e_h[i] = 0.0f;
-        st->d1y[i] = 0.0f;
-        st->d1u[i] = 0.0f;
-        st->dny[i] = 0.0f;
-        st->dnu[i] = 0.0f;
+    st->sh = 0;
+    for (int32_t i = 0; i < 2 * SMRC_PP_HIST; ++i) {
+        st->past[i].e = 0.0f;
+        st->past[i].d1y = 0.0f;
+        st->past[i].d1u = 0.0f;
+        st->past[i].dny = 0.0f;
+        st->past[i].dnu = 0.0f;
     }
+    st->y_last = 0.0f;
+    st->u_last = 0.0f;
     st->reads_valid = 0;
     st->py_k_n = 0.0f;
     st->pu_k_n = 0.0f;
@@ -183,18 +196,26 @@ void smrc_pp_mark(smrc_pp_t *st)
     st->fresh = 0;
 }
 
+/* The (y, u) sample `delay` ticks back (1 .. length; the caller knows the ring holds it). */
+static inline const float *smrc_pp_slot(const delay_line_t *h, int32_t delay)
+{
+    int32_t idx = h->head - delay;
+    if (idx < 0) {
+        idx += h->length;
+    }
+    const int32_t offset = 2 * idx;
+    return &h->buf[offset];
+}
+
 /* (P v)[delay0 ..]: sum_j h_j v[k - (delay0 + j)] of component comp (0: y, 1: u); the ring is
- * full. The identity read is the sample itself. */
-static float smrc_pp_read(const smrc_pp_t *st, int32_t delay0, int32_t comp)
+ * full. */
+static float smrc_pp_read_filtered(const smrc_pp_t *st, int32_t delay0, int32_t comp)
 {
     const float *buf = st->hist.buf;
     const int32_t len = st->hist.length;
     int32_t idx = st->hist.head - delay0;
     if (idx < 0) {
         idx += len;
-    }
-    if (st->per.identity != 0) {
-        return buf[(2 * idx) + comp];
     }
     float acc = 0.0f;
     for (int32_t j = 0; j < st->per.taps; ++j) {
@@ -204,82 +225,88 @@ static float smrc_pp_read(const smrc_pp_t *st, int32_t delay0, int32_t comp)
     return acc;
 }
 
-/* The two period reads at delay N (y and u), from the kernel's first tap on. */
-static void smrc_pp_reads_n(const smrc_pp_t *st, float *py, float *pu)
+/* The period reads at delay N (y and u) and, when base != NULL, (P y)[k+1-N]. */
+static inline void smrc_pp_reads_n(const smrc_pp_t *st, float *py, float *pu, float *base)
 {
-    const int32_t d0 = st->cfg.gains.period_n - st->per.lead;
-    *py = smrc_pp_read(st, d0, 0);
-    *pu = smrc_pp_read(st, d0, 1);
+    const int32_t n = st->cfg.gains.period_n;
+    if (st->per.identity != 0) {
+        const float *v = smrc_pp_slot(&st->hist, n);
+        *py = v[0];
+        *pu = v[1];
+        if (base != NULL) {
+            *base = smrc_pp_slot(&st->hist, n - 1)[0];
+        }
+    } else {
+        const int32_t d0 = n - st->per.lead;
+        *py = smrc_pp_read_filtered(st, d0, 0);
+        *pu = smrc_pp_read_filtered(st, d0, 1);
+        if (base != NULL) {
+            *base = smrc_pp_read_filtered(st, d0 - 1, 0);
+        }
+    }
 }
 
+/*
+ * The step. Every sum runs over SMRC_PP_ORDER_MAX (+ 1) terms: the coefficients past the model's
+ * orders are 0 (smrc_pp_validate) and the short rings hold finite values, so the padded terms add
+ * exact zeros, and the loops have constant trip counts (unrolled, no per-order branches).
+ */
 servo_err_t smrc_pp_compute(smrc_pp_t *st, float y, float r, float r_next, float *u_req)
 {
     const smrc_pp_config_t *c = &st->cfg;
-    const int32_t na = c->na;
-    const int32_t nb = c->nb;
     const float e = y - r;
     const bool lag_n = (st->fresh >= st->fresh_lag_n);
     const smrc_pp_lag_t *l = lag_n ? &st->ln : &st->l1;
-    const float *dyh = lag_n ? st->dny : st->d1y;
-    const float *duh = lag_n ? st->dnu : st->d1u;
-    float base = y;    /* (P y)[k+1-L] */
+    /* The short history, one field each, SMRC_PP_PAST_STRIDE floats from one tick to the one
+     * before (age i at [i * stride]). */
+    const smrc_pp_past_t *ph = &st->past[st->sh];
+    const float *dyh = lag_n ? &ph->dny : &ph->d1y;
+    const float *duh = lag_n ? &ph->dnu : &ph->d1u;
+    const float *eh = &ph->e;
+    int32_t es = SMRC_PP_PAST_STRIDE;
+    float e_rest[SMRC_PP_HIST];
+    float base = y;     /* (P y)[k+1-L] */
     float u_old = 0.0f; /* (P u)[k-L] */
-    float dy0 = 0.0f;  /* d_L y[k] */
+    float dy0 = 0.0f;   /* d_L y[k] */
     float py = 0.0f;
     float pu = 0.0f;
-    const int32_t count = st->hist.count;
-    float e_past[SMRC_PP_HIST]; /* e[k-1-i] */
-    if (count >= 1) {
-        for (int32_t i = 0; i < SMRC_PP_HIST; ++i) {
-            e_past[i] = st->e_h[i];
-        }
-    } else {
-        for (int32_t i = 0; i < SMRC_PP_HIST; ++i) {
-            e_past[i] = e; /* at rest before the first sample */
-        }
-    }
     if (lag_n) {
-        smrc_pp_reads_n(st, &py, &pu);
-        base = smrc_pp_read(st, c->gains.period_n - 1 - st->per.lead, 0);
+        smrc_pp_reads_n(st, &py, &pu, &base);
         u_old = pu;
         dy0 = y - py;
-    } else if (count >= 1) {
-        const float *last = delay_line_at(&st->hist, 1);
-        u_old = last[1];
-        dy0 = y - last[0];
+    } else if (st->hist.count >= 1) {
+        u_old = st->u_last;
+        dy0 = y - st->y_last;
     } else {
-        /* empty ring: y[k-1] = y[k], u[k-1] = 0 */
+        /* Nothing recorded: at rest before the first sample (e[k-i] = e[k], differences 0). */
+        for (int32_t i = 0; i < SMRC_PP_HIST; ++i) {
+            e_rest[i] = e;
+        }
+        eh = e_rest;
+        es = 1;
     }
-    /* s_L[k] = S e[k] + R d u[k-1..k-nb] */
-    const float *sv = l->surf.s;
-    const float *rv = l->surf.r;
-    float s = sv[0] * e;
-    for (int32_t i = 1; i <= na; ++i) {
-        s += sv[i] * e_past[i - 1];
-    }
-    for (int32_t j = 0; j < nb; ++j) {
-        s += rv[j] * duh[j];
-    }
-    /* y[k+1] = (P y)[k+1-L] + d y[k+1]; d y[k+1] = -sum a_i d y[k+1-i] + sum_{j>=2} b_j d u[k+1-j] */
-    float dy_next = -c->a[0] * dy0;
-    for (int32_t i = 1; i < na; ++i) {
-        dy_next -= c->a[i] * dyh[i - 1];
-    }
-    for (int32_t j = 1; j < nb; ++j) {
-        dy_next += c->b[j] * duh[j - 1];
-    }
-    /* s[k+1] with d u[k] = 0: S e[k+1] + R d u[k-1..] */
-    float k_rest = sv[0] * ((base + dy_next) - r_next);
-    if (na >= 1) {
-        k_rest += sv[1] * e;
-    }
-    for (int32_t i = 2; i <= na; ++i) {
-        k_rest += sv[i] * e_past[i - 2];
-    }
-    for (int32_t j = 1; j < nb; ++j) {
-        k_rest += rv[j] * duh[j - 1];
-    }
-    const int32_t lag = lag_n ? c->gains.period_n : 1;
+    /* s_L[k] = S e[k] + R d u[k-1..k-4] (S(0) = 1), written out: constant trip counts */
+    const int32_t ds = SMRC_PP_PAST_STRIDE;
+    const int32_t ds2 = 2 * ds;
+    const int32_t ds3 = 3 * ds;
+    const int32_t es2 = 2 * es;
+    const int32_t es3 = 3 * es;
+    const float e0 = eh[0];
+    const float e1 = eh[es];
+    const float e2 = eh[es2];
+    const float e3 = eh[es3];
+    const float u0 = duh[0];
+    const float u1 = duh[ds];
+    const float u2 = duh[ds2];
+    const float s = ((e + (l->se[0] * e0)) + ((l->se[1] * e1) + (l->se[2] * e2))) +
+                    (((l->se[3] * e3) + (l->sr[0] * u0)) +
+                     ((l->sr[1] * u1) + ((l->sr[2] * u2) + (l->sr[3] * duh[ds3]))));
+    /* s[k+1] with d u[k] = 0, the model's d y[k+1] folded into the coefficients (smrc_pp_lag_t) */
+    const float k_rest = (((base - r_next) + (l->ka0 * dy0)) + (l->se[0] * e)) +
+                         (((l->ke[0] * e0) + (l->ke[1] * e1)) + ((l->ke[2] * e2) +
+                          (l->ka[0] * dyh[0]))) +
+                         (((l->ka[1] * dyh[ds]) + (l->ka[2] * dyh[ds2])) +
+                          ((l->kd[0] * u0) + ((l->kd[1] * u1) + (l->kd[2] * u2))));
     const float dstar = lag_n ? c->gains.dstar : st->dstar_lag1;
     const float den = fabsf(s) + c->gains.law.delta;
     const float sw = (den > 0.0f) ? (c->gains.law.eps * (s / den)) : 0.0f;
@@ -291,32 +318,23 @@ servo_err_t smrc_pp_compute(smrc_pp_t *st, float y, float r, float r_next, float
     st->reads_valid = lag_n ? 1 : 0;
     st->py_k_n = py;
     st->pu_k_n = pu;
-    smrc_tick_computed(&st->tick, s, lag, target, u);
+    smrc_tick_computed(&st->tick, s, lag_n ? c->gains.period_n : 1, target, u);
     *u_req = u;
     return SERVO_OK;
 }
 
-static void smrc_pp_shift(float *v, float x)
-{
-    for (int32_t i = SMRC_PP_HIST - 1; i > 0; --i) {
-        v[i] = v[i - 1];
-    }
-    v[0] = x;
-}
 
 void smrc_pp_record(smrc_pp_t *st, float y, float r, float u_applied)
 {
     const float e = y - r;
     const int32_t count = st->hist.count;
-    float y1 = y;
-    float u1 = 0.0f;
-    if (count >= 1) {
-        const float *last = delay_line_at(&st->hist, 1);
-        y1 = last[0];
-        u1 = last[1];
-    } else {
-        for (int32_t i = 0; i < SMRC_PP_HIST; ++i) {
-            st->e_h[i] = e; /* at rest before the first sample */
+    float y1 = st->y_last;
+    float u1 = st->u_last;
+    if (count < 1) {
+        y1 = y; /* at rest before the first sample */
+        u1 = 0.0f;
+        for (int32_t i = 0; i < 2 * SMRC_PP_HIST; ++i) {
+            st->past[i].e = e;
         }
     }
     float dny = 0.0f;
@@ -325,16 +343,18 @@ void smrc_pp_record(smrc_pp_t *st, float y, float r, float u_applied)
         float py = st->py_k_n;
         float pu = st->pu_k_n;
         if (st->reads_valid == 0) {
-            smrc_pp_reads_n(st, &py, &pu);
+            smrc_pp_reads_n(st, &py, &pu, NULL);
         }
         dny = y - py;
         dnu = u_applied - pu;
     }
-    smrc_pp_shift(st->e_h, e);
-    smrc_pp_shift(st->d1y, y - y1);
-    smrc_pp_shift(st->d1u, u_applied - u1);
-    smrc_pp_shift(st->dny, dny);
-    smrc_pp_shift(st->dnu, dnu);
+    const int32_t h = (st->sh > 0) ? (st->sh - 1) : (SMRC_PP_HIST - 1);
+    st->sh = h;
+    const smrc_pp_past_t p = {e, y - y1, u_applied - u1, dny, dnu};
+    st->past[h] = p;
+    st->past[h + SMRC_PP_HIST] = p;
+    st->y_last = y;
+    st->u_last = u_applied;
     delay_line_push2(&st->hist, y, u_applied);
     const int32_t sat = st->hist.length + SMRC_PP_HIST;
     st->fresh = (st->fresh < sat) ? (st->fresh + 1) : sat;

@@ -41,7 +41,7 @@ static float pp_abs(pp_c_t a)
 void smrc_pp_spec_default(smrc_pp_spec_t *spec)
 {
     spec->pole_hz = 0.0f; /* auto: from SMRC_PP_POLE_HZ_MIN (the paper's c1 = -0.5 at 100 Hz) up */
-    spec->cancel_radius = 0.5f;
+    spec->cancel_radius = 0.2f;
     spec->extra_at_pole = 0;
     spec->q_filter = SMRC_PP_Q_AUTO;
 }
@@ -499,22 +499,19 @@ static servo_err_t pp_design_at(const smrc_pp_model_t *m, float ts_s, const smrc
         (void)smrc_period_make(chosen, 0.0f, (int32_t)SMRC_INTERP_CUBIC, &per);
         d.h1 = pp_l1(arn, na + nb - 1, dns, na + nb - 1, per.h, per.taps);
     }
-    d.use_arx = (na == 2 && nb == 2 && d.n_cancelled == 1) ? 1 : 0;
+    /* (18) where it is the paper's law on a well-damped zero: ARX(2,2), |b2 / b1| below
+     * SMRC_PP_ARX_RADIUS (its own cancellation), whatever radius smrc_pp cancels at. */
+    d.use_arx = (na == 2 && nb == 2 && fabsf(m->b[1]) < SMRC_PP_ARX_RADIUS * fabsf(m->b[0])) ? 1 : 0;
     d.pole_hz = spec->pole_hz;
+    d.cancel_radius = spec->cancel_radius;
     *out = d;
     return SERVO_OK;
 }
 
-servo_err_t smrc_pp_design(const smrc_pp_model_t *m, float ts_s, const smrc_pp_spec_t *spec,
-                           smrc_pp_design_t *out)
+/* The design at the spec's cancel radius (the pole given or searched). */
+static servo_err_t pp_design_radius(const smrc_pp_model_t *m, float ts_s, const smrc_pp_spec_t *spec,
+                                    smrc_pp_design_t *out)
 {
-    if (m == NULL || spec == NULL || out == NULL) {
-        return SERVO_E_NULL;
-    }
-    const servo_err_t err = pp_check_inputs(m, ts_s, spec);
-    if (err != SERVO_OK) {
-        return err;
-    }
     if (spec->pole_hz > 0.0f) {
         return pp_design_at(m, ts_s, spec, out);
     }
@@ -524,6 +521,8 @@ servo_err_t smrc_pp_design(const smrc_pp_model_t *m, float ts_s, const smrc_pp_s
     smrc_pp_spec_t sp = *spec;
     servo_err_t last = SERVO_E_UNSTABLE;
     float f = SMRC_PP_POLE_HZ_MIN;
+    smrc_pp_design_t best;
+    int32_t have_best = 0;
     for (int32_t step = 0; step < SMRC_PP_POLE_STEPS_MAX && (f * ts_s) < 0.45f; ++step) {
         sp.pole_hz = f;
         f *= SMRC_PP_POLE_STEP;
@@ -533,9 +532,21 @@ servo_err_t smrc_pp_design(const smrc_pp_model_t *m, float ts_s, const smrc_pp_s
             *out = d;
             return SERVO_OK;
         }
+        if (last == SERVO_OK && have_best == 0) {
+            best = d; /* the slowest stable one (max |Q H| <= SMRC_PP_LEARN_MAX), short of the
+                       * l1 margin */
+            have_best = 1;
+        }
         if (last != SERVO_OK && last != SERVO_E_UNSTABLE) {
             return last; /* a property of the model, not of the pole */
         }
+    }
+    if (have_best != 0) {
+        /* No pole reaches the l1 margin: the slowest one still proven stable by the small-gain
+         * test (its lag-N e-bound may be unavailable: h1 >= 1). Measured (axes_bench): the
+         * fastest admissible pole amplifies noise until the loop is lost. */
+        *out = best;
+        return SERVO_OK;
     }
     return SERVO_E_UNSTABLE;
 }
@@ -551,4 +562,31 @@ float smrc_pp_e_bound_lagn(const smrc_pp_design_t *d, float s_band, float delta)
         return -1.0f;
     }
     return ((d->e_sn * s_band) + (d->e_dn * delta)) / (1.0f - d->h1);
+}
+
+servo_err_t smrc_pp_design(const smrc_pp_model_t *m, float ts_s, const smrc_pp_spec_t *spec,
+                           smrc_pp_design_t *out)
+{
+    if (m == NULL || spec == NULL || out == NULL) {
+        return SERVO_E_NULL;
+    }
+    servo_err_t err = pp_check_inputs(m, ts_s, spec);
+    if (err != SERVO_OK) {
+        return err;
+    }
+    /* Zeros inside the unit circle are cancelled only as far out as a stable period memory
+     * needs: the spec's radius first, then SMRC_PP_RADIUS_STEP wider up to SMRC_PP_RADIUS_MAX. */
+    smrc_pp_spec_t sp = *spec;
+    for (int32_t i = 0; i < SMRC_PP_RADIUS_TRIES; ++i) {
+        err = pp_design_radius(m, ts_s, &sp, out);
+        if (err != SERVO_E_UNSTABLE) {
+            return err;
+        }
+        const float next = sp.cancel_radius + SMRC_PP_RADIUS_STEP;
+        if (next > SMRC_PP_RADIUS_MAX + 1.0e-6f) {
+            break;
+        }
+        sp.cancel_radius = next;
+    }
+    return err;
 }

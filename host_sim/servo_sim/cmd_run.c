@@ -255,8 +255,8 @@ int cmd_run(int argc, char **argv)
             cfg.y0_offset_mm = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
         } else if (strcmp(o, "--model") == 0) {
             char err[512];
-            if (ident_model_load(cli_value(cmd, argc, argv, &i), &cfg.model, err, sizeof err) !=
-                0) {
+            if (ident_model_load_ts(cli_value(cmd, argc, argv, &i), &cfg.model, &cfg.model_ts_s,
+                                    err, sizeof err) != 0) {
                 cli_fail(cmd, "--model: %s", err);
             }
         } else if (strcmp(o, "--form") == 0) {
@@ -274,6 +274,11 @@ int cmd_run(int argc, char **argv)
             cfg.pole_hz = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
             if (!(cfg.pole_hz >= 0.0)) {
                 cli_fail(cmd, "--pole must be >= 0 Hz (0: the design's rule)");
+            }
+        } else if (strcmp(o, "--cancel") == 0) {
+            cfg.cancel_radius = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
+            if (!(cfg.cancel_radius >= 0.0 && cfg.cancel_radius < 1.0)) {
+                cli_fail(cmd, "--cancel must be in [0, 1)");
             }
         } else if (strcmp(o, "--pid-tuned") == 0) {
             cfg.pid_tuned = 1;

@@ -14,5 +14,6 @@ int cmd_report(int argc, char **argv);
 int cmd_drive(int argc, char **argv);
 int cmd_identify(int argc, char **argv);
 int cmd_params(int argc, char **argv);
+int cmd_design(int argc, char **argv);
 
 #endif /* SERVO_SIM_COMMANDS_H */

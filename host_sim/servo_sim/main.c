@@ -19,7 +19,8 @@ static const command_t k_commands[] = {
     {"report", cmd_report, "the paper's tables: bounds and simulated bands (markdown)"},
     {"drive", cmd_drive, "the drive firmware on the plant, fed by a candump log (CAN in and out)"},
     /* further subcommands: one line each below */
-    {"identify", cmd_identify, "least-squares ARX(2,2) fit from a PRBS/chirp run or a CSV (--out FILE)"},
+    {"identify", cmd_identify, "least-squares ARX(na,nb) fit, order by validation, from a PRBS/chirp run or a CSV (--out FILE)"},
+    {"design", cmd_design, "the design step on a model file: law, surfaces, Q filter, bounds (JSON)"},
     {"params", cmd_params, "the drive's parameter table as markdown (--markdown: docs/parameters.md)"},
 };
 

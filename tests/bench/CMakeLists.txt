@@ -36,6 +36,17 @@ add_custom_target(mutation
           "$<$<BOOL:${SERVO_MUTATION_REV}>:--rev=${SERVO_MUTATION_REV}>"
   USES_TERMINAL VERBATIM COMMAND_EXPAND_LISTS)
 
+# The any-axis table (issue 17; not in the default test run, about 2 min): every axis of the
+# table identified from the plant, then SMRC, SMC and the tuned PID with that model and the
+# design step's defaults. Prints the markdown table the README shows; writes it and the JSON
+# under ${CMAKE_BINARY_DIR}/axes_bench.
+add_custom_target(axes_bench
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/axes_bench
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/axes/axes_bench.py $<TARGET_FILE:servo_sim>
+          --out ${CMAKE_BINARY_DIR}/axes_bench/axes.md --json ${CMAKE_BINARY_DIR}/axes_bench/axes.json
+  DEPENDS servo_sim
+  USES_TERMINAL VERBATIM)
+
 find_program(VALGRIND_EXE valgrind)
 if(NOT VALGRIND_EXE)
   if(SERVO_REQUIRE_ALL)

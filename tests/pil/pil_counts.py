@@ -28,7 +28,7 @@ import shlex
 import subprocess
 import sys
 
-WATCH = ("servo_isr", "smrc_arx_compute", "smrc_arx_record")
+WATCH = ("servo_isr", "smrc_arx_compute", "smrc_arx_record", "smrc_pp_compute", "smrc_pp_record")
 # Hard ceilings (issue 19), instructions per tick on the M4F.
 CEILINGS = {}
 for _k in ("hold", "positioning", "tracking_smrc"):
@@ -36,6 +36,9 @@ for _k in ("hold", "positioning", "tracking_smrc"):
     for _m in ("max", "entry_max", "exit_max"):
         CEILINGS["isr_%s_%s" % (_k, _m)] = 600
 LAW_STEPS = 16  # PIL_LAW_STEPS in boards/qemu-mps2-an386/src/law_bench.c
+PP_WARM = 120   # PIL_PP_WARM there: the smrc_pp bench's steps before the measured ones
+# Issue 17: smrc_pp's step (compute + record) within 1.5 x law (18)'s 137 instructions.
+CEILINGS["pp_step_lagN"] = 205
 STATES = (("hold", "HOLD", lambda st, fl: st == 1),
           ("positioning", "POSITIONING", lambda st, fl: st == 2),
           ("tracking_smrc", "TRACKING, SMRC engaged (lag N)", lambda st, fl: st == 3 and fl & 0x02))
@@ -109,6 +112,16 @@ def main():
     got["law_compute_lagN"] = max(comp)
     got["law_record"] = max(rec)
     got["law_step_lagN"] = max(x + y for x, y in zip(comp, rec))
+    pcomp = [int(x[1]) for x in top if x[0] == "smrc_pp_compute"]
+    prec = [int(x[1]) for x in top if x[0] == "smrc_pp_record"]
+    blk = PP_WARM + LAW_STEPS
+    if len(pcomp) != 2 * blk or len(prec) != 2 * blk:
+        sys.exit("pil_counts: the smrc_pp bench's steps are missing from the log (%d, %d)" % (len(pcomp), len(prec)))
+    for name, off in (("pp_step_lagN", 0), ("pp_step_lagN_fir9", blk)):
+        steps = [pcomp[off + PP_WARM + j] + prec[off + PP_WARM + j] for j in range(LAW_STEPS)]
+        got[name] = max(steps)
+        rows.append("| smrc_pp step alone (ARX(3,3), lag N = 100%s): compute + record | %d | %d |" %
+                    (", fir9" if off else "", sorted(steps)[LAW_STEPS // 2], got[name]))
     rows.append("| law (18) step alone at lag N = 100: smrc_arx_compute | %d | %d |" % (sorted(comp)[LAW_STEPS // 2], max(comp)))
     rows.append("| law (18) step alone: smrc_arx_record | %d | %d |" % (sorted(rec)[LAW_STEPS // 2], max(rec)))
     rows.append("| law (18) step alone: compute + record | %d | %d |" %

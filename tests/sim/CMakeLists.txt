@@ -69,3 +69,23 @@ servo_cli_test(sim.axis_refuses_an_inadmissible_set LABELS sim RC 2
 servo_add_gtest(test_qfilter SOURCES test_qfilter.cpp DEPENDS sim_tools LABELS sim)
 # The PID baseline's tuning rule (sim/pid_tune.h) on identified axes, re-checked with pid_step.
 servo_add_gtest(test_pid_tune SOURCES test_pid_tune.cpp DEPENDS sim_tools LABELS sim)
+
+# servo_sim design (issue 17): the design step on an identified model. The default axis's
+# ARX(2,2) fit keeps law (18) (zero -0.40, inside SMRC_PP_ARX_RADIUS 0.5); the 6 kg carriage's ARX(2,2) zero
+# (-1.06) is kept by smrc_pp with a Q filter (max |H| >= 1 without one); a zero at z = 1 is
+# refused with reason 23 and exit 1; the 6 kg run with the identified model tracks.
+servo_cli_test(sim.design_keeps_law18_on_the_default_axis LABELS sim RC 0
+  PRE identify --plant pmslm --order 2,2 --out {TMP}/d.model
+  ARGS design --model {TMP}/d.model
+  STDOUT "\"law\": \"18\", ")
+servo_cli_test(sim.design_keeps_an_outside_zero LABELS sim RC 0
+  PRE identify --plant pmslm --axis mass_kg=6 --order 2,2 --out {TMP}/m6.model
+  ARGS design --model {TMP}/m6.model
+  STDOUT "\"law\": \"pp\", .*\"zeros_re\": \\[-1\\.0[0-9]*\\], .*\"zeros_cancelled\": 0, .*\"q_filter\": \"fir")
+servo_cli_test(sim.design_refuses_an_uncontrollable_model LABELS sim RC 1
+  ARGS design --model ${CMAKE_CURRENT_SOURCE_DIR}/data/uncontrollable.model
+  STDOUT "\"refused\": \"uncontrollable\", \"reason_code\": 23")
+servo_cli_test(sim.run_keeps_the_zero_of_a_heavier_carriage LABELS sim RC 0
+  PRE identify --plant pmslm --axis mass_kg=6 --out {TMP}/m6a.model
+  ARGS run --scenario pmslm-tracking-smrc --axis mass_kg=6 --model {TMP}/m6a.model --reference sine:50:0.25 --periods 5
+  STDOUT "\"form\": \"pp\"")

@@ -131,6 +131,7 @@ TEST(SmrcPpDesign, PaperModelIsLaw18)
     const smrc_pp_model_t m = paper_model();
     smrc_pp_spec_t sp;
     smrc_pp_spec_default(&sp);
+    sp.cancel_radius = 0.5f; // cancel the paper's zero (-0.383) as (18) does
     smrc_pp_design_t d{};
     ASSERT_EQ(SERVO_OK, smrc_pp_design(&m, 0.01f, &sp, &d));
     EXPECT_EQ(1, d.use_arx);
@@ -193,6 +194,7 @@ TEST(SmrcPpDesign, PlacesThePolesAndKeepsAnOutsideZero)
     smrc_pp_spec_t sp;
     smrc_pp_spec_default(&sp);
     sp.pole_hz = 25.0f;
+    sp.cancel_radius = 0.5f;
     smrc_pp_design_t d{};
     ASSERT_EQ(SERVO_OK, smrc_pp_design(&m, 0.01f, &sp, &d));
     EXPECT_EQ(0, d.use_arx);
@@ -364,4 +366,20 @@ TEST(SmrcPp, LearnsWhereLaw18Diverges)
     EXPECT_FALSE(std::isfinite(l18) && l18 < 1.0) << "law (18) on a zero at -1.5: " << l18;
     ASSERT_TRUE(std::isfinite(lpp));
     EXPECT_LT(lpp, 0.02 * fpp) << "first period " << fpp << " last " << lpp;
+}
+
+// The law chosen does not depend on smrc_pp's cancel radius: (18) on the paper's model at the
+// default radius (0.2, which keeps its zero for smrc_pp), smrc_pp once |b2/b1| >= 0.5.
+TEST(SmrcPpDesign, Law18IsChosenByItsOwnRadius)
+{
+    smrc_pp_model_t m = paper_model();
+    smrc_pp_spec_t sp;
+    smrc_pp_spec_default(&sp);
+    smrc_pp_design_t d{};
+    ASSERT_EQ(SERVO_OK, smrc_pp_design(&m, 0.01f, &sp, &d));
+    EXPECT_EQ(1, d.use_arx);
+    EXPECT_EQ(0, d.n_cancelled); // kept by smrc_pp's surfaces at radius 0.2
+    m.b[1] = 0.51f * m.b[0];
+    ASSERT_EQ(SERVO_OK, smrc_pp_design(&m, 0.01f, &sp, &d));
+    EXPECT_EQ(0, d.use_arx);
 }

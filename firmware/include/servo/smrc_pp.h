@@ -70,11 +70,32 @@ typedef struct {
     smrc_gains_t gains;           /**< rho, eps, delta, d*, N and its read */
 } smrc_pp_config_t;
 
-/** What one lag needs per tick (derived once per configuration). */
+/** What one lag needs per tick (derived once per configuration; S(0) = 1). With the model
+ *  folded in, s[k+1] with d u[k] = 0 is
+ *    k_rest = (P y)[k+1-L] - r[k+1] + ka0 d y[k] + s1 e[k]
+ *             + sum_i ke_i e[k-1-i] + ka_i d y[k-1-i] + kd_i d u[k-1-i]       (i = 0 .. 2)
+ *  ka0 = -a1, ka_i = -a_{i+2}, ke_i = s_{i+2}, kd_i = r_{i+2} + b_{i+2}. */
 typedef struct {
-    smrc_pp_surface_t surf;
+    float se[SMRC_PP_ORDER_MAX];  /**< s_1 .. s_4 of S (on e[k-1] .. e[k-4]) */
+    float sr[SMRC_PP_ORDER_MAX];  /**< r_1 .. r_4 of R (on d u[k-1] .. d u[k-4]) */
+    float ka0;
+    float ke[SMRC_PP_ORDER_MAX - 1];
+    float ka[SMRC_PP_ORDER_MAX - 1];
+    float kd[SMRC_PP_ORDER_MAX - 1];
     float inv_g;                  /**< 1 / (b1 + r1): d u[k]'s weight in s[k+1] */
 } smrc_pp_lag_t;
+
+/** One recorded tick of the short history: e and the differences of both lags. */
+typedef struct {
+    float e;        /**< e[k] = y[k] - r[k] */
+    float d1y;      /**< y[k] - y[k-1] */
+    float d1u;      /**< u[k] - u[k-1] */
+    float dny;      /**< y[k] - (P y)[k-N] (0 until the ring is full) */
+    float dnu;      /**< u[k] - (P u)[k-N] */
+} smrc_pp_past_t;
+
+/** Floats between consecutive ticks of one field of smrc_pp_past_t. */
+#define SMRC_PP_PAST_STRIDE 5
 
 /** Running state (static allocation by the owner). */
 typedef struct {
@@ -86,12 +107,12 @@ typedef struct {
     delay_line_t hist;      /**< per sample: y, u applied */
     int32_t fresh;          /**< samples recorded since the last mark (saturating) */
     int32_t fresh_lag_n;    /**< lag N once fresh reaches this; INT32_MAX for N = 1 */
-    /* Short rings, index 0 = the latest recorded tick (k-1 at compute time). */
-    float e_h[SMRC_PP_HIST];
-    float d1y[SMRC_PP_HIST];
-    float d1u[SMRC_PP_HIST];
-    float dny[SMRC_PP_HIST];
-    float dnu[SMRC_PP_HIST];
+    /* Short rings, stored twice so the last SMRC_PP_HIST values are contiguous: age i (0 = the
+     * latest recorded tick, k-1 at compute time) at [sh + i]; a push writes two slots. */
+    int32_t sh;
+    smrc_pp_past_t past[2 * SMRC_PP_HIST];
+    float y_last;           /**< y[k-1] (valid once a sample is recorded) */
+    float u_last;           /**< u[k-1] applied */
     /* Period reads of the last compute (reused by its record): valid when reads_valid. */
     int32_t reads_valid;
     float py_k_n;           /**< (P y)[k-N] */

@@ -7,7 +7,8 @@
  *
  * Sliding dynamics requested (smrc_pp_spec_t): one dominant real pole at
  * z_p = exp(-2 pi pole_hz Ts) (the paper's c1 = -0.5 at 100 Hz is pole_hz = 11.03 Hz), the zeros of
- * B inside |z| < cancel_radius (well damped: cancelling them is what (18) does, and harmless), and
+ * B inside |z| < cancel_radius and the positive real ones below SMRC_PP_CANCEL_POS_MAX (well damped:
+ * cancelling them is what (18) does), and
  * every other pole at z = 0 (deadbeat) or at z_p (extra_at_pole). Zeros outside the radius are kept:
  * they stay zeros of the loop. The characteristic polynomials placed (D monic, q^-1 powers):
  *   lag 1 (SMC, first period):  A (1 - q^-1) R1 + B S1 = D1,  deg D1 = na + nb
@@ -47,6 +48,15 @@ extern "C" {
 /** Positive real zeros below this are cancelled whatever cancel_radius (a slow, non-oscillating
  *  mode of u; the ARX fit puts such zeros where a fraction of a tick of latency is). */
 #define SMRC_PP_CANCEL_POS_MAX 0.9f
+/** When no design at the spec's cancel radius has a stable period memory, the radius widens by
+ *  this step up to SMRC_PP_RADIUS_MAX (a well-damped zero is cancelled rather than the law
+ *  refused); at most SMRC_PP_RADIUS_TRIES designs. The radius used is in the result. */
+#define SMRC_PP_RADIUS_STEP 0.1f
+#define SMRC_PP_RADIUS_MAX 0.9f
+#define SMRC_PP_RADIUS_TRIES 10
+/** Law (18) runs (use_arx) on an ARX(2,2) model whose zero -b2/b1 lies inside this radius: the
+ *  paper's operating point (0.383) and its neighbours, where (18) is measured best. */
+#define SMRC_PP_ARX_RADIUS 0.5f
 /** Let the design choose the Q filter. */
 #define SMRC_PP_Q_AUTO (-1)
 /** Largest max_w |Q H| the design accepts: a 10 % margin below the small-gain limit 1. */
@@ -68,13 +78,16 @@ extern "C" {
 /** The requested sliding dynamics. */
 typedef struct {
     float pole_hz;        /**< dominant sliding pole, Hz (below Nyquist); 0 = auto: the slowest
-                               from SMRC_PP_POLE_HZ_MIN up with ||Q H||_1 <= SMRC_PP_H1_MAX */
+                               from SMRC_PP_POLE_HZ_MIN up with ||Q H||_1 <= SMRC_PP_H1_MAX, or
+                               when none reaches it, the slowest admissible one */
     float cancel_radius;  /**< zeros of B with |z| below this are cancelled, [0, 1) */
     int32_t extra_at_pole;/**< 0: the other poles at z = 0; 1: at z_p */
     int32_t q_filter;     /**< smrc_q_t, or SMRC_PP_Q_AUTO */
 } smrc_pp_spec_t;
 
-/** Defaults: pole auto, cancel radius 0.5, deadbeat rest, Q auto. */
+/** Defaults: pole auto, cancel radius 0.2 (measured, axes_bench: cancelling the default axis's
+ *  -0.33 zero of its ARX(2,4) model costs 8.3 / 3.11 um against 6.8 / 2.12 um kept; a negative
+ *  real zero cancelled is an alternating mode of u), deadbeat rest, Q auto. */
 void smrc_pp_spec_default(smrc_pp_spec_t *spec);
 
 /** The model the design takes (the smrc_pp.h convention). */
@@ -86,10 +99,11 @@ typedef struct {
 
 /** What the design produced. */
 typedef struct {
-    int32_t use_arx;          /**< 1: na = nb = 2 and the zero -b2/b1 is cancelled: law (18) */
+    int32_t use_arx;          /**< 1: na = nb = 2 and |b2/b1| < SMRC_PP_ARX_RADIUS: law (18) */
     smrc_pp_surface_t lag1;   /**< surfaces for smrc_pp (also filled when use_arx) */
     smrc_pp_surface_t lagn;
     float pole_hz;            /**< the dominant pole, Hz (the one chosen when auto) */
+    float cancel_radius;      /**< the cancel radius the design took (>= the spec's) */
     float z_pole;             /**< the dominant pole in z */
     int32_t n_zeros;          /**< nb - 1 */
     float zero_re[SMRC_PP_ORDER_MAX - 1];

@@ -47,6 +47,7 @@ void sim_run_defaults(sim_run_cfg_t *cfg)
     cfg->u_max = 1e6;
     cfg->model = sim_model_paper();
     cfg->pid = sim_pid_pmslm();
+    cfg->cancel_radius = -1.0;
 }
 
 static const char *const k_law_names[SIM_LAW_COUNT] = {"smrc", "smc", "pid"};
@@ -174,6 +175,11 @@ int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *er
     lc.gains.q_filter = (cfg->law == SIM_LAW_SMRC) ? cfg->q_filter : (int32_t)SMRC_Q_OFF;
     lc.gains.interp = cfg->interp;
     const double ts = plant.ts_s;
+    if (cfg->model_ts_s > 0.0 && fabs(cfg->model_ts_s - ts) > 1e-9 * ts) {
+        snprintf(err, err_len, "--model: identified at ts_s = %g s, but the plant runs at %g s",
+                 cfg->model_ts_s, ts);
+        return -1;
+    }
     /* The design step on the run's model: which form, and smrc_pp's surfaces and Q filter. */
     smrc_pp_model_t pm;
     pm.na = cfg->model.na;
@@ -185,6 +191,9 @@ int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *er
     smrc_pp_spec_t spec;
     smrc_pp_spec_default(&spec);
     spec.pole_hz = (float)cfg->pole_hz;
+    if (cfg->cancel_radius >= 0.0) {
+        spec.cancel_radius = (float)cfg->cancel_radius;
+    }
     if (cfg->q_filter != (int32_t)SMRC_Q_OFF) {
         spec.q_filter = cfg->q_filter;
     }

@@ -60,11 +60,13 @@ typedef struct {
     const char *dist_spec;  /**< none | paper | csv:FILE */
     double u_max;           /**< command clamp |u| <= u_max (model units) */
     sim_model_t model;      /**< model for the law (default: the paper's identified model) */
+    double model_ts_s;      /**< the model's sampling period (0: not stated); must be the plant's */
     double y0_offset_mm;    /**< initial position minus r[0] (0: start on the reference) */
     sim_pid_t pid;          /**< gains of SIM_LAW_PID */
     int32_t pid_tuned;      /**< 1: SIM_LAW_PID's gains and feed-forward from pid_tune on model */
     int32_t form;           /**< sim_form_t of SMC / SMRC */
     double pole_hz;         /**< smrc_pp's dominant sliding pole (0: the design's auto rule) */
+    double cancel_radius;   /**< smrc_pp: zeros of B inside this are cancelled (< 0: the default) */
 } sim_run_cfg_t;
 
 /** Which form of the sliding-mode law a run uses. */
