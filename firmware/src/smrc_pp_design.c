@@ -449,10 +449,6 @@ static servo_err_t pp_design_at(const smrc_pp_model_t *m, float ts_s, const smrc
     for (int32_t j = 0; j < SMRC_PP_ORDER_MAX; ++j) {
         bpoly[j] = m->b[j];
     }
-    d.e_s1 = pp_l1(bpoly, nb - 1, d1s, na + nb, NULL, 0);
-    d.e_d1 = pp_l1(d.lag1.r, nb - 1, d1s, na + nb, NULL, 0);
-    d.e_sn = pp_l1(bpoly, nb - 1, dns, na + nb - 1, NULL, 0);
-    d.e_dn = pp_l1(d.lagn.r, nb - 1, dns, na + nb - 1, NULL, 0);
     /* Learning operator H = A R_N / D_N through each Q filter. */
     float arn[PP_DEG_MAX + 1];
     pp_conv(apoly, na, d.lagn.r, nb - 1, arn);
@@ -492,6 +488,12 @@ static servo_err_t pp_design_at(const smrc_pp_model_t *m, float ts_s, const smrc
     if (chosen < 0) {
         return SERVO_E_UNSTABLE;
     }
+    /* The bound gains only for an admissible design (the pole search rejects most candidates
+     * at the frequency test above, which is the cheaper one). */
+    d.e_s1 = pp_l1(bpoly, nb - 1, d1s, na + nb, NULL, 0);
+    d.e_d1 = pp_l1(d.lag1.r, nb - 1, d1s, na + nb, NULL, 0);
+    d.e_sn = pp_l1(bpoly, nb - 1, dns, na + nb - 1, NULL, 0);
+    d.e_dn = pp_l1(d.lagn.r, nb - 1, dns, na + nb - 1, NULL, 0);
     d.q_filter = chosen;
     d.learn = d.learn_q[chosen];
     {

@@ -56,6 +56,18 @@ static const param_text_t k_text[] = {
                  "2 fir5, 3 fir9, 4 fir13; refused (state) while TRACKING"},
     {"stall_travel_mm", "stall monitor: reference travel with a standing encoder count that trips "
                         "STALL (0 = off; else at least 4 counts)"},
+    {"model_na", "ARX model order of A, 1..4 (a_i past it must be 0; a last a_i = 0 past 2 lowers "
+                 "it: raise it first, then set the coefficient)"},
+    {"model_nb", "ARX model order of B, 1..4 (b_i past it must be 0; likewise)"},
+    {"a3", "identified ARX model: a3 (0 beyond model_na)"},
+    {"a4", "identified ARX model: a4 (0 beyond model_na)"},
+    {"b3", "identified ARX model: b3 (0 beyond model_nb)"},
+    {"b4", "identified ARX model: b4 (0 beyond model_nb)"},
+    {"law_form", "0 auto: law (18) where the design step finds it right (ARX(2,2), its zero "
+                 "cancelled), smrc_pp elsewhere; 1 law (18) always (ARX(2,2) with abs(b2/b1) < 1 "
+                 "only); 2 smrc_pp always"},
+    {"sliding_pole_hz", "smrc_pp's dominant sliding pole; 0 = the design step's auto rule; below "
+                        "half the control rate"},
 };
 
 #define N_TEXT (sizeof k_text / sizeof k_text[0])

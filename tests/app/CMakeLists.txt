@@ -46,6 +46,11 @@ servo_add_gtest(test_app_servo_host
   DEPENDS servo_app servo_board_host sim_tools
   LABELS app)
 
+servo_add_gtest(test_app_drive_pp
+  SOURCES test_drive_pp.cpp
+  DEPENDS servo_app servo_board_host sim_tools
+  LABELS app)
+
 servo_add_gtest(test_can_codec
   SOURCES test_can_codec.cpp test_dbc.cpp
   DEPENDS servo_app app_hal_fake

@@ -781,7 +781,7 @@ TEST(DeriveMutationKills, TripPointsAreTheLastCountsInsideTheGuardedLimits)
         servo_trk_req_t trk{};
         servo_rt_t rt{};
         servo_derive(&p, &trk, 100, &rt);
-        const float guard = servo_derive_limit_guard_mm(&p);
+        const float guard = servo_derive_limit_guard_mm(&p, nullptr); // law (18) at the defaults
         EXPECT_GT(guard, 0.0f);
         EXPECT_LE(guard, follow) << "never more than the following-error window";
         const float res = p.enc_mm_per_count;

@@ -965,7 +965,7 @@ TEST_F(ServoFake, MeterResultsSurviveAWindowChangeAndNameTheirLaw)
 // SOFT_LIMIT latches: a healthy axis resting on a limit may read a count beyond it.
 TEST_F(ServoFake, SoftLimitsAreInclusiveOnBothSides)
 {
-    const float guard = servo_derive_limit_guard_mm(servo_get_params());
+    const float guard = servo_derive_limit_guard_mm(servo_get_params(), nullptr);
     EXPECT_NEAR(guard, 0.244f / 0.5f, 0.001f);
     const int32_t guard_counts = (int32_t)(guard / 0.005f); // 97: 200.485 mm is inside, 200.490 beyond
     for (const int side : {+1, -1}) {

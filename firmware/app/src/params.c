@@ -47,6 +47,16 @@ static const params_desc_t k_params[] = {
     PI(q_filter, "-", 0.0f, 4.0f, 0.0f, 0u),
     /* Half a tick at move_v_max at 100 Hz: a freeze at top speed trips in its first tick. */
     PF(stall_travel_mm, "mm", 0.0f, 1000.0f, 0.5f, 0u),
+    /* The model's orders and its coefficients past ARX(2,2) (0 beyond the order: params_check),
+     * the law's form and the requested sliding pole (servo_derive_check runs the design). */
+    PI(model_na, "-", 1.0f, 4.0f, 2.0f, PARAMS_DISABLED_ONLY),
+    PI(model_nb, "-", 1.0f, 4.0f, 2.0f, PARAMS_DISABLED_ONLY),
+    PF(a3, "-", -10.0f, 10.0f, 0.0f, PARAMS_DISABLED_ONLY),
+    PF(a4, "-", -10.0f, 10.0f, 0.0f, PARAMS_DISABLED_ONLY),
+    PF(b3, "mm/V", -100.0f, 100.0f, 0.0f, PARAMS_DISABLED_ONLY),
+    PF(b4, "mm/V", -100.0f, 100.0f, 0.0f, PARAMS_DISABLED_ONLY),
+    PI(law_form, "-", 0.0f, 2.0f, 0.0f, PARAMS_DISABLED_ONLY),
+    PF(sliding_pole_hz, "Hz", 0.0f, 20000.0f, 0.0f, PARAMS_DISABLED_ONLY),
 };
 
 #define PARAMS_N ((int32_t)(sizeof k_params / sizeof k_params[0]))
@@ -149,6 +159,14 @@ servo_err_t params_check(const servo_params_t *p)
      * (pmslm; 1.06 on the paper plant), the profile itself by 0.01 %. PARAMS_ENC_V_MARGIN covers it. */
     if (!(p->enc_v_max_mm_s >= PARAMS_ENC_V_MARGIN * p->move_v_max_mm_s)) {
         return SERVO_E_RANGE;
+    }
+    /* The model's coefficients past its orders must be 0 (a value there would be ignored). */
+    const float coef_a[4] = {p->a1, p->a2, p->a3, p->a4};
+    const float coef_b[4] = {p->b1, p->b2, p->b3, p->b4};
+    for (int32_t i = 0; i < 4; ++i) {
+        if ((i >= p->model_na && coef_a[i] != 0.0f) || (i >= p->model_nb && coef_b[i] != 0.0f)) {
+            return SERVO_E_RANGE;
+        }
     }
     const smrc_arx_config_t law = {
         p->a1, p->a2, p->b1, p->b2, p->c1, 1.0f,

@@ -73,9 +73,12 @@ void servo_derive_limit_counts(const servo_params_t *p, int32_t *min_counts, int
     *max_counts = servo_derive_count_at(p->pos_max_mm, p->enc_mm_per_count, 0);
 }
 
-float servo_derive_limit_guard_mm(const servo_params_t *p)
+float servo_derive_limit_guard_mm(const servo_params_t *p, const servo_form_t *form)
 {
-    const float g = servo_derive_band(p, p->big_delta1_mm) / (1.0f - fabsf(p->c1));
+    const float band = servo_derive_band(p, p->big_delta1_mm);
+    const float g = (form != NULL && form->use_pp != 0)
+                        ? smrc_pp_e_bound_lag1(&form->design, band, p->big_delta1_mm)
+                        : band / (1.0f - fabsf(p->c1));
     return (g < p->follow_err_max_mm) ? g : p->follow_err_max_mm;
 }
 
@@ -87,11 +90,107 @@ static int32_t servo_derive_trip_count(float mm, float res, int32_t low)
     return servo_derive_count_at(c, res, low);
 }
 
-servo_err_t servo_derive_check(const servo_params_t *p, int32_t rate_hz)
+/* The model of p in smrc_pp's convention. A zero last coefficient past order 2 lowers the order
+ * (model_na = 3 with a3 = 0 is the same model as model_na = 2, and the design refuses a leading
+ * zero as a shared root): an order is raised one SET_PARAM at a time (model_na, then a3), and the
+ * orders 1 and 2 stay as given (ARX(2,2) keeps its meaning for law (18)). */
+static void servo_derive_model(const servo_params_t *p, smrc_pp_model_t *m)
+{
+    m->a[0] = p->a1;
+    m->a[1] = p->a2;
+    m->a[2] = p->a3;
+    m->a[3] = p->a4;
+    m->b[0] = p->b1;
+    m->b[1] = p->b2;
+    m->b[2] = p->b3;
+    m->b[3] = p->b4;
+    int32_t na = p->model_na;
+    int32_t nb = p->model_nb;
+    while (na > 2 && m->a[na - 1] == 0.0f) {
+        na -= 1;
+    }
+    while (nb > 2 && m->b[nb - 1] == 0.0f) {
+        nb -= 1;
+    }
+    m->na = na;
+    m->nb = nb;
+}
+
+/* The model is ARX(2,2) (orders as servo_derive_model takes them). */
+static int32_t servo_derive_arx22(const servo_params_t *p)
+{
+    smrc_pp_model_t m;
+    servo_derive_model(p, &m);
+    return (m.na == 2 && m.nb == 2) ? 1 : 0;
+}
+
+/* ARX(2,2) where the design's verdict is use_arx by its documented rule (smrc_pp_design.h: the
+ * zero -b2/b1 inside SMRC_PP_ARX_RADIUS, the paper's operating point and its neighbours): taken
+ * here without running the design (app.DrivePpForm checks the two agree). */
+static int32_t servo_derive_arx_cancelled(const servo_params_t *p)
+{
+    if (servo_derive_arx22(p) == 0) {
+        return 0;
+    }
+    return (fabsf(p->b2) < SMRC_PP_ARX_RADIUS * fabsf(p->b1)) ? 1 : 0;
+}
+
+servo_err_t servo_derive_form(const servo_params_t *p, int32_t rate_hz, servo_form_t *out)
 {
     const float ts = 1.0f / (float)rate_hz;
+    if (!(p->sliding_pole_hz >= 0.0f) || !(p->sliding_pole_hz < 0.5f * (float)rate_hz)) {
+        return SERVO_E_RANGE;
+    }
+    if (p->law_form == 1) {
+        if (servo_derive_arx22(p) == 0) {
+            return SERVO_E_RANGE;
+        }
+        /* (18) cancels the zero -b2/b1: on or outside the unit circle u diverges. */
+        if (!(fabsf(p->b2) < fabsf(p->b1))) {
+            return SERVO_E_UNSTABLE;
+        }
+        out->use_pp = 0;
+        return SERVO_OK;
+    }
+    if (p->law_form == 0 && servo_derive_arx_cancelled(p) != 0) {
+        /* The design's verdict for this model is use_arx whatever the pole and the Q filter:
+         * law (18) as always, without the design's cost (the paper's operating point runs no
+         * design, at every rate). */
+        out->use_pp = 0;
+        return SERVO_OK;
+    }
+    smrc_pp_model_t m;
+    servo_derive_model(p, &m);
+    smrc_pp_spec_t spec;
+    smrc_pp_spec_default(&spec);
+    spec.pole_hz = p->sliding_pole_hz;
+    /* q_filter 0 (off: the paper's law (18)) lets the design choose for smrc_pp. */
+    spec.q_filter = (p->q_filter == (int32_t)SMRC_Q_OFF) ? (int32_t)SMRC_PP_Q_AUTO : p->q_filter;
+    const servo_err_t err = smrc_pp_design(&m, ts, &spec, &out->design);
+    if (err != SERVO_OK) {
+        return err;
+    }
+    /* law_form 2, or 0 where the zero is not cancelled (use_arx 0 then; should the design still
+     * say use_arx, its verdict is taken). */
+    out->use_pp = (p->law_form == 0 && out->design.use_arx != 0) ? 0 : 1;
+    return SERVO_OK;
+}
+
+/* The S-curve's averaging window at ts must fit the profile's ring. */
+static servo_err_t servo_derive_check_window(const servo_params_t *p, float ts)
+{
     const int32_t m = servo_derive_ticks(p->move_jerk_time_s, ts);
     return (m <= MOVE_PROFILE_MA_MAX) ? SERVO_OK : SERVO_E_RANGE;
+}
+
+servo_err_t servo_derive_check(const servo_params_t *p, int32_t rate_hz)
+{
+    const servo_err_t err = servo_derive_check_window(p, 1.0f / (float)rate_hz);
+    if (err != SERVO_OK) {
+        return err;
+    }
+    servo_form_t form;
+    return servo_derive_form(p, rate_hz, &form);
 }
 
 /* The law for parameters p: the SMC (for_trk 0: N = 1, d1*, no period memory) or the tracking
@@ -118,6 +217,27 @@ static void servo_derive_law(const servo_params_t *p, int32_t for_trk, int32_t n
     c->gains.interp = (int32_t)SMRC_INTERP_CUBIC;
 }
 
+/* smrc_pp for parameters p and design d: the model, the design's surfaces, and the gains of
+ * servo_derive_law but the design's Q filter (checked or chosen by it) on the tracking law. */
+static void servo_derive_pp_law(const servo_params_t *p, const smrc_pp_design_t *d, int32_t for_trk,
+                                int32_t n, int32_t frac_q8, smrc_pp_config_t *c)
+{
+    smrc_arx_config_t arx;
+    servo_derive_law(p, for_trk, n, frac_q8, &arx);
+    smrc_pp_model_t m;
+    servo_derive_model(p, &m);
+    c->na = m.na;
+    c->nb = m.nb;
+    for (int32_t i = 0; i < SMRC_PP_ORDER_MAX; ++i) {
+        c->a[i] = m.a[i];
+        c->b[i] = m.b[i];
+    }
+    c->lag1 = d->lag1;
+    c->lagn = d->lagn;
+    c->gains = arx.gains;
+    c->gains.q_filter = (for_trk != 0 && n > 1) ? d->q_filter : (int32_t)SMRC_Q_OFF;
+}
+
 servo_err_t servo_derive_tracking(const servo_params_t *p, int32_t rate_hz, float amp_mm, float f_hz,
                                   float offset_mm, servo_trk_req_t *out)
 {
@@ -141,9 +261,22 @@ servo_err_t servo_derive_tracking(const servo_params_t *p, int32_t rate_hz, floa
         n = n_sub / TRK_REF_SUB;
         frac_q8 = n_sub - (n * TRK_REF_SUB);
     }
-    smrc_arx_config_t law;
-    servo_derive_law(p, 1, n, frac_q8, &law);
-    if (smrc_arx_validate(&law, SERVO_N_MAX + SMRC_PERIOD_EXTRA_MAX) != SERVO_OK) {
+    servo_form_t form;
+    const servo_err_t ferr = servo_derive_form(p, rate_hz, &form);
+    if (ferr != SERVO_OK) {
+        return ferr;
+    }
+    servo_err_t lerr = SERVO_OK;
+    if (form.use_pp != 0) {
+        smrc_pp_config_t pp;
+        servo_derive_pp_law(p, &form.design, 1, n, frac_q8, &pp);
+        lerr = smrc_pp_validate(&pp, SERVO_N_MAX + SMRC_PERIOD_EXTRA_MAX);
+    } else {
+        smrc_arx_config_t law;
+        servo_derive_law(p, 1, n, frac_q8, &law);
+        lerr = smrc_arx_validate(&law, SERVO_N_MAX + SMRC_PERIOD_EXTRA_MAX);
+    }
+    if (lerr != SERVO_OK) {
         return SERVO_E_N_RANGE; /* N too short for the Q filter's window */
     }
     const trk_path_t path = {offset_mm, amp_mm, n, frac_q8};
@@ -173,10 +306,23 @@ void servo_derive(const servo_params_t *p, const servo_trk_req_t *trk, int32_t r
     servo_derive_law(p, 0, 1, 0, &rt->smc);
     servo_derive_law(p, 1, (trk->ready != 0) ? trk->n : 1, (trk->ready != 0) ? trk->frac_q8 : 0,
                      &rt->trk);
+    static const smrc_pp_config_t k_pp_none;
+    servo_form_t form;
+    if (servo_derive_form(p, rate_hz, &form) != SERVO_OK) {
+        form.use_pp = 0; /* not for parameters that passed servo_derive_check */
+    }
+    rt->use_pp = form.use_pp;
+    rt->smc_pp = k_pp_none;
+    rt->trk_pp = k_pp_none;
+    if (form.use_pp != 0) {
+        servo_derive_pp_law(p, &form.design, 0, 1, 0, &rt->smc_pp);
+        servo_derive_pp_law(p, &form.design, 1, (trk->ready != 0) ? trk->n : 1,
+                            (trk->ready != 0) ? trk->frac_q8 : 0, &rt->trk_pp);
+    }
     rt->cmd_limit_v = p->cmd_limit_v;
     rt->mm_per_count = p->enc_mm_per_count;
     servo_derive_limit_counts(p, &rt->pos_min_counts, &rt->pos_max_counts);
-    const float guard = servo_derive_limit_guard_mm(p);
+    const float guard = servo_derive_limit_guard_mm(p, &form);
     rt->trip_min_counts = servo_derive_trip_count(p->pos_min_mm - guard, p->enc_mm_per_count, 1);
     rt->trip_max_counts = servo_derive_trip_count(p->pos_max_mm + guard, p->enc_mm_per_count, 0);
     rt->pos_min_mm = p->pos_min_mm;

@@ -26,25 +26,72 @@
 #define SERVO_STOP_SETTLE_TICKS 10 /* ticks at rest before a quick stop ends */
 #define SERVO_SILENT_SAT 2000000000
 
+static void servo_isr_fault(servo_isr_t *z, uint16_t bits);
+
 static float g_trk_store[SERVO_TRK_FLOATS];
 static float g_smc_store[SERVO_SMC_FLOATS];
 static servo_isr_t g_isr;
 static const servo_isr_t k_isr_zero;
+
+/* The form of the configuration in act (use_pp) bound to the rings: each role's ring is shared
+ * by its smrc_arx and smrc_pp instance, and only one form computes and records. A form change
+ * re-initialises the laws that take the rings (history cleared). The form follows model_na/nb,
+ * a1..b4, law_form, sliding_pole_hz and the rate, all DISABLED_ONLY parameters (and RESTORE only
+ * while disabled), so it changes only while disabled, where ENABLE clears the rings anyway; the
+ * init is bounded (the period read's kernel, O(taps)). */
+static void servo_isr_bind_form(servo_isr_t *z)
+{
+    uint16_t bad = 0u;
+    if (z->act.use_pp != 0) {
+        if (smrc_pp_init(&z->smc_pp, &z->act.smc_pp, g_smc_store, SERVO_SMC_FLOATS) != SERVO_OK ||
+            smrc_pp_init(&z->trk_pp, &z->act.trk_pp, g_trk_store, SERVO_TRK_FLOATS) != SERVO_OK) {
+            bad = SERVO_FAULT_PARAM_CRC; /* not for a configuration servo_derive made */
+        }
+    } else if (smrc_arx_init(&z->smc, &z->act.smc, g_smc_store, SERVO_SMC_FLOATS) != SERVO_OK ||
+               smrc_arx_init(&z->trk, &z->act.trk, g_trk_store, SERVO_TRK_FLOATS) != SERVO_OK) {
+        bad = SERVO_FAULT_PARAM_CRC;
+    } else {
+        /* law (18) bound */
+    }
+    z->pp_on = (z->act.use_pp != 0) ? 1 : 0;
+    if (bad != 0u) {
+        servo_isr_fault(z, bad);
+    }
+}
 
 /* The gains of the last swap into both laws (O(1): a new N only restarts the ring's count).
  * While TRACKING the tracking law keeps its period and its read (N, fraction, Q filter,
  * interpolation: the background never changes them then). */
 static void servo_isr_apply_laws(servo_isr_t *z)
 {
-    smrc_arx_config_t trk = z->act.trk;
     int32_t deferred = 0;
-    if (z->state == SERVO_STATE_TRACKING && smrc_gains_same_period(&trk.gains, &z->trk.cfg.gains) == 0) {
-        smrc_gains_copy_period(&trk.gains, &z->trk.cfg.gains);
-        deferred = 1;
+    if (z->pp_on != ((z->act.use_pp != 0) ? 1 : 0)) {
+        servo_isr_bind_form(z); /* configures both laws of the new form */
+    } else if (z->pp_on != 0) {
+        smrc_pp_config_t trk_pp = z->act.trk_pp;
+        if (z->state == SERVO_STATE_TRACKING &&
+            smrc_gains_same_period(&trk_pp.gains, &z->trk_pp.cfg.gains) == 0) {
+            smrc_gains_copy_period(&trk_pp.gains, &z->trk_pp.cfg.gains);
+            deferred = 1;
+        }
+        (void)smrc_pp_configure(&z->smc_pp, &z->act.smc_pp);
+        (void)smrc_pp_configure(&z->trk_pp, &trk_pp);
+    } else {
+        smrc_arx_config_t trk = z->act.trk;
+        if (z->state == SERVO_STATE_TRACKING && smrc_gains_same_period(&trk.gains, &z->trk.cfg.gains) == 0) {
+            smrc_gains_copy_period(&trk.gains, &z->trk.cfg.gains);
+            deferred = 1;
+        }
+        (void)smrc_arx_configure(&z->smc, &z->act.smc);
+        (void)smrc_arx_configure(&z->trk, &trk);
     }
-    (void)smrc_arx_configure(&z->smc, &z->act.smc);
-    (void)smrc_arx_configure(&z->trk, &trk);
     z->laws_need_cfg = deferred;
+}
+
+/* The tracking gains of configuration act's form (published for servo_get_active_gains). */
+static const smrc_gains_t *servo_isr_act_trk_gains(const servo_rt_t *act)
+{
+    return (act->use_pp != 0) ? &act->trk_pp.gains : &act->trk.gains;
 }
 
 /* The safe point: a new configuration is taken whole at the start of a tick; its gains are
@@ -52,7 +99,7 @@ static void servo_isr_apply_laws(servo_isr_t *z)
 static void servo_isr_swap(servo_isr_t *z)
 {
     if (servo_link_config_take(&z->act)) {
-        servo_link_gains_publish(&z->act.trk.gains);
+        servo_link_gains_publish(servo_isr_act_trk_gains(&z->act));
         z->band.m = (z->act.band_m < 1) ? 1 : z->act.band_m;
         if (z->meter.window != z->act.meter_window) {
             dist_meter_set_window(&z->meter, z->act.meter_window);
@@ -165,18 +212,18 @@ static void servo_isr_commands(servo_isr_t *z)
     }
 }
 
-/* Band monitor, disturbance meter and following error of the law that ran. */
-static void servo_isr_monitors(servo_isr_t *z, const smrc_arx_t *law, uint16_t law_id)
+/* Band monitor, disturbance meter and following error of the law that ran (its tick). */
+static void servo_isr_monitors(servo_isr_t *z, const smrc_tick_t *tick, uint16_t law_id)
 {
-    if (law_id != z->law_id || law->tick.lag != z->lag) {
+    if (law_id != z->law_id || tick->lag != z->lag) {
         band_monitor_reset(&z->band);
         dist_meter_restart(&z->meter);
     }
     z->law_id = law_id;
-    z->lag = law->tick.lag;
-    z->band_mm = (law_id != 0u && law->tick.lag > 1) ? z->act.band_trk_mm : z->act.band_smc_mm;
+    z->lag = tick->lag;
+    z->band_mm = (law_id != 0u && tick->lag > 1) ? z->act.band_trk_mm : z->act.band_smc_mm;
     (void)band_monitor_update(&z->band, fabsf(z->s_mm), z->band_mm);
-    if (dist_meter_update(&z->meter, law->tick.d_meas, law->tick.d_meas_lag) != 0) {
+    if (dist_meter_update(&z->meter, tick->d_meas, tick->d_meas_lag) != 0) {
         z->meter_law = law_id;
     }
     if (fabsf(z->e_mm) > z->act.follow_max_mm) {
@@ -251,14 +298,24 @@ static void servo_isr_control(servo_isr_t *z)
         z->ref_next = move_profile_step(&z->prof);
         z->ref_next_on_path = 0;
     }
-    smrc_arx_t *law = (tracking != 0) ? &z->trk : &z->smc;
     float y = z->y_mm;
     if (z->inject_nan != 0) {
         z->inject_nan = 0;
         y = wire_bits_f32(0x7FC00000u); /* quiet NaN */
     }
     float u_req = 0.0f;
-    if (smrc_arx_compute(law, y, z->ref_k, z->ref_next, &u_req) != SERVO_OK) {
+    servo_err_t err = SERVO_OK;
+    const smrc_tick_t *tick = NULL; /* the tick of the law that runs */
+    if (z->pp_on != 0) {
+        smrc_pp_t *law = (tracking != 0) ? &z->trk_pp : &z->smc_pp;
+        err = smrc_pp_compute(law, y, z->ref_k, z->ref_next, &u_req);
+        tick = &law->tick;
+    } else {
+        smrc_arx_t *law = (tracking != 0) ? &z->trk : &z->smc;
+        err = smrc_arx_compute(law, y, z->ref_k, z->ref_next, &u_req);
+        tick = &law->tick;
+    }
+    if (err != SERVO_OK) {
         servo_isr_fault(z, SERVO_FAULT_NOT_FINITE);
         return;
     }
@@ -266,15 +323,24 @@ static void servo_isr_control(servo_isr_t *z)
     hal_drive_set_command(u);
     z->u_v = u;
     /* Both rings hold what was applied (the clamped u): no wind-up of the period memory. */
-    smrc_arx_record(&z->smc, z->y_mm, z->ref_k, u);
-    smrc_arx_record(&z->trk, z->y_mm, z->ref_k, u);
+    if (z->pp_on != 0) {
+        smrc_pp_record(&z->smc_pp, z->y_mm, z->ref_k, u);
+        smrc_pp_record(&z->trk_pp, z->y_mm, z->ref_k, u);
+    } else {
+        smrc_arx_record(&z->smc, z->y_mm, z->ref_k, u);
+        smrc_arx_record(&z->trk, z->y_mm, z->ref_k, u);
+    }
     if (tracking != 0 && z->ref_k_on_path == 0) {
         /* The repetitive law engages only on a full period recorded on the path. */
-        smrc_arx_mark(&z->trk);
+        if (z->pp_on != 0) {
+            smrc_pp_mark(&z->trk_pp);
+        } else {
+            smrc_arx_mark(&z->trk);
+        }
     }
     z->e_mm = z->y_mm - z->ref_k;
-    z->s_mm = law->tick.s;
-    servo_isr_monitors(z, law, (uint16_t)tracking);
+    z->s_mm = tick->s;
+    servo_isr_monitors(z, tick, (uint16_t)tracking);
     if (z->state == SERVO_STATE_STOPPING && move_profile_done(&z->prof)) {
         /* Reference at rest: hold a moment for the axis to settle, then end the reaction. */
         z->stop_settle += 1;
@@ -292,7 +358,8 @@ static uint16_t servo_isr_flags(const servo_isr_t *z)
     if (on && z->band.flag) {
         f |= SERVO_FLAG_BAND;
     }
-    if (z->state == SERVO_STATE_TRACKING && z->trk.tick.lag > 1) {
+    const int32_t trk_lag = (z->pp_on != 0) ? z->trk_pp.tick.lag : z->trk.tick.lag;
+    if (z->state == SERVO_STATE_TRACKING && trk_lag > 1) {
         f |= SERVO_FLAG_SMRC;
     }
     /* Done when the published r[k] rests on the target too, not only the planned r[k+1]. */
@@ -337,8 +404,8 @@ static void servo_isr_status_fill(const servo_isr_t *z, servo_status_t *s)
     s->band_mm = z->band_mm;
     s->lag = z->lag;
     s->law = z->law_id;
-    s->trk_history = smrc_arx_history(&z->trk);
-    s->trk_n = z->trk.cfg.gains.period_n;
+    s->trk_history = (z->pp_on != 0) ? smrc_pp_history(&z->trk_pp) : smrc_arx_history(&z->trk);
+    s->trk_n = servo_isr_trk_gains(z)->period_n;
     s->meter_delta_mm = z->meter.delta_mm;
     s->meter_mid_mm = z->meter.mid_mm;
     s->meter_lag = z->meter.result_lag;
@@ -398,12 +465,22 @@ void servo_isr_init(const servo_rt_t *rt, uint16_t boot_faults)
     servo_isr_t *z = &g_isr;
     *z = k_isr_zero;
     z->act = *rt;
-    servo_link_gains_publish(&z->act.trk.gains);
+    servo_link_gains_publish(servo_isr_act_trk_gains(&z->act));
     uint16_t faults = boot_faults;
-    if (smrc_arx_init(&z->smc, &z->act.smc, g_smc_store, SERVO_SMC_FLOATS) != SERVO_OK ||
-        smrc_arx_init(&z->trk, &z->act.trk, g_trk_store, SERVO_TRK_FLOATS) != SERVO_OK) {
+    /* The storage is static, sized for both forms (2 floats per sample, N + 1 + extra); the
+     * form of rt is bound to it (the other binds at the first swap that selects it). */
+    if (rt->use_pp != 0) {
+        if (smrc_pp_init(&z->smc_pp, &z->act.smc_pp, g_smc_store, SERVO_SMC_FLOATS) != SERVO_OK ||
+            smrc_pp_init(&z->trk_pp, &z->act.trk_pp, g_trk_store, SERVO_TRK_FLOATS) != SERVO_OK) {
+            faults = (uint16_t)(faults | SERVO_FAULT_PARAM_CRC);
+        }
+    } else if (smrc_arx_init(&z->smc, &z->act.smc, g_smc_store, SERVO_SMC_FLOATS) != SERVO_OK ||
+               smrc_arx_init(&z->trk, &z->act.trk, g_trk_store, SERVO_TRK_FLOATS) != SERVO_OK) {
         faults = (uint16_t)(faults | SERVO_FAULT_PARAM_CRC); /* defaults are always admissible */
+    } else {
+        /* law (18) bound */
     }
+    z->pp_on = (rt->use_pp != 0) ? 1 : 0;
     band_monitor_init(&z->band, z->act.band_m);
     dist_meter_init(&z->meter, z->act.meter_window);
     z->lag = 1;

@@ -89,8 +89,13 @@ static servo_err_t act_enable(servo_isr_t *z, uint16_t bits, float target_mm)
     }
     /* The plant was not driven by the recorded u while disabled: both rings start afresh
      * (O(1): reads are guarded by the sample count). */
-    smrc_arx_reset(&z->smc);
-    smrc_arx_reset(&z->trk);
+    if (z->pp_on != 0) {
+        smrc_pp_reset(&z->smc_pp); /* the bound form (the other is re-initialised when bound) */
+        smrc_pp_reset(&z->trk_pp);
+    } else {
+        smrc_arx_reset(&z->smc);
+        smrc_arx_reset(&z->trk);
+    }
     z->ref_k = move_profile_start(&z->prof, &z->act.prof, z->y_mm, 0.0f);
     z->prof_lim = z->act.prof;
     z->ref_prev = z->ref_k;
@@ -189,14 +194,19 @@ static servo_err_t act_track(servo_isr_t *z, uint16_t bits, float target_mm)
     (void)target_mm;
     const servo_trk_req_t *q = &z->act.trk_req;
     const float frac = (float)q->frac_q8 / (float)TRK_REF_SUB; /* exact, as servo_derive makes it */
-    if (q->ready == 0 || q->n != z->trk.cfg.gains.period_n || frac != z->trk.cfg.gains.period_frac) {
+    const smrc_gains_t *law = servo_isr_trk_gains(z); /* the bound form's tracking law */
+    if (q->ready == 0 || q->n != law->period_n || frac != law->period_frac) {
         return SERVO_E_STATE;
     }
     const trk_path_t path = {q->offset_mm, q->amp_mm, q->n, q->frac_q8};
     servo_mode_limits_at_rest(z);
     z->ref_k = trk_ref_enter_moving(&z->tref, &z->prof, &path);
     z->ref_k_on_path = trk_ref_on_path(&z->tref) ? 1 : 0; /* at rest on the entry point: at once */
-    smrc_arx_mark(&z->trk); /* lag N only on a period recorded on the path (servo_isr_control) */
+    if (z->pp_on != 0) {
+        smrc_pp_mark(&z->trk_pp);
+    } else {
+        smrc_arx_mark(&z->trk); /* lag N only on a period recorded on the path (servo_isr_control) */
+    }
     return SERVO_OK;
 }
 

@@ -62,10 +62,10 @@ extern "C" {
 /** Largest max_w |Q H| the design accepts: a 10 % margin below the small-gain limit 1. */
 #define SMRC_PP_LEARN_MAX 0.9f
 /** Points of the frequency grid on [0, pi] for the learning operator. */
-#define SMRC_PP_GRID 512
-/** Impulse-response length for the l1 norms (samples; tails beyond are below float noise for
- *  the poles the design places, |z| <= z_p; the test checks the truncation). */
-#define SMRC_PP_IMPULSE_LEN 4096
+#define SMRC_PP_GRID 256
+/** Impulse-response length for the l1 norms (samples): the slowest pole the search places is
+ *  11 Hz at 10 kHz, z = 0.9931, whose tail after 2048 samples is below 1e-6 of its start. */
+#define SMRC_PP_IMPULSE_LEN 2048
 
 /** Auto pole search: start (Hz: -ln(0.5) / (2 pi 0.01 s), the paper's c1 = -0.5 at 100 Hz), step
  *  factor, and the l1 learning gain it must reach. */

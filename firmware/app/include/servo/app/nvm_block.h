@@ -31,10 +31,13 @@ extern "C" {
 #endif
 
 #define NVM_BLOCK_MAGIC 0x5356u   /**< "SV" */
-#define NVM_BLOCK_VERSION 4u      /**< layout version; bump when params are appended.
+#define NVM_BLOCK_VERSION 5u      /**< layout version; bump when params are appended.
                                        2: word 3 is the bank's sequence number (was 0);
                                        3: q_filter appended (30 parameters);
-                                       4: stall_travel_mm appended (31 parameters) */
+                                       4: stall_travel_mm appended (31 parameters);
+                                       5: model_na .. sliding_pole_hz appended (39 parameters,
+                                          84 words). An older block is refused (SERVO_E_VERSION):
+                                          the drive boots on defaults with PARAM_CRC once */
 #define NVM_BLOCK_WORDS_MAX 128   /**< room for 61 parameters */
 #define NVM_BLOCK_BANK1_OFFSET NVM_BLOCK_WORDS_MAX /**< word offset of bank 1 (bank 0: 0) */
 

@@ -52,6 +52,15 @@ typedef struct {
                                       TRACKING */
     float stall_travel_mm;       /**< stall monitor: reference travel with a standing encoder count
                                       that trips STALL (0 = off; else >= 4 counts) */
+    int32_t model_na;            /**< ARX model order of A, 1..4 (2: the paper's ARX(2,2)) */
+    int32_t model_nb;            /**< ARX model order of B, 1..4 */
+    float a3, a4;                /**< A past a2 (0 beyond model_na; so are a2, b2 past theirs) */
+    float b3, b4;                /**< B past b2, mm/V (0 beyond model_nb) */
+    int32_t law_form;            /**< 0 auto: law (18) where the design finds it right (ARX(2,2),
+                                      its zero cancelled), smrc_pp elsewhere; 1 law (18) always
+                                      (ARX(2,2) with |b2/b1| < 1 only); 2 smrc_pp always */
+    float sliding_pole_hz;       /**< smrc_pp's dominant sliding pole, Hz; 0 = the design's auto
+                                      rule; below half the control rate */
 } servo_params_t;
 
 /**
@@ -107,7 +116,8 @@ servo_err_t params_get(const servo_params_t *p, int32_t index, params_value_t *o
 servo_err_t params_set(servo_params_t *p, int32_t index, const params_value_t *v);
 
 /** Whole-set check: ranges, pos_min < pos_max, |limits| / enc_mm_per_count <= PARAMS_COUNTS_MAX,
- *  and an admissible law. Background context. */
+ *  model coefficients past model_na / model_nb zero (SERVO_E_RANGE), and an admissible law (the
+ *  design step, which depends on the rate, is servo_derive_check's). Background context. */
 servo_err_t params_check(const servo_params_t *p);
 
 /** The 32-bit image of parameter index (float bits or int32) for NVM. Any context. */

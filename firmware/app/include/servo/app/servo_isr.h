@@ -19,6 +19,7 @@
 #include "servo/app/servo_derive.h"
 #include "servo/app/trk_ref.h"
 #include "servo/smrc_arx.h"
+#include "servo/smrc_pp.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -32,6 +33,10 @@ typedef struct {
     uint16_t pending_faults; /**< latched when the fault reaction (STOPPING) ends */
     uint32_t tick;
     smrc_arx_t smc, trk;     /**< the SMC (N = 1) and the tracking law; both record every enabled tick */
+    smrc_pp_t smc_pp, trk_pp;/**< the same two roles in the smrc_pp form; each shares its ring
+                                  with the smrc_arx instance of its role: only the form of pp_on
+                                  computes and records */
+    int32_t pp_on;           /**< the form bound to the rings: 1 smrc_pp, 0 law (18) */
     int32_t laws_need_cfg;   /**< the swap's gains are not yet in the laws */
     move_profile_t prof;     /**< HOLD, POSITIONING, STOPPING reference; runs TRACKING's approach */
     trk_ref_t tref;          /**< TRACKING reference: approach, then the path */
@@ -87,6 +92,13 @@ servo_state_t servo_mode_next(servo_state_t st, servo_event_t ev);
 
 /** True in the states where the amplifier is on. Any context. */
 bool servo_mode_enabled(servo_state_t st);
+
+/** The gains of the tracking law of the form bound to the rings (TRACKING's law). Interrupt
+ *  context (inline: the mode transitions and the status). */
+static inline const smrc_gains_t *servo_isr_trk_gains(const servo_isr_t *z)
+{
+    return (z->pp_on != 0) ? &z->trk_pp.cfg.gains : &z->trk.cfg.gains;
+}
 
 /** Restart the stall monitor's history at the present reading (ENABLE). Interrupt context. */
 void servo_isr_stall_reset(servo_isr_t *z);
