@@ -553,6 +553,23 @@ static servo_err_t pp_design_radius(const smrc_pp_model_t *m, float ts_s, const 
     return SERVO_E_UNSTABLE;
 }
 
+void smrc_pp_config_make(const smrc_pp_model_t *m, const smrc_pp_design_t *d, const smrc_gains_t *g,
+                         smrc_pp_config_t *out)
+{
+    out->na = m->na;
+    out->nb = m->nb;
+    for (int32_t i = 0; i < SMRC_PP_ORDER_MAX; ++i) {
+        out->a[i] = m->a[i];
+        out->b[i] = m->b[i];
+    }
+    out->lag1 = d->lag1;
+    out->lagn = d->lagn;
+    out->gains = *g;
+    if (g->period_n > 1) {
+        out->gains.q_filter = d->q_filter;
+    }
+}
+
 float smrc_pp_e_bound_lag1(const smrc_pp_design_t *d, float s_band, float delta1)
 {
     return (d->e_s1 * s_band) + (d->e_d1 * delta1);

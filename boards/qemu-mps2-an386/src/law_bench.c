@@ -67,18 +67,11 @@ static int32_t pil_pp_bench(int32_t q_filter)
     if (smrc_pp_design(&m, 0.01f, &spec, &d) != SERVO_OK || d.use_arx != 0) {
         return PIL_EXIT_LAW_BENCH;
     }
-    smrc_pp_config_t c;
-    c.na = m.na;
-    c.nb = m.nb;
-    for (int32_t i = 0; i < SMRC_PP_ORDER_MAX; ++i) {
-        c.a[i] = m.a[i];
-        c.b[i] = m.b[i];
-    }
-    c.lag1 = d.lag1;
-    c.lagn = d.lagn;
     const smrc_gains_t g = {{0.8f, 0.005f, 0.01f}, 0.0f, PIL_LAW_N, 0.0f, q_filter,
                             (int32_t)SMRC_INTERP_LINEAR};
-    c.gains = g;
+    smrc_pp_config_t c;
+    smrc_pp_config_make(&m, &d, &g, &c);
+    c.gains.q_filter = q_filter; /* the bench measures both reads, whatever the design chose */
     if (smrc_pp_init(&g_pp, &c, g_law_hist, (int32_t)(sizeof g_law_hist / sizeof g_law_hist[0])) != SERVO_OK) {
         return PIL_EXIT_LAW_BENCH;
     }

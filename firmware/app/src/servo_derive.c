@@ -226,15 +226,7 @@ static void servo_derive_pp_law(const servo_params_t *p, const smrc_pp_design_t 
     servo_derive_law(p, for_trk, n, frac_q8, &arx);
     smrc_pp_model_t m;
     servo_derive_model(p, &m);
-    c->na = m.na;
-    c->nb = m.nb;
-    for (int32_t i = 0; i < SMRC_PP_ORDER_MAX; ++i) {
-        c->a[i] = m.a[i];
-        c->b[i] = m.b[i];
-    }
-    c->lag1 = d->lag1;
-    c->lagn = d->lagn;
-    c->gains = arx.gains;
+    smrc_pp_config_make(&m, d, &arx.gains, c);
     c->gains.q_filter = (for_trk != 0 && n > 1) ? d->q_filter : (int32_t)SMRC_Q_OFF;
 }
 

@@ -130,6 +130,14 @@ typedef struct {
 servo_err_t smrc_pp_design(const smrc_pp_model_t *m, float ts_s, const smrc_pp_spec_t *spec,
                            smrc_pp_design_t *out);
 
+/**
+ * The law's configuration from model m, design d and gains g (N, its read, the reaching law):
+ * the model, both surfaces, g; the Q filter of g replaced by the design's when N > 1 (the design
+ * chose or checked it). Any context.
+ */
+void smrc_pp_config_make(const smrc_pp_model_t *m, const smrc_pp_design_t *d, const smrc_gains_t *g,
+                         smrc_pp_config_t *out);
+
 /** Bound on |e| at lag 1 for s-band s_band and step disturbance bound delta1 (mm). */
 float smrc_pp_e_bound_lag1(const smrc_pp_design_t *d, float s_band, float delta1);
 

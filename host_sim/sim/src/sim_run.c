@@ -223,18 +223,8 @@ int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *er
     const int32_t hist_floats = (int32_t)(sizeof g_hist / sizeof g_hist[0]);
     servo_err_t le = SERVO_OK;
     if (use_pp) {
-        ppc.na = pm.na;
-        ppc.nb = pm.nb;
-        for (int32_t i = 0; i < SMRC_PP_ORDER_MAX; ++i) {
-            ppc.a[i] = pm.a[i];
-            ppc.b[i] = pm.b[i];
-        }
-        ppc.lag1 = dsg.lag1;
-        ppc.lagn = dsg.lagn;
-        ppc.gains = lc.gains;
-        if (lc.gains.period_n > 1) {
-            ppc.gains.q_filter = dsg.q_filter; /* the design's (or the checked given) filter */
-        }
+        /* the design's (or the checked given) Q filter on the period memory */
+        smrc_pp_config_make(&pm, &dsg, &lc.gains, &ppc);
         le = smrc_pp_init(&ppl, &ppc, g_hist, hist_floats);
     } else {
         le = smrc_arx_init(&law, &lc, g_hist, hist_floats);
