@@ -91,13 +91,7 @@ int cmd_design(int argc, char **argv)
     }
     const double ts = (ts_opt > 0.0) ? ts_opt : ((ts_file > 0.0) ? ts_file : 0.01);
     smrc_pp_model_t pm;
-    memset(&pm, 0, sizeof pm);
-    pm.na = m.na;
-    pm.nb = m.nb;
-    for (int32_t i = 0; i < SMRC_PP_ORDER_MAX && i < SIM_ARX_ORDER_MAX; ++i) {
-        pm.a[i] = (float)m.a[i];
-        pm.b[i] = (float)m.b[i];
-    }
+    sim_model_to_pp(&m, &pm);
     smrc_pp_design_t d;
     const servo_err_t de = smrc_pp_design(&pm, (float)ts, &spec, &d);
     if (de != SERVO_OK) {

@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
-/* servo_sim identify: ARX(na, nb) least squares, the order chosen by validation (--order auto)
- * or given, from an excitation run or a CSV of u and y. */
+/* servo_sim identify: ARX(na, nb) least squares, the order chosen by validation and the design
+ * step (--order auto, sim/ident_order.h), by validation alone (--order nrmse) or given, from an
+ * excitation run or a CSV of u and y. */
 #include <errno.h>
 #include <math.h>
 #include <stdint.h>
@@ -9,6 +10,7 @@
 
 #include "cli.h"
 #include "commands.h"
+#include "sim/ident_order.h"
 #include "sim/identify.h"
 #include "sim/plants.h"
 
@@ -34,7 +36,8 @@ static void id_zeros(const sim_model_t *m, int *first)
 }
 
 static void id_json(const char *source, int32_t samples, double ts_s, const ident_result_t *f,
-                    double validation_nrmse, int32_t fit_samples, const ident_select_t *sel)
+                    double validation_nrmse, int32_t fit_samples, const ident_select_t *sel,
+                    const ident_order_t *ord)
 {
     int first = 1;
     const sim_model_t *m = &f->model;
@@ -42,7 +45,7 @@ static void id_json(const char *source, int32_t samples, double ts_s, const iden
     json_ks(stdout, &first, "source", source);
     json_kv(stdout, &first, "samples", (double)samples);
     json_kv(stdout, &first, "ts_s", ts_s);
-    json_ks(stdout, &first, "order", (sel != NULL) ? "auto" : "fixed");
+    json_ks(stdout, &first, "order", (ord != NULL) ? "auto" : ((sel != NULL) ? "nrmse" : "fixed"));
     json_kv(stdout, &first, "na", (double)m->na);
     json_kv(stdout, &first, "nb", (double)m->nb);
     json_karr(stdout, &first, "a", m->a, m->na);
@@ -61,21 +64,32 @@ static void id_json(const char *source, int32_t samples, double ts_s, const iden
             fprintf(stdout, "%s{\"na\": %ld, \"nb\": %ld, \"nrmse\": ", (i > 0) ? ", " : "",
                     (long)c->na, (long)c->nb);
             json_num(stdout, c->nrmse);
+            if (ord != NULL) {
+                fprintf(stdout, ", \"design\": \"%s\"", ident_design_verdict_name(ord->verdict[i]));
+                if (ord->verdict[i] == IDENT_DESIGN_REFUSED) {
+                    fprintf(stdout, ", \"reason_code\": %ld", (long)ord->reason[i]);
+                }
+            }
             fputc('}', stdout);
         }
         fputc(']', stdout);
+        const ident_candidate_t *nc = &sel->cand[(ord != NULL) ? ord->nrmse_choice : sel->chosen];
+        fprintf(stdout, ", \"nrmse_choice\": [%ld, %ld]", (long)nc->na, (long)nc->nb);
+        if (ord != NULL) {
+            json_kv(stdout, &first, "clean_candidates", (double)ord->clean_count);
+        }
     }
     const double paper[4] = {PLANT_PAPER_A1, PLANT_PAPER_A2, PLANT_PAPER_B1, PLANT_PAPER_B2};
     json_karr(stdout, &first, "paper", paper, 4);
     fputs("}\n", stdout);
 }
 
-/* --order auto | NA,NB */
+/* --order auto | nrmse | NA,NB (auto: na = nb = 0; nrmse: na = nb = -1) */
 static void id_order(const char *cmd, const char *v, int32_t *na, int32_t *nb)
 {
-    if (strcmp(v, "auto") == 0) {
-        *na = 0;
-        *nb = 0;
+    if (strcmp(v, "auto") == 0 || strcmp(v, "nrmse") == 0) {
+        *na = (v[0] == 'a') ? 0 : -1;
+        *nb = *na;
         return;
     }
     char *end = NULL;
@@ -91,7 +105,7 @@ static void id_order(const char *cmd, const char *v, int32_t *na, int32_t *nb)
             return;
         }
     }
-    cli_fail(cmd, "--order: '%s' is not auto or NA,NB with NA, NB in 1..%d", v,
+    cli_fail(cmd, "--order: '%s' is not auto, nrmse or NA,NB with NA, NB in 1..%d", v,
              SIM_ARX_ORDER_MAX);
 }
 
@@ -212,9 +226,13 @@ int cmd_identify(int argc, char **argv)
     double vnrmse = NAN;
     const int32_t n_fit = (int32_t)floor(IDENT_FIT_FRACTION_DEFAULT * (double)n);
     int rc;
-    if (na == 0) {
+    static ident_order_t ord;
+    if (na <= 0) {
         rc = ident_arx_select(u, y, n, SIM_ARX_ORDER_MAX, SIM_ARX_ORDER_MAX,
                               IDENT_FIT_FRACTION_DEFAULT, &sel, err, sizeof err);
+        if (rc == 0 && na == 0) {
+            rc = ident_order_choose(u, y, n, ts_s, &sel, &ord, err, sizeof err);
+        }
         if (rc == 0) {
             fit = sel.fit;
             vnrmse = sel.validation_nrmse;
@@ -237,6 +255,6 @@ int cmd_identify(int argc, char **argv)
     if (out_path != NULL && ident_model_save(out_path, &fit, ts_s, source, err, sizeof err) != 0) {
         cli_fail(cmd, "--out: %s", err);
     }
-    id_json(source, n, ts_s, &fit, vnrmse, n_fit, (na == 0) ? &sel : NULL);
+    id_json(source, n, ts_s, &fit, vnrmse, n_fit, (na <= 0) ? &sel : NULL, (na == 0) ? &ord : NULL);
     return 0;
 }

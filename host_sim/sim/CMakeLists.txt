@@ -8,6 +8,7 @@ servo_add_library(sim_tools
     src/sim_run.c
     src/scenario.c
     src/identify.c
+    src/ident_order.c
     src/pid_tune.c
   INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}/include
   DEPENDS sim_plant servo_core

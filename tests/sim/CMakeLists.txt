@@ -2,6 +2,7 @@
 # The pmslm axis, identification and the section 5.2 experiments with their targets (label sim).
 servo_add_gtest(test_pmslm SOURCES test_pmslm.cpp DEPENDS sim_plant LABELS sim)
 servo_add_gtest(test_identify SOURCES test_identify.cpp DEPENDS sim_tools LABELS sim)
+servo_add_gtest(test_ident_order SOURCES test_ident_order.cpp DEPENDS sim_tools LABELS sim)
 servo_add_gtest(test_experiments SOURCES test_experiments.cpp DEPENDS sim_tools LABELS sim)
 
 # servo_sim identify / run --model from the command line: exit status and the reason.
@@ -10,14 +11,20 @@ set(DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
 servo_cli_test(sim.identify_pmslm_prints_the_fit LABELS sim RC 0
   ARGS identify --plant pmslm --order 2,2
   STDOUT "\"na\": 2, \"nb\": 2, \"a\": \\[-0\\.8[5-9][0-9]*, -0\\.1[0-5][0-9]*\\], \"b\": \\[0\\.[45][0-9]*, 0\\.[12][0-9]*\\].*\"r2_increment\"")
-# --order auto (the default): every ARX(na, nb) up to (4, 4) validated on the last 30 %; on the
-# default axis ARX(2,4) validates best (NRMSE 0.0061; ARX(2,3) 0.0066, ARX(2,2) 0.036).
+# --order nrmse: every ARX(na, nb) up to (4, 4) validated on the last 30 %; on the default axis
+# ARX(2,4) validates best (NRMSE 0.0061; ARX(2,3) 0.0066, ARX(2,2) 0.036).
+servo_cli_test(sim.identify_pmslm_validates_every_order LABELS sim RC 0
+  ARGS identify --plant pmslm --order nrmse
+  STDOUT "\"order\": \"nrmse\", \"na\": 2, \"nb\": 4, .*\"zeros\": \\[\\[.*\"validation_nrmse\": 0\\.00[0-9]*, \"candidates\": \\[{\"na\": 1, \"nb\": 1, \"nrmse\": [0-9.e-]+}, .*{\"na\": 4, \"nb\": 4, \"nrmse\": [0-9.e-]+}\\], \"nrmse_choice\": \\[2, 4\\]")
+# --order auto (the default): then the design step on each (sim/ident_order.h): ARX(2,4) and
+# ARX(2,3) are clean and within 3 x, ARX(2,3) is the simpler; nb = 1 has no sampling zero, the
+# designs of ARX(3,4) and ARX(4,4) widen the cancel radius.
 servo_cli_test(sim.identify_pmslm_chooses_the_order LABELS sim RC 0
   ARGS identify --plant pmslm
-  STDOUT "\"order\": \"auto\", \"na\": 2, \"nb\": 4, .*\"zeros\": \\[\\[.*\"validation_nrmse\": 0\\.00[0-9]*, \"candidates\": \\[{\"na\": 1, \"nb\": 1, \"nrmse\": [0-9.e-]+}, .*{\"na\": 4, \"nb\": 4, \"nrmse\": [0-9.e-]+}\\]")
+  STDOUT "\"order\": \"auto\", \"na\": 2, \"nb\": 3, .*{\"na\": 2, \"nb\": 1, \"nrmse\": [0-9.e-]+, \"design\": \"no-zero\"}.*{\"na\": 2, \"nb\": 4, \"nrmse\": [0-9.e-]+, \"design\": \"clean\"}.*{\"na\": 4, \"nb\": 4, \"nrmse\": [0-9.e-]+, \"design\": \"widened\"}\\], \"nrmse_choice\": \\[2, 4\\], \"clean_candidates\": 10")
 servo_cli_test(sim.identify_refuses_a_bad_order LABELS sim RC 2
   ARGS identify --plant pmslm --order 5,2
-  STDERR "--order: '5,2' is not auto or NA,NB with NA, NB in 1\\.\\.4")
+  STDERR "--order: '5,2' is not auto, nrmse or NA,NB with NA, NB in 1\\.\\.4")
 servo_cli_test(sim.identified_model_file_runs LABELS sim RC 0
   PRE identify --plant pmslm --order 2,2 --out {TMP}/pmslm.model
   ARGS run --scenario pmslm-tracking-smrc --periods 3 --model {TMP}/pmslm.model

@@ -266,6 +266,7 @@ int ident_arx_select(const double *u, const double *y, int32_t n, int32_t na_max
             if (ident_arx(u, y, n_fit, na, nb, &f, why, sizeof why) != 0) {
                 continue;
             }
+            c->model = f.model;
             c->nrmse = ident_sim_nrmse(&f.model, u, y, n_fit, n);
             c->ok = !isnan(c->nrmse);
             if (c->ok && c->nrmse < best) {

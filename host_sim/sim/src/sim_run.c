@@ -24,6 +24,17 @@ sim_model_t sim_model_paper(void)
     return m;
 }
 
+void sim_model_to_pp(const sim_model_t *m, smrc_pp_model_t *out)
+{
+    memset(out, 0, sizeof *out);
+    out->na = m->na;
+    out->nb = m->nb;
+    for (int32_t i = 0; i < SMRC_PP_ORDER_MAX && i < SIM_ARX_ORDER_MAX; ++i) {
+        out->a[i] = (float)m->a[i];
+        out->b[i] = (float)m->b[i];
+    }
+}
+
 void sim_run_defaults(sim_run_cfg_t *cfg)
 {
     memset(cfg, 0, sizeof *cfg);
@@ -182,12 +193,7 @@ int sim_run(const sim_run_cfg_t *cfg, FILE *csv, sim_run_result_t *res, char *er
     }
     /* The design step on the run's model: which form, and smrc_pp's surfaces and Q filter. */
     smrc_pp_model_t pm;
-    pm.na = cfg->model.na;
-    pm.nb = cfg->model.nb;
-    for (int32_t i = 0; i < SMRC_PP_ORDER_MAX; ++i) {
-        pm.a[i] = (i < SIM_ARX_ORDER_MAX) ? (float)cfg->model.a[i] : 0.0f;
-        pm.b[i] = (i < SIM_ARX_ORDER_MAX) ? (float)cfg->model.b[i] : 0.0f;
-    }
+    sim_model_to_pp(&cfg->model, &pm);
     smrc_pp_spec_t spec;
     smrc_pp_spec_default(&spec);
     spec.pole_hz = (float)cfg->pole_hz;

@@ -83,6 +83,7 @@ typedef struct {
     int32_t na, nb;
     int32_t ok;    /**< 1: the fit on the fit segment succeeded (else nrmse is NAN) */
     double nrmse;  /**< validation NRMSE (ident_sim_nrmse on the held-out segment) */
+    sim_model_t model; /**< the fit on the fit segment (when ok) */
 } ident_candidate_t;
 
 /** Result of ident_arx_select. */

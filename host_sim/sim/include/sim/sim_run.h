@@ -10,6 +10,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "servo/smrc_pp_design.h"
 #include "sim/reference.h"
 
 #ifdef __cplusplus
@@ -119,6 +120,9 @@ sim_pid_t sim_pid_pmslm(void);
 
 /** The paper's identified model (section 5). */
 sim_model_t sim_model_paper(void);
+
+/** The model in the core's form (float, the design step's and smrc_pp's convention). */
+void sim_model_to_pp(const sim_model_t *m, smrc_pp_model_t *out);
 
 /** Fill cfg with defaults: paper plant and model, SMRC, paper case-3 gains, N = 400, 8 periods,
  *  r = 20 sin(2 pi 0.25 t), the paper's xi, no clamp in practice (u_max = 1e6). */
