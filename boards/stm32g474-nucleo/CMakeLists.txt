@@ -17,6 +17,11 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/../common/board_common.cmake)  # what both p
 list(APPEND G474_SOURCES ${BOARD_COMMON_SOURCES})
 set(G474_LD ${CMAKE_CURRENT_SOURCE_DIR}/stm32g474re.ld)
 
+# The recorder's buffer (issue 18): G4_RECORDER_WORDS of include/board_g474/board.h, for servo_app
+# (firmware/app/CMakeLists.txt; this folder is added before firmware/).
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/include/board_g474/board.h _g4_rec REGEX "^#define G4_RECORDER_WORDS [0-9]+")
+string(REGEX REPLACE "^#define G4_RECORDER_WORDS ([0-9]+).*" "\\1" _g4_rec "${_g4_rec}")
+set(SERVO_RECORDER_WORDS ${_g4_rec} PARENT_SCOPE)
 add_executable(servo_g474 ${G474_SOURCES})
 set_target_properties(servo_g474 PROPERTIES SUFFIX ".elf" LINK_DEPENDS ${G474_LD})
 target_include_directories(servo_g474 PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include ${BOARD_COMMON_INCLUDE})

@@ -20,6 +20,11 @@ list(APPEND F28379D_SOURCES ${BOARD_COMMON_SOURCES})
 option(SERVO_F021_API "Program the NVM sectors with TI's F021 flash API (C2000Ware)" OFF)
 set(C2000WARE_ROOT "" CACHE PATH "C2000Ware root (for the F021 flash API, SERVO_F021_API=ON)")
 
+# The recorder's buffer (issue 18): F28_RECORDER_WORDS of include/board_f28379d/board.h, for
+# servo_app (firmware/app/CMakeLists.txt; this folder is added before firmware/).
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/include/board_f28379d/board.h _f28_rec REGEX "^#define F28_RECORDER_WORDS [0-9]+")
+string(REGEX REPLACE "^#define F28_RECORDER_WORDS ([0-9]+).*" "\\1" _f28_rec "${_f28_rec}")
+set(SERVO_RECORDER_WORDS ${_f28_rec} PARENT_SCOPE)
 add_executable(servo_f28379d ${F28379D_SOURCES})
 set_target_properties(servo_f28379d PROPERTIES SUFFIX ".out")
 target_include_directories(servo_f28379d PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include ${BOARD_COMMON_INCLUDE})

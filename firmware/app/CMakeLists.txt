@@ -10,6 +10,7 @@ set(SERVO_APP_SOURCES
   src/band_monitor.c
   src/dist_meter.c
   src/mailbox.c
+  src/recorder.c
   src/can_codec.c
   src/servo_fault.c
   src/servo_derive.c
@@ -25,6 +26,12 @@ servo_add_library(servo_app
   INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}/include
   DEPENDS servo_core servo_hal
   OPTIONS ${SERVO_STRICT_C_FLAGS})
+
+# The recorder's buffer in 32-bit words (recorder.h): a board's CMakeLists sets SERVO_RECORDER_WORDS
+# (before this folder is added); PUBLIC, so the board's own sources see the same value.
+if(SERVO_RECORDER_WORDS)
+  target_compile_definitions(servo_app PUBLIC SERVO_RECORDER_WORDS=${SERVO_RECORDER_WORDS})
+endif()
 
 # Test build only: adds servo_inject_nan_once for the NOT_FINITE fault path.
 if(NOT CMAKE_CROSSCOMPILING)

@@ -78,6 +78,11 @@ servo_add_gtest(test_app_mutation_kills
   DEPENDS servo_app_inject app_hal_fake
   LABELS app)
 
+servo_add_gtest(test_app_recorder
+  SOURCES test_recorder.cpp
+  DEPENDS servo_app app_hal_fake
+  LABELS app)
+
 servo_add_gtest(test_app_bg_link
   SOURCES test_bg_link.cpp
   DEPENDS servo_app app_hal_fake

@@ -16,6 +16,17 @@
 #define G4_PLLN 85u                      /* VCO 340 MHz (96..344 MHz) */
 #define G4_FLASH_LATENCY_170MHZ 4u       /* RM0440 table 9: 4 WS for HCLK <= 170 MHz, range 1 boost */
 #define G4_NOMINAL_RATE_HZ 100           /* the paper's Ts = 10 ms; ctrl_rate_hz selects 1..40000 Hz */
+/* The recorder's capture buffer in 32-bit words (issue 18: at least 16 kB here). CMakeLists.txt
+ * reads this line and builds servo_app with SERVO_RECORDER_WORDS = it (servo/app/recorder.h).
+ * 16 kB is what fits: the image takes 103 788 of 131 072 bytes of RAM without it (servo_g474.report),
+ * so recorder.h's default of 32 kB would not fit; with it about 120.3 kB. */
+#define G4_RECORDER_WORDS 4096
+#if (G4_RECORDER_WORDS * 4) < 16384
+#error "the STM32G474's recorder buffer must hold at least 16 kB (issue 18)"
+#endif
+#if defined(SERVO_RECORDER_WORDS) && (SERVO_RECORDER_WORDS != G4_RECORDER_WORDS)
+#error "SERVO_RECORDER_WORDS differs from G4_RECORDER_WORDS"
+#endif
 /* FDCAN1's kernel clock: PCLK1 = SYSCLK (RCC_CCIPR.FDCANSEL = 10, APB1 /1, CKDIV /1). The bit
  * rate is the bus's, BOARD_CAN_BITRATE_BPS (boards/common/include/board_common/can_bit_timing.h). */
 #define G4_CAN_CLOCK_HZ G4_SYSCLK_HZ

@@ -21,6 +21,14 @@
 #define F28_FLASH_RWAIT_200MHZ 3u  /* F2837xD data sheet: 3 wait states up to 200 MHz */
 #define F28_NOMINAL_RATE_HZ 100    /* the paper's Ts = 10 ms, which the default law model was
                                       identified at; ctrl_rate_hz selects 1..40000 Hz */
+/* The recorder's capture buffer in 32-bit words (issue 18). CMakeLists.txt reads this line and
+ * builds servo_app with SERVO_RECORDER_WORDS = it (servo/app/recorder.h). recorder.h's default
+ * (8192 words = 16 K 16-bit words) would not fit: .bss is about 49 K of GS0..GS15's 64 K words
+ * (f28379d_flash.cmd, CMakeLists.txt); 4096 (16 kB, 8 K words) leaves about 7 K words. */
+#define F28_RECORDER_WORDS 4096
+#if defined(SERVO_RECORDER_WORDS) && (SERVO_RECORDER_WORDS != F28_RECORDER_WORDS)
+#error "SERVO_RECORDER_WORDS differs from F28_RECORDER_WORDS"
+#endif
 /* DCAN A's bit clock: PERx.SYSCLK (board_can_init sets CLKSRCCTL2.CANABCLKSEL = 00). The bit
  * rate is the bus's, BOARD_CAN_BITRATE_BPS (boards/common/include/board_common/can_bit_timing.h). */
 #define F28_CAN_CLOCK_HZ F28_SYSCLK_HZ
