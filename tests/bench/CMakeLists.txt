@@ -38,12 +38,13 @@ add_custom_target(mutation
 
 # The any-axis table (issue 17; not in the default test run, about 2 min): every axis of the
 # table identified from the plant, then SMRC, SMC and the tuned PID with that model and the
-# design step's defaults. Prints the markdown table the README shows; writes it and the JSON
-# under ${CMAKE_BINARY_DIR}/axes_bench.
+# design step's defaults. Prints the markdown table the README shows; writes it, the JSON and the
+# README's figure (docs/figures/fig12_axes_rms.png is a copy) under ${CMAKE_BINARY_DIR}/axes_bench.
 add_custom_target(axes_bench
   COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/axes_bench
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/axes/axes_bench.py $<TARGET_FILE:servo_sim>
           --out ${CMAKE_BINARY_DIR}/axes_bench/axes.md --json ${CMAKE_BINARY_DIR}/axes_bench/axes.json
+          --plot ${CMAKE_BINARY_DIR}/axes_bench/fig12_axes_rms.png
   DEPENDS servo_sim
   USES_TERMINAL VERBATIM)
 

@@ -11,7 +11,9 @@ identified model and the design step's defaults (no per-axis tuning):
           rule of host_sim/sim/include/sim/pid_tune.h),
 and print a markdown table of the steady error (windows 3.. of 9 periods: max |e| and RMS, um)
 with the targets: SMRC max <= 10 um, RMS <= 2.5 um, RMS <= 1/4 of the tuned PID's.
-Usage: axes_bench.py SERVO_SIM [--out FILE.md] [--json FILE] [--only NAME]
+Usage: axes_bench.py SERVO_SIM [--out FILE.md] [--json FILE] [--only NAME] [--plot FILE.png]
+--plot writes FILE.png's data beside it (axes.dat) and draws it with gnuplot
+(host_sim/plots/axes.gp): the README's figure, docs/figures/fig12_axes_rms.png.
 Exit status 0 always (a benchmark reports; the note on the issue says what is met).
 """
 import json
@@ -55,6 +57,7 @@ def main():
     out_md = None
     out_json = None
     only = None
+    plot = None
     i = 1
     while i < len(args):
         if args[i] == "--out":
@@ -62,6 +65,9 @@ def main():
             i += 2
         elif args[i] == "--json":
             out_json = args[i + 1]
+            i += 2
+        elif args[i] == "--plot":
+            plot = args[i + 1]
             i += 2
         elif args[i] == "--only":
             only = args[i + 1]
@@ -137,7 +143,28 @@ def main():
     if out_json:
         with open(out_json, "w") as f:
             json.dump(rows, f, indent=1)
+    if plot:
+        draw(rows, plot)
     return 0
+
+
+def draw(rows, png):
+    """axes.dat beside png (label, SMRC, SMC, PID steady RMS in um) and gnuplot's axes.gp."""
+    dat = os.path.join(os.path.dirname(os.path.abspath(png)), "axes.dat")
+    with open(dat, "w") as f:
+        f.write("# axis\tSMRC_rms_um\tSMC_rms_um\tPID_rms_um\n")
+        for r in rows:
+            vals = []
+            for k in ("smrc", "smc", "pid"):
+                v = r.get(k) or {}
+                vals.append("NaN" if "rms_um" not in v else "%.4g" % v["rms_um"])
+            f.write("%s (%s)\t%s\n" % (r["axis"], r.get("order", "-"), "\t".join(vals)))
+    plots = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "host_sim", "plots")
+    plots = os.path.normpath(plots) + "/"
+    rc, _, se = run(["gnuplot", "-e", "dir='%s'" % plots, "-e", "dat='%s'" % dat, "-e", "out='%s'" % png,
+                     plots + "axes.gp"])
+    if rc != 0:
+        print("axes_bench: gnuplot: " + se, file=sys.stderr)
 
 
 if __name__ == "__main__":
