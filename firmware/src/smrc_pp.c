@@ -107,17 +107,32 @@ static void smrc_pp_lag_derive(smrc_pp_lag_t *l, const smrc_pp_surface_t *sf, co
     l->inv_g = 1.0f / (b[0] + sf->r[0]);
 }
 
+/* The sums' term counts: max(na, nb) (at least 2) of d y and d u, and of e the surface's
+ * s_1 .. s_te (te_used: na at lag 1, na - 1 at lag N), at least terms - 1. */
+static void smrc_pp_lag_terms(smrc_pp_lag_t *l, const smrc_pp_config_t *cfg, int32_t te_used)
+{
+    int32_t terms = (cfg->na > cfg->nb) ? cfg->na : cfg->nb;
+    terms = (terms > 2) ? terms : 2;
+    /* te = terms - 1 when te_used allows it, else terms: kernel 2 (terms - 2) + (te - terms + 1). */
+    l->kernel = (2 * (terms - 2)) + ((te_used < terms) ? 0 : 1);
+}
+
 static void smrc_pp_derive(smrc_pp_t *st, const smrc_pp_config_t *cfg, bool new_read)
 {
     st->cfg = *cfg;
     smrc_pp_lag_derive(&st->l1, &cfg->lag1, cfg->a, cfg->b);
+    smrc_pp_lag_terms(&st->l1, cfg, cfg->na);
+    st->l1.lag = 1;
+    st->l1.dstar = (cfg->gains.period_n == 1) ? cfg->gains.dstar : 0.0f;
     if (cfg->gains.period_n > 1) {
         smrc_pp_lag_derive(&st->ln, &cfg->lagn, cfg->a, cfg->b);
+        smrc_pp_lag_terms(&st->ln, cfg, cfg->na - 1);
+        st->ln.lag = cfg->gains.period_n;
+        st->ln.dstar = cfg->gains.dstar;
     } else {
         st->ln = st->l1;
     }
     st->one_minus_rho = 1.0f - cfg->gains.law.rho;
-    st->dstar_lag1 = (cfg->gains.period_n == 1) ? cfg->gains.dstar : 0.0f;
     if (new_read) {
         (void)smrc_period_make(cfg->gains.q_filter, cfg->gains.period_frac, cfg->gains.interp,
                                &st->per); /* checked */
@@ -125,6 +140,7 @@ static void smrc_pp_derive(smrc_pp_t *st, const smrc_pp_config_t *cfg, bool new_
     /* Lag N after a full ring recorded since the mark and SMRC_PP_HIST more ticks, so every
      * d_N value the step reads was taken against that period. */
     st->fresh_lag_n = (cfg->gains.period_n > 1) ? (smrc_pp_ring_length(cfg) + SMRC_PP_HIST) : INT32_MAX;
+    st->fresh_sat = smrc_pp_ring_length(cfg) + SMRC_PP_HIST;
 }
 
 servo_err_t smrc_pp_init(smrc_pp_t *st, const smrc_pp_config_t *cfg, float *storage,
@@ -176,16 +192,11 @@ void smrc_pp_reset(smrc_pp_t *st)
     delay_line_reset(&st->hist);
     st->fresh = 0;
     st->sh = 0;
-    for (int32_t i = 0; i < 2 * SMRC_PP_HIST; ++i) {
-        st->past[i].e = 0.0f;
-        st->past[i].d1y = 0.0f;
-        st->past[i].d1u = 0.0f;
-        st->past[i].dny = 0.0f;
-        st->past[i].dnu = 0.0f;
+    for (int32_t i = 0; i < 2 * SMRC_PP_HIST * SMRC_PP_PAST_STRIDE; ++i) {
+        st->past[i] = 0.0f;
     }
     st->y_last = 0.0f;
     st->u_last = 0.0f;
-    st->reads_valid = 0;
     st->py_k_n = 0.0f;
     st->pu_k_n = 0.0f;
     smrc_tick_reset(&st->tick);
@@ -194,17 +205,6 @@ void smrc_pp_reset(smrc_pp_t *st)
 void smrc_pp_mark(smrc_pp_t *st)
 {
     st->fresh = 0;
-}
-
-/* The (y, u) sample `delay` ticks back (1 .. length; the caller knows the ring holds it). */
-static inline const float *smrc_pp_slot(const delay_line_t *h, int32_t delay)
-{
-    int32_t idx = h->head - delay;
-    if (idx < 0) {
-        idx += h->length;
-    }
-    const int32_t offset = 2 * idx;
-    return &h->buf[offset];
 }
 
 /* (P v)[delay0 ..]: sum_j h_j v[k - (delay0 + j)] of component comp (0: y, 1: u); the ring is
@@ -225,140 +225,291 @@ static float smrc_pp_read_filtered(const smrc_pp_t *st, int32_t delay0, int32_t 
     return acc;
 }
 
-/* The period reads at delay N (y and u) and, when base != NULL, (P y)[k+1-N]. */
-static inline void smrc_pp_reads_n(const smrc_pp_t *st, float *py, float *pu, float *base)
+/* The period reads at delay N, (P y)[k-N] and (P u)[k-N] (record, when compute did not run). */
+static void smrc_pp_reads_n(const smrc_pp_t *st, float *py, float *pu)
 {
     const int32_t n = st->cfg.gains.period_n;
     if (st->per.identity != 0) {
-        const float *v = smrc_pp_slot(&st->hist, n);
-        *py = v[0];
-        *pu = v[1];
-        if (base != NULL) {
-            *base = smrc_pp_slot(&st->hist, n - 1)[0];
+        int32_t idx = st->hist.head - n;
+        if (idx < 0) {
+            idx += st->hist.length;
         }
+        const int32_t o = 2 * idx;
+        *py = st->hist.buf[o];
+        *pu = st->hist.buf[o + 1];
     } else {
         const int32_t d0 = n - st->per.lead;
         *py = smrc_pp_read_filtered(st, d0, 0);
         *pu = smrc_pp_read_filtered(st, d0, 1);
-        if (base != NULL) {
-            *base = smrc_pp_read_filtered(st, d0 - 1, 0);
-        }
     }
 }
 
+/* What the step reads of the long ring (and the previous tick) at its lag. */
+typedef struct {
+    float base; /* (P y)[k+1-L] */
+    float py;   /* (P y)[k-L] */
+    float pu;   /* (P u)[k-L] */
+} smrc_pp_now_t;
+
 /*
- * The step. Every sum runs over SMRC_PP_ORDER_MAX (+ 1) terms: the coefficients past the model's
- * orders are 0 (smrc_pp_validate) and the short rings hold finite values, so the padded terms add
- * exact zeros, and the loops have constant trip counts (unrolled, no per-order branches).
+ * Lag N through the kernel, one walk: the taps + 1 samples from delay N - 1 - lead back; sample i
+ * (delay N - 1 - lead + i) weighs h_i in (P y)[k+1-N] and h_{i-1} in (P y)[k-N], (P u)[k-N]
+ * (hz[i + 2], hz[i + 1]: zero outside the kernel). The walk runs in at most two stretches of
+ * consecutive slots (the ring wraps once at most), so no per-sample wrap test.
  */
-servo_err_t smrc_pp_compute(smrc_pp_t *st, float y, float r, float r_next, float *u_req)
+static void smrc_pp_now_filtered(const smrc_pp_t *st, smrc_pp_now_t *now)
 {
-    const smrc_pp_config_t *c = &st->cfg;
-    const float e = y - r;
-    const bool lag_n = (st->fresh >= st->fresh_lag_n);
-    const smrc_pp_lag_t *l = lag_n ? &st->ln : &st->l1;
-    /* The short history, one field each, SMRC_PP_PAST_STRIDE floats from one tick to the one
-     * before (age i at [i * stride]). */
-    const smrc_pp_past_t *ph = &st->past[st->sh];
-    const float *dyh = lag_n ? &ph->dny : &ph->d1y;
-    const float *duh = lag_n ? &ph->dnu : &ph->d1u;
-    const float *eh = &ph->e;
-    int32_t es = SMRC_PP_PAST_STRIDE;
-    float e_rest[SMRC_PP_HIST];
-    float base = y;     /* (P y)[k+1-L] */
-    float u_old = 0.0f; /* (P u)[k-L] */
-    float dy0 = 0.0f;   /* d_L y[k] */
+    const float *buf = st->hist.buf;
+    const float *hz = st->per.hz;
+    int32_t idx = st->hist.head - (st->cfg.gains.period_n - 1 - st->per.lead);
+    if (idx < 0) {
+        idx += st->hist.length;
+    }
+    float base = 0.0f;
     float py = 0.0f;
     float pu = 0.0f;
-    if (lag_n) {
-        smrc_pp_reads_n(st, &py, &pu, &base);
-        u_old = pu;
-        dy0 = y - py;
-    } else if (st->hist.count >= 1) {
-        u_old = st->u_last;
-        dy0 = y - st->y_last;
-    } else {
-        /* Nothing recorded: at rest before the first sample (e[k-i] = e[k], differences 0). */
-        for (int32_t i = 0; i < SMRC_PP_HIST; ++i) {
-            e_rest[i] = e;
+    float h_prev = 0.0f; /* hz[i + 1] */
+    int32_t i = 0;
+    const int32_t walk = st->per.taps + 1;
+    while (i < walk) {
+        const int32_t left = walk - i;
+        const int32_t run = (idx + 1 < left) ? (idx + 1) : left; /* slots idx .. 0 at most */
+        int32_t o = 2 * idx;
+        const int32_t end = i + run;
+        for (; i < end; ++i) {
+            const float h_next = hz[i + 2];
+            base += h_next * buf[o];
+            py += h_prev * buf[o];
+            pu += h_prev * buf[o + 1];
+            h_prev = h_next;
+            o -= 2;
         }
-        eh = e_rest;
-        es = 1;
+        idx = st->hist.length - 1; /* wrapped */
     }
-    /* s_L[k] = S e[k] + R d u[k-1..k-4] (S(0) = 1), written out: constant trip counts */
-    const int32_t ds = SMRC_PP_PAST_STRIDE;
-    const int32_t ds2 = 2 * ds;
-    const int32_t ds3 = 3 * ds;
-    const int32_t es2 = 2 * es;
-    const int32_t es3 = 3 * es;
-    const float e0 = eh[0];
-    const float e1 = eh[es];
-    const float e2 = eh[es2];
-    const float e3 = eh[es3];
-    const float u0 = duh[0];
-    const float u1 = duh[ds];
-    const float u2 = duh[ds2];
-    const float s = ((e + (l->se[0] * e0)) + ((l->se[1] * e1) + (l->se[2] * e2))) +
-                    (((l->se[3] * e3) + (l->sr[0] * u0)) +
-                     ((l->sr[1] * u1) + ((l->sr[2] * u2) + (l->sr[3] * duh[ds3]))));
-    /* s[k+1] with d u[k] = 0, the model's d y[k+1] folded into the coefficients (smrc_pp_lag_t) */
-    const float k_rest = (((base - r_next) + (l->ka0 * dy0)) + (l->se[0] * e)) +
-                         (((l->ke[0] * e0) + (l->ke[1] * e1)) + ((l->ke[2] * e2) +
-                          (l->ka[0] * dyh[0]))) +
-                         (((l->ka[1] * dyh[ds]) + (l->ka[2] * dyh[ds2])) +
-                          ((l->kd[0] * u0) + ((l->kd[1] * u1) + (l->kd[2] * u2))));
-    const float dstar = lag_n ? c->gains.dstar : st->dstar_lag1;
-    const float den = fabsf(s) + c->gains.law.delta;
-    const float sw = (den > 0.0f) ? (c->gains.law.eps * (s / den)) : 0.0f;
-    const float target = (st->one_minus_rho * s - sw) - dstar;
-    const float u = u_old + l->inv_g * (target - k_rest);
+    now->base = base;
+    now->py = py;
+    now->pu = pu;
+}
+
+/* Lag N, the paper's read: y and u at delay N and y at delay N - 1 (the ring is full). */
+static inline void smrc_pp_now_n(const smrc_pp_t *st, smrc_pp_now_t *now)
+{
+    if (st->per.identity == 0) {
+        smrc_pp_now_filtered(st, now);
+        return;
+    }
+    const int32_t len = st->hist.length;
+    int32_t idx = st->hist.head - st->cfg.gains.period_n;
+    if (idx < 0) {
+        idx += len;
+    }
+    const int32_t next = (idx + 1 < len) ? (idx + 1) : 0;
+    const int32_t o = 2 * idx;
+    const int32_t o_next = 2 * next;
+    now->py = st->hist.buf[o];
+    now->pu = st->hist.buf[o + 1];
+    now->base = st->hist.buf[o_next];
+}
+
+/* The inputs of the step's sums: the short history at age 1 (k-1) and the tick's own e, d y. */
+typedef struct {
+    const float *h; /* e at age 1, SMRC_PP_PAST_STRIDE floats per tick */
+    const float *d; /* d y at age 1 of the lag, d u next to it */
+    float e;        /* e[k] */
+    float dy;       /* d_L y[k] */
+} smrc_pp_in_t;
+
+/*
+ * The step's two sums over the short history,
+ *   out[0] = s_L[k] = e[k] + sum_i s_{i+1} e[k-1-i] + r_{i+1} d u[k-1-i]
+ *   out[1] = k_rest - ((P y)[k+1-L] - r[k+1])
+ * over tu terms of d y, d u and te of e (te = tu or tu - 1, 2 <= tu <= SMRC_PP_ORDER_MAX):
+ * compile-time values after inlining; every coefficient past them is 0 (smrc_pp_lag_t), so the
+ * terms skipped are exact zeros.
+ */
+static inline void smrc_pp_sums(const smrc_pp_lag_t *l, const smrc_pp_in_t *in, int32_t tu,
+                                int32_t te, float *out)
+{
+    const int32_t p1 = SMRC_PP_PAST_STRIDE;
+    const int32_t p2 = 2 * SMRC_PP_PAST_STRIDE;
+    const int32_t p3 = 3 * SMRC_PP_PAST_STRIDE;
+    const float *h = in->h;
+    const float *d = in->d;
+    float s = (in->e + (l->se[0] * h[0])) + ((l->sr[0] * d[1]) + (l->sr[1] * d[p1 + 1]));
+    float k = ((l->ka0 * in->dy) + (l->se[0] * in->e)) + ((l->ka[0] * d[0]) + (l->kd[0] * d[1]));
+    if (te > 1) {
+        s += l->se[1] * h[p1];
+        k += l->ke[0] * h[0];
+    }
+    if (tu > 2) {
+        s += l->sr[2] * d[p2 + 1];
+        k += (l->ka[1] * d[p1]) + (l->kd[1] * d[p1 + 1]);
+    }
+    if (te > 2) {
+        s += l->se[2] * h[p2];
+        k += l->ke[1] * h[p1];
+    }
+    if (tu > 3) {
+        s += l->sr[3] * d[p3 + 1];
+        k += (l->ka[2] * d[p2]) + (l->kd[2] * d[p2 + 1]);
+    }
+    if (te > 3) {
+        s += l->se[3] * h[p3];
+        k += l->ke[2] * h[p2];
+    }
+    out[0] = s;
+    out[1] = k;
+}
+
+/* The reaching law and the command from s and k_rest; SERVO_OK and the tick written, or
+ * SERVO_E_NOT_FINITE with nothing written. */
+static inline servo_err_t smrc_pp_finish(smrc_pp_t *st, const smrc_pp_lag_t *l, const float *sk,
+                                         float u_old, float *u_req)
+{
+    const reaching_law_t *law = &st->cfg.gains.law;
+    const float s = sk[0];
+    const float den = fabsf(s) + law->delta;
+    const float sw = (den > 0.0f) ? (law->eps * (s / den)) : 0.0f;
+    const float target = (st->one_minus_rho * s - sw) - l->dstar;
+    const float u = u_old + l->inv_g * (target - sk[1]);
     if (!(fabsf(u) <= FMATH_FLT_MAX)) { /* NaN or Inf anywhere reaches u (s, e, base) */
         return SERVO_E_NOT_FINITE;
     }
-    st->reads_valid = lag_n ? 1 : 0;
-    st->py_k_n = py;
-    st->pu_k_n = pu;
-    smrc_tick_computed(&st->tick, s, lag_n ? c->gains.period_n : 1, target, u);
+    smrc_tick_computed(&st->tick, s, l->lag, target, u);
     *u_req = u;
     return SERVO_OK;
 }
 
+/* The sums at the lag's term counts (each call inlined with its constants). */
+static inline void smrc_pp_sums_at(const smrc_pp_t *st, const smrc_pp_lag_t *l, int32_t d_off,
+                                   const float *now_e_dy, float *sk)
+{
+    const float *h = &st->past[st->sh];
+    const smrc_pp_in_t in = {h, &h[d_off], now_e_dy[0], now_e_dy[1]};
+    switch (l->kernel) {
+    case 0:
+        smrc_pp_sums(l, &in, 2, 1, sk);
+        break;
+    case 1:
+        smrc_pp_sums(l, &in, 2, 2, sk);
+        break;
+    case 2:
+        smrc_pp_sums(l, &in, 3, 2, sk);
+        break;
+    case 3:
+        smrc_pp_sums(l, &in, 3, 3, sk);
+        break;
+    case 4:
+        smrc_pp_sums(l, &in, 4, 3, sk);
+        break;
+    default:
+        smrc_pp_sums(l, &in, 4, 4, sk);
+        break;
+    }
+}
+
+/* Nothing recorded: at rest before the first sample (e[k-i] = e[k], differences 0), lag 1. */
+static servo_err_t smrc_pp_compute_first(smrc_pp_t *st, float e, float y, float r_next,
+                                         float *u_req)
+{
+    const smrc_pp_lag_t *l = &st->l1;
+    float sk[2] = {e, (y - r_next) + (l->se[0] * e)};
+    for (int32_t i = 0; i < SMRC_PP_ORDER_MAX; ++i) {
+        sk[0] += l->se[i] * e;
+    }
+    for (int32_t i = 0; i < SMRC_PP_ORDER_MAX - 1; ++i) {
+        sk[1] += l->ke[i] * e;
+    }
+    return smrc_pp_finish(st, l, sk, 0.0f, u_req);
+}
+
+/*
+ * The step: the reads of its lag, the two sums (smrc_pp_sums), the reaching law
+ * (smrc_pp_finish). Lag N's reads are kept for the record of the tick (valid while tick.computed
+ * says this compute ran at lag N: record clears it).
+ */
+servo_err_t smrc_pp_compute(smrc_pp_t *st, float y, float r, float r_next, float *u_req)
+{
+    const float e = y - r;
+    smrc_pp_now_t now;
+    const smrc_pp_lag_t *l = &st->ln;
+    int32_t d_off = SMRC_PP_PAST_DNY;
+    const int32_t lag_n = (st->fresh >= st->fresh_lag_n) ? 1 : 0;
+    if (lag_n != 0) {
+        smrc_pp_now_n(st, &now);
+    } else if (st->hist.count >= 1) {
+        l = &st->l1;
+        d_off = SMRC_PP_PAST_D1Y;
+        now.base = y;
+        now.py = st->y_last;
+        now.pu = st->u_last;
+    } else {
+        return smrc_pp_compute_first(st, e, y, r_next, u_req);
+    }
+    const float e_dy[2] = {e, y - now.py};
+    float sk[2];
+    smrc_pp_sums_at(st, l, d_off, e_dy, sk);
+    sk[1] += now.base - r_next;
+    const servo_err_t err = smrc_pp_finish(st, l, sk, now.pu, u_req);
+    if (err == SERVO_OK) {
+        st->py_k_n = now.py;
+        st->pu_k_n = now.pu;
+    }
+    return err;
+}
+
+/* d_N y[k], d_N u[k] of the tick being recorded (0 until the ring is full). */
+static inline void smrc_pp_record_dn(const smrc_pp_t *st, float y, float u_applied, float *dn)
+{
+    float py = st->py_k_n;
+    float pu = st->pu_k_n;
+    if (st->tick.computed == 0 || st->tick.lag < 2) {
+        if (st->cfg.gains.period_n < 2 || st->hist.count < st->hist.length) {
+            dn[0] = 0.0f;
+            dn[1] = 0.0f;
+            return;
+        }
+        smrc_pp_reads_n(st, &py, &pu);
+    }
+    dn[0] = y - py;
+    dn[1] = u_applied - pu;
+}
 
 void smrc_pp_record(smrc_pp_t *st, float y, float r, float u_applied)
 {
     const float e = y - r;
-    const int32_t count = st->hist.count;
     float y1 = st->y_last;
     float u1 = st->u_last;
-    if (count < 1) {
+    if (st->hist.count < 1) {
         y1 = y; /* at rest before the first sample */
         u1 = 0.0f;
-        for (int32_t i = 0; i < 2 * SMRC_PP_HIST; ++i) {
-            st->past[i].e = e;
+        for (int32_t i = SMRC_PP_PAST_E; i < 2 * SMRC_PP_HIST * SMRC_PP_PAST_STRIDE;
+             i += SMRC_PP_PAST_STRIDE) {
+            st->past[i] = e;
         }
     }
-    float dny = 0.0f;
-    float dnu = 0.0f;
-    if (st->cfg.gains.period_n > 1 && count >= st->hist.length) {
-        float py = st->py_k_n;
-        float pu = st->pu_k_n;
-        if (st->reads_valid == 0) {
-            smrc_pp_reads_n(st, &py, &pu, NULL);
-        }
-        dny = y - py;
-        dnu = u_applied - pu;
-    }
-    const int32_t h = (st->sh > 0) ? (st->sh - 1) : (SMRC_PP_HIST - 1);
+    float dn[2];
+    smrc_pp_record_dn(st, y, u_applied, dn);
+    const int32_t h = (st->sh > 0) ? (st->sh - SMRC_PP_PAST_STRIDE)
+                                   : ((SMRC_PP_HIST - 1) * SMRC_PP_PAST_STRIDE);
     st->sh = h;
-    const smrc_pp_past_t p = {e, y - y1, u_applied - u1, dny, dnu};
-    st->past[h] = p;
-    st->past[h + SMRC_PP_HIST] = p;
+    float *p = &st->past[h];
+    const int32_t copy = SMRC_PP_HIST * SMRC_PP_PAST_STRIDE; /* the second copy of the tick */
+    float *p2 = &p[copy];
+    p[SMRC_PP_PAST_E] = e;
+    p[SMRC_PP_PAST_D1Y] = y - y1;
+    p[SMRC_PP_PAST_D1U] = u_applied - u1;
+    p[SMRC_PP_PAST_DNY] = dn[0];
+    p[SMRC_PP_PAST_DNU] = dn[1];
+    p2[SMRC_PP_PAST_E] = e;
+    p2[SMRC_PP_PAST_D1Y] = y - y1;
+    p2[SMRC_PP_PAST_D1U] = u_applied - u1;
+    p2[SMRC_PP_PAST_DNY] = dn[0];
+    p2[SMRC_PP_PAST_DNU] = dn[1];
     st->y_last = y;
     st->u_last = u_applied;
     delay_line_push2(&st->hist, y, u_applied);
-    const int32_t sat = st->hist.length + SMRC_PP_HIST;
-    st->fresh = (st->fresh < sat) ? (st->fresh + 1) : sat;
-    st->reads_valid = 0;
+    st->fresh = (st->fresh < st->fresh_sat) ? (st->fresh + 1) : st->fresh_sat;
     smrc_tick_recorded(&st->tick, u_applied);
 }
 

@@ -383,3 +383,158 @@ TEST(SmrcPpDesign, Law18IsChosenByItsOwnRadius)
     ASSERT_EQ(SERVO_OK, smrc_pp_design(&m, 0.01f, &sp, &d));
     EXPECT_EQ(0, d.use_arx);
 }
+
+namespace
+{
+
+// The law as the header states it, in double, from the same history (identity period read):
+// s_L[k] = S e[k] + R d_L u[k-1..], and u[k] from s_L[k+1] = T(s_L[k]) - d* with the model's
+// y[k+1] = y[k+1-L] + d_L y[k+1]. The history holds every tick from k = 0 (index = tick).
+struct Direct {
+    const smrc_pp_config_t *c;
+    std::vector<double> y, u, r;
+    double dl(const std::vector<double> &v, int k, int lag) const
+    {
+        return v[k] - v[k - lag];
+    }
+    // u[k] for the tick k whose y[k], r[k] (and r[k+1] = rn) are already in y, r.
+    double u_at(int k, int lag, double rn, double *s_out) const
+    {
+        const smrc_pp_surface_t &sf = (lag == 1) ? c->lag1 : c->lagn;
+        double s = 0.0;
+        for (int i = 0; i < SMRC_PP_HIST; ++i) {
+            s += sf.s[i] * (y[k - i] - r[k - i]);
+        }
+        for (int i = 1; i <= SMRC_PP_ORDER_MAX; ++i) {
+            s += sf.r[i - 1] * dl(u, k - i, lag);
+        }
+        const smrc_gains_t &g = c->gains;
+        const double dstar = (lag == 1) ? ((g.period_n == 1) ? g.dstar : 0.0) : g.dstar;
+        const double target = (1.0 - g.law.rho) * s - g.law.eps * s / (std::fabs(s) + g.law.delta) - dstar;
+        // s[k+1] = e[k+1] + sum_{i>=1} S_i e[k+1-i] + R_1 du[k] + sum_{i>=2} R_i du[k+1-i],
+        // e[k+1] = y[k+1-L] + dy[k+1] - rn, dy[k+1] = -sum a_i dy[k+1-i] + b_1 du[k] + ...
+        double rest = y[k + 1 - lag] - rn;
+        for (int i = 1; i <= SMRC_PP_ORDER_MAX; ++i) {
+            rest -= c->a[i - 1] * dl(y, k + 1 - i, lag);
+        }
+        for (int i = 2; i <= SMRC_PP_ORDER_MAX; ++i) {
+            rest += (c->b[i - 1] + sf.r[i - 1]) * dl(u, k + 1 - i, lag);
+        }
+        for (int i = 1; i < SMRC_PP_HIST; ++i) {
+            rest += sf.s[i] * (y[k + 1 - i] - r[k + 1 - i]);
+        }
+        *s_out = s;
+        return u[k - lag] + (target - rest) / (c->b[0] + sf.r[0]);
+    }
+};
+
+// Every coefficient the orders allow nonzero (surfaces need not be designed for this check).
+smrc_pp_config_t direct_config(int32_t na, int32_t nb, int32_t n)
+{
+    smrc_pp_config_t c{};
+    c.na = na;
+    c.nb = nb;
+    const float a[4] = {-1.1f, 0.35f, -0.12f, 0.04f};
+    const float b[4] = {0.45f, 0.3f, -0.15f, 0.07f};
+    for (int i = 0; i < 4; ++i) {
+        c.a[i] = (i < na) ? a[i] : 0.0f;
+        c.b[i] = (i < nb) ? b[i] : 0.0f;
+    }
+    const float s1[5] = {1.0f, -0.6f, 0.25f, -0.11f, 0.05f};
+    const float r1[4] = {0.2f, -0.13f, 0.09f, -0.04f};
+    for (int i = 0; i < 5; ++i) {
+        c.lag1.s[i] = (i <= na) ? s1[i] : 0.0f;       // S1: na + 1 terms
+        c.lagn.s[i] = (i < na) ? 0.8f * s1[i] : 0.0f; // S_N: na terms
+    }
+    c.lagn.s[0] = 1.0f;
+    for (int i = 0; i < 4; ++i) {
+        c.lag1.r[i] = (i < nb) ? r1[i] : 0.0f;
+        c.lagn.r[i] = (i < nb) ? -0.7f * r1[i] : 0.0f;
+    }
+    c.gains = gains(n, SMRC_Q_OFF);
+    c.gains.dstar = 0.01f;
+    return c;
+}
+
+// Run smrc_pp on a bounded y, r (no plant: the law only reads them) with the applied command
+// clamped, against Direct; the largest |u - u_direct| relative to max |u| over the ticks whose
+// history is real (lag 1 after SMRC_PP_HIST ticks, every lag-N tick).
+double direct_worst(int32_t na, int32_t nb, int32_t n, int *lag_n_ticks)
+{
+    const smrc_pp_config_t c = direct_config(na, nb, n);
+    smrc_pp_t pp;
+    EXPECT_EQ(SERVO_OK, smrc_pp_init(&pp, &c, g_store.data(), (int32_t)g_store.size()));
+    Direct ref{&c, {}, {}, {}};
+    const int ticks = 5 * n + 40;
+    auto sig_y = [](int k) { return 3.0 * std::sin(0.21 * k) + 0.7 * std::cos(0.05 * k * k); };
+    auto sig_r = [](int k) { return 2.5 * std::sin(0.19 * k + 0.3); };
+    double worst = 0.0, umax = 1e-9;
+    *lag_n_ticks = 0;
+    for (int k = 0; k < ticks; ++k) {
+        ref.y.push_back((float)sig_y(k));
+        ref.r.push_back((float)sig_r(k));
+        const float rn = (float)sig_r(k + 1);
+        float u = 0.0f;
+        EXPECT_EQ(SERVO_OK, smrc_pp_compute(&pp, (float)ref.y[k], (float)ref.r[k], rn, &u));
+        const int lag = pp.tick.lag;
+        if (k > 2 * SMRC_PP_HIST && (lag == 1 || k > n + 2 * SMRC_PP_HIST)) {
+            double s = 0.0;
+            const double ud = ref.u_at(k, lag, rn, &s);
+            worst = std::max(worst, std::fabs((double)u - ud));
+            umax = std::max(umax, std::fabs(ud));
+            EXPECT_NEAR(s, pp.tick.s, 1e-4 * (1.0 + std::fabs(s))) << "tick " << k;
+        }
+        *lag_n_ticks += (lag == n) ? 1 : 0;
+        const float ua = std::max(-5.0f, std::min(5.0f, u));
+        ref.u.push_back(ua);
+        smrc_pp_record(&pp, (float)ref.y[k], (float)ref.r[k], ua);
+    }
+    return worst / umax;
+}
+
+} // namespace
+
+// The step against the header's equations, every order class of its sums (kernels (2,1) ..
+// (4,4)): the coefficients past the orders are skipped, not the ones within.
+TEST(SmrcPp, MatchesTheDirectFormula)
+{
+    const int32_t orders[][2] = {{3, 3}, {4, 4}, {2, 4}, {2, 2}, {1, 2}, {4, 1}, {3, 2}};
+    for (const auto &o : orders) {
+        int lag_n_ticks = 0;
+        EXPECT_LT(direct_worst(o[0], o[1], 20, &lag_n_ticks), 1e-4) << o[0] << "," << o[1];
+        EXPECT_GT(lag_n_ticks, 3 * 20) << o[0] << "," << o[1];
+        EXPECT_LT(direct_worst(o[0], o[1], 1, &lag_n_ticks), 1e-4) << o[0] << "," << o[1] << " N = 1";
+    }
+}
+
+// Engagement: lag N once the ring holds a period recorded since the start (or the last mark) and
+// SMRC_PP_HIST more ticks, not before; smrc_pp_mark returns to lag 1 at once, the same count again.
+TEST(SmrcPp, EngagesLagNAfterAPeriodAndTheHistory)
+{
+    const int32_t n = 20;
+    const smrc_pp_config_t c = direct_config(3, 3, n);
+    smrc_pp_t pp;
+    ASSERT_EQ(SERVO_OK, smrc_pp_init(&pp, &c, g_store.data(), (int32_t)g_store.size()));
+    auto first_lag_n = [&](int from) {
+        for (int k = 0; k < 4 * n; ++k) {
+            float u = 0.0f;
+            EXPECT_EQ(SERVO_OK, smrc_pp_compute(&pp, 0.1f * std::sin(0.3f * (float)(from + k)), 0.0f, 0.0f, &u));
+            if (pp.tick.lag == n) {
+                return k;
+            }
+            EXPECT_EQ(1, pp.tick.lag);
+            smrc_pp_record(&pp, 0.1f * std::sin(0.3f * (float)(from + k)), 0.0f, std::max(-1.0f, std::min(1.0f, u)));
+        }
+        return -1;
+    };
+    // The ring holds N + 1 samples (the paper's read): lag N at the compute after N + 1 + HIST records.
+    EXPECT_EQ(n + 1 + SMRC_PP_HIST, first_lag_n(0));
+    for (int k = 0; k < 3; ++k) {
+        float u = 0.0f;
+        EXPECT_EQ(SERVO_OK, smrc_pp_compute(&pp, 0.0f, 0.0f, 0.0f, &u));
+        EXPECT_EQ(n, pp.tick.lag);
+        smrc_pp_record(&pp, 0.0f, 0.0f, 0.0f);
+    }
+    smrc_pp_mark(&pp);
+    EXPECT_EQ(n + 1 + SMRC_PP_HIST, first_lag_n(100));
+}

@@ -74,7 +74,8 @@ typedef struct {
  *  folded in, s[k+1] with d u[k] = 0 is
  *    k_rest = (P y)[k+1-L] - r[k+1] + ka0 d y[k] + s1 e[k]
  *             + sum_i ke_i e[k-1-i] + ka_i d y[k-1-i] + kd_i d u[k-1-i]       (i = 0 .. 2)
- *  ka0 = -a1, ka_i = -a_{i+2}, ke_i = s_{i+2}, kd_i = r_{i+2} + b_{i+2}. */
+ *  ka0 = -a1, ka_i = -a_{i+2}, ke_i = s_{i+2}, kd_i = r_{i+2} + b_{i+2}. The sums stop where
+ *  the coefficients past them are all 0 (kernel). */
 typedef struct {
     float se[SMRC_PP_ORDER_MAX];  /**< s_1 .. s_4 of S (on e[k-1] .. e[k-4]) */
     float sr[SMRC_PP_ORDER_MAX];  /**< r_1 .. r_4 of R (on d u[k-1] .. d u[k-4]) */
@@ -83,18 +84,21 @@ typedef struct {
     float ka[SMRC_PP_ORDER_MAX - 1];
     float kd[SMRC_PP_ORDER_MAX - 1];
     float inv_g;                  /**< 1 / (b1 + r1): d u[k]'s weight in s[k+1] */
+    float dstar;                  /**< d* of this lag (lag 1: d* only when N = 1, as smrc_arx) */
+    int32_t lag;                  /**< 1 or N */
+    int32_t kernel;               /**< the sums' term counts: 2 (tu - 2) + (te - tu + 1), tu =
+                                       max(na, nb, 2) terms of d y, d u, te = tu - 1 or tu of e */
 } smrc_pp_lag_t;
 
-/** One recorded tick of the short history: e and the differences of both lags. */
-typedef struct {
-    float e;        /**< e[k] = y[k] - r[k] */
-    float d1y;      /**< y[k] - y[k-1] */
-    float d1u;      /**< u[k] - u[k-1] */
-    float dny;      /**< y[k] - (P y)[k-N] (0 until the ring is full) */
-    float dnu;      /**< u[k] - (P u)[k-N] */
-} smrc_pp_past_t;
-
-/** Floats between consecutive ticks of one field of smrc_pp_past_t. */
+/** One recorded tick of the short history, SMRC_PP_PAST_STRIDE floats: e[k] = y[k] - r[k], the
+ *  lag-1 differences y[k] - y[k-1], u[k] - u[k-1], the lag-N differences y[k] - (P y)[k-N],
+ *  u[k] - (P u)[k-N] (0 until the ring is full), at these offsets. */
+#define SMRC_PP_PAST_E 0
+#define SMRC_PP_PAST_D1Y 1
+#define SMRC_PP_PAST_D1U 2
+#define SMRC_PP_PAST_DNY 3
+#define SMRC_PP_PAST_DNU 4
+/** Floats between consecutive ticks of one field of the short history. */
 #define SMRC_PP_PAST_STRIDE 5
 
 /** Running state (static allocation by the owner). */
@@ -102,19 +106,21 @@ typedef struct {
     smrc_pp_config_t cfg;   /**< accepted configuration */
     smrc_pp_lag_t l1, ln;   /**< per-lag constants */
     float one_minus_rho;
-    float dstar_lag1;       /**< d* at lag 1: d* when N = 1, else 0 (as smrc_arx) */
     smrc_period_t per;      /**< the period read of gains */
     delay_line_t hist;      /**< per sample: y, u applied */
     int32_t fresh;          /**< samples recorded since the last mark (saturating) */
     int32_t fresh_lag_n;    /**< lag N once fresh reaches this; INT32_MAX for N = 1 */
-    /* Short rings, stored twice so the last SMRC_PP_HIST values are contiguous: age i (0 = the
-     * latest recorded tick, k-1 at compute time) at [sh + i]; a push writes two slots. */
+    int32_t fresh_sat;      /**< where fresh saturates: the ring length + SMRC_PP_HIST */
+    /* Short rings, stored twice so the last SMRC_PP_HIST ticks are contiguous: the tick of age i
+     * (0 = the latest recorded tick, k-1 at compute time) at past[sh + i * SMRC_PP_PAST_STRIDE];
+     * sh is a multiple of SMRC_PP_PAST_STRIDE below SMRC_PP_HIST * SMRC_PP_PAST_STRIDE; a push
+     * writes two ticks. */
     int32_t sh;
-    smrc_pp_past_t past[2 * SMRC_PP_HIST];
+    float past[2 * SMRC_PP_HIST * SMRC_PP_PAST_STRIDE];
     float y_last;           /**< y[k-1] (valid once a sample is recorded) */
     float u_last;           /**< u[k-1] applied */
-    /* Period reads of the last compute (reused by its record): valid when reads_valid. */
-    int32_t reads_valid;
+    /* Period reads of the last compute (reused by its record): valid when tick.computed and
+     * tick.lag > 1 (a compute at lag N since the last record). */
     float py_k_n;           /**< (P y)[k-N] */
     float pu_k_n;           /**< (P u)[k-N] */
     smrc_tick_t tick;       /**< s, lag, target, u_req of the last compute; the measured d */
