@@ -3,6 +3,7 @@
 servo_add_gtest(test_pmslm SOURCES test_pmslm.cpp DEPENDS sim_plant LABELS sim)
 servo_add_gtest(test_identify SOURCES test_identify.cpp DEPENDS sim_tools LABELS sim)
 servo_add_gtest(test_ident_order SOURCES test_ident_order.cpp DEPENDS sim_tools LABELS sim)
+servo_add_gtest(test_excite SOURCES test_excite.cpp DEPENDS sim_tools servo_app LABELS sim)
 servo_add_gtest(test_experiments SOURCES test_experiments.cpp DEPENDS sim_tools LABELS sim)
 
 # servo_sim identify / run --model from the command line: exit status and the reason.

@@ -699,3 +699,33 @@ TEST(Identify, ZerosOfTheNumerator)
 }
 
 } // namespace
+
+// The integrating fit on data of an integrating ARX(3,2) (A = (1 - q^-1)(1 - 0.6 q^-1 + 0.08 q^-2),
+// poles 1, 0.4, 0.2): the coefficients within 5 standard errors of the truth, A(1) = 0 to
+// rounding, and the orders it refuses.
+TEST(Identify, IntegratingFitImposesThePoleAtOne)
+{
+    // (1 - q^-1)(1 - 0.6 q^-1 + 0.08 q^-2) = 1 - 1.6 q^-1 + 0.68 q^-2 - 0.08 q^-3
+    const sim_model_t m = model_of(3, 2, {-1.6, 0.68, -0.08}, {0.5, 0.2});
+    std::vector<double> u, y;
+    simulate(m, 4000, 0.01, 5, u, y);
+    ident_result_t f{};
+    char err[256];
+    ASSERT_EQ(0, ident_arx_integrating(u.data(), y.data(), 4000, 3, 2, &f, err, sizeof err)) << err;
+    EXPECT_EQ(3, f.model.na);
+    EXPECT_EQ(2, f.model.nb);
+    EXPECT_NEAR(0.0, 1.0 + f.model.a[0] + f.model.a[1] + f.model.a[2], 1e-12);
+    // a' = (-0.6, 0.08): its errors are in the a slots 0, 1; slot 2 (the integrator) is 0
+    EXPECT_NEAR(-0.6, f.model.a[0] + 1.0, 5.0 * f.std_err[0]);
+    EXPECT_NEAR(0.08, -f.model.a[2], 5.0 * f.std_err[1]);
+    EXPECT_EQ(0.0, f.std_err[2]);
+    EXPECT_NEAR(0.5, f.model.b[0], 5.0 * f.std_err[3]);
+    EXPECT_NEAR(0.2, f.model.b[1], 5.0 * f.std_err[4]);
+    ident_result_t g{};
+    g.rows = -5;
+    EXPECT_EQ(-1, ident_arx_integrating(u.data(), y.data(), 4000, 1, 2, &g, err, sizeof err));
+    EXPECT_NE(std::string::npos, std::string(err).find("na must be in 2..4")) << err;
+    EXPECT_EQ(-1, ident_arx_integrating(u.data(), y.data(), 4000, 2, 5, &g, err, sizeof err));
+    EXPECT_EQ(-1, ident_arx_integrating(u.data(), y.data(), 1, 2, 2, &g, err, sizeof err));
+    EXPECT_EQ(-5, g.rows);
+}

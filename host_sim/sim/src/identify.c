@@ -180,6 +180,58 @@ int ident_arx22(const double *u, const double *y, int32_t n, ident_result_t *out
     return ident_arx(u, y, n, 2, 2, out, err, err_len);
 }
 
+int ident_arx_integrating(const double *u, const double *y, int32_t n, int32_t na, int32_t nb,
+                          ident_result_t *out, char *err, size_t err_len)
+{
+    if (na < 2 || na > SIM_ARX_ORDER_MAX || nb < 1 || nb > SIM_ARX_ORDER_MAX) {
+        snprintf(err, err_len, "integrating ARX(%ld,%ld): na must be in 2..%d, nb in 1..%d",
+                 (long)na, (long)nb, SIM_ARX_ORDER_MAX, SIM_ARX_ORDER_MAX);
+        return -1;
+    }
+    if (n < 2) {
+        snprintf(err, err_len, "%ld samples: too few for increments", (long)n);
+        return -1;
+    }
+    double *dy = malloc((size_t)n * sizeof *dy);
+    if (dy == NULL) {
+        snprintf(err, err_len, "out of memory for %ld samples", (long)n);
+        return -1;
+    }
+    /* dy[k] = y[k] - y[k-1] for k >= 1; the fit runs on samples 1..n-1 (u aligned with them). */
+    for (int32_t k = 1; k < n; ++k) {
+        dy[k] = y[k] - y[k - 1];
+    }
+    ident_result_t f;
+    const int rc = ident_arx(u + 1, dy + 1, n - 1, na - 1, nb, &f, err, err_len);
+    free(dy);
+    if (rc != 0) {
+        return -1;
+    }
+    /* A = (1 - q^-1) A': a_i = a'_i - a'_{i-1}, a'_0 = 1, a'_na = 0. */
+    double ap[SIM_ARX_ORDER_MAX + 1] = {1.0};
+    for (int32_t i = 1; i < na; ++i) {
+        ap[i] = f.model.a[i - 1];
+    }
+    ident_result_t res = f;
+    res.model.na = na;
+    /* std_err in the usual layout: a'1..a'_{na-1} in the a slots and 0 for the integrator (not
+     * estimated), b1..b_nb from slot na on. */
+    for (int32_t i = 0; i < IDENT_NP_MAX; ++i) {
+        res.std_err[i] = 0.0;
+    }
+    for (int32_t i = 0; i < na - 1; ++i) {
+        res.std_err[i] = f.std_err[i];
+    }
+    for (int32_t j = 0; j < nb && na + j < IDENT_NP_MAX; ++j) {
+        res.std_err[na + j] = f.std_err[na - 1 + j];
+    }
+    for (int32_t i = 0; i < SIM_ARX_ORDER_MAX; ++i) {
+        res.model.a[i] = (i < na) ? (((i + 1 < na) ? ap[i + 1] : 0.0) - ap[i]) : 0.0;
+    }
+    *out = res;
+    return 0;
+}
+
 double ident_sim_nrmse(const sim_model_t *m, const double *u, const double *y, int32_t from,
                        int32_t to)
 {

@@ -48,6 +48,21 @@ typedef struct {
 int ident_arx(const double *u, const double *y, int32_t n, int32_t na, int32_t nb,
               ident_result_t *out, char *err, size_t err_len);
 
+/**
+ * ARX(na, nb) with an integrating pole: A(q) = (1 - q^-1) A'(q), A' of order na - 1 fitted by
+ * ident_arx on the increments y[k] - y[k-1] (so A(1) = 0 exactly: a position axis integrates).
+ * What closed-loop data needs (issue 18's excitation: u = -kp (y - y0) + dither): there the
+ * feedback makes a leaky pole fit the loop as well as the integrator, and the unconstrained fit
+ * drifts (measured on the pmslm axis: free-run NRMSE on an open-loop run 1.30 unconstrained, 0.011
+ * integrating, the open-loop fit's own 0.008). na 2..SIM_ARX_ORDER_MAX, nb 1..SIM_ARX_ORDER_MAX;
+ * out->std_err: a'1..a'_{na-1} in the a slots, 0 for the integrator (not estimated), then b as
+ * usual; rows, residual and the increment figures are those of the increment fit (its residual
+ * is the one-step error of y). Returns 0, or -1 with the
+ * reason in err and *out untouched (the orders, too few samples, ident_arx's refusals, no memory).
+ */
+int ident_arx_integrating(const double *u, const double *y, int32_t n, int32_t na, int32_t nb,
+                          ident_result_t *out, char *err, size_t err_len);
+
 /** ident_arx(u, y, n, 2, 2, ...): the paper's model structure (results bit-identical). */
 int ident_arx22(const double *u, const double *y, int32_t n, ident_result_t *out, char *err,
                 size_t err_len);
