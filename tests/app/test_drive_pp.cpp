@@ -364,3 +364,57 @@ TEST_F(DrivePp, LongestPathEngagesAtEveryRate)
 }
 
 } // namespace
+
+// The design step's memo (servo_derive.c): checking and then deriving one parameter set runs the
+// design once, a parameter the design does not read runs it not at all, a new model coefficient,
+// pole or rate runs it again, and the result is the design's own either way.
+TEST(DrivePpForm, DesignRunsOnlyWhenItsInputChanges)
+{
+    servo_params_t p;
+    params_defaults(&p);
+    p.b2 = 1.06f * p.b1; // the 6 kg axis's outside zero: smrc_pp, the design runs
+    servo_form_t first{};
+    const uint32_t r0 = servo_derive_design_runs();
+    ASSERT_EQ(SERVO_OK, servo_derive_check(&p, 100));
+    ASSERT_EQ(SERVO_OK, servo_derive_form(&p, 100, &first));
+    ASSERT_EQ(1, first.use_pp);
+    EXPECT_EQ(r0 + 1u, servo_derive_design_runs()) << "check then form: one design";
+    servo_trk_req_t trk{};
+    servo_rt_t rt{};
+    servo_derive(&p, &trk, 100, &rt);
+    EXPECT_EQ(r0 + 1u, servo_derive_design_runs()) << "derive reuses it";
+    servo_params_t q = p;
+    q.eps_mm *= 2.0f; // the reaching law: not the design's input
+    q.pos_max_mm -= 1.0f;
+    servo_form_t again{};
+    ASSERT_EQ(SERVO_OK, servo_derive_form(&q, 100, &again));
+    EXPECT_EQ(r0 + 1u, servo_derive_design_runs());
+    EXPECT_EQ(0, std::memcmp(&first.design, &again.design, sizeof first.design));
+    const std::pair<const char *, void (*)(servo_params_t *)> edits[] = {
+        {"a1", [](servo_params_t *x) { x->a1 = std::nextafter(x->a1, 0.0f); }},
+        {"b2", [](servo_params_t *x) { x->b2 *= 1.01f; }},
+        {"pole", [](servo_params_t *x) { x->sliding_pole_hz = 15.0f; }},
+    };
+    uint32_t runs = servo_derive_design_runs();
+    for (const auto &e : edits) {
+        servo_params_t r = p;
+        e.second(&r);
+        servo_form_t f{};
+        ASSERT_EQ(SERVO_OK, servo_derive_form(&r, 100, &f)) << e.first;
+        EXPECT_EQ(++runs, servo_derive_design_runs()) << e.first;
+        // the memo's answer is the design's: the same input designed directly
+        smrc_pp_model_t m{2, 2, {r.a1, r.a2, 0.0f, 0.0f}, {r.b1, r.b2, 0.0f, 0.0f}};
+        smrc_pp_spec_t spec;
+        smrc_pp_spec_default(&spec);
+        spec.pole_hz = r.sliding_pole_hz;
+        smrc_pp_design_t d{};
+        ASSERT_EQ(SERVO_OK, smrc_pp_design(&m, 0.01f, &spec, &d)) << e.first;
+        EXPECT_EQ(0, std::memcmp(&d, &f.design, sizeof d)) << e.first;
+    }
+    servo_form_t fast{};
+    ASSERT_EQ(SERVO_OK, servo_derive_form(&p, 1000, &fast)); // another rate
+    EXPECT_EQ(++runs, servo_derive_design_runs());
+    ASSERT_EQ(SERVO_OK, servo_derive_form(&p, 100, &again)); // and back: designed again
+    EXPECT_EQ(++runs, servo_derive_design_runs());
+    EXPECT_EQ(0, std::memcmp(&first.design, &again.design, sizeof first.design));
+}

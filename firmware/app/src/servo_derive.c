@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* Pure derivations (any context): no HAL, no state. */
+/* Derivations from the parameters: no HAL; pure but for the design step's memo (background). */
 #include "servo/app/servo_derive.h"
 
 #include <math.h>
@@ -135,6 +135,61 @@ static int32_t servo_derive_arx_cancelled(const servo_params_t *p)
     return (fabsf(p->b2) < SMRC_PP_ARX_RADIUS * fabsf(p->b1)) ? 1 : 0;
 }
 
+/* The design step's last input and result (background context only: the one caller of the
+ * design). A parameter set is checked (servo_derive_check) and then derived (servo_derive) with
+ * the same model, rate and spec, and most parameter writes (limits, gains, the profile) leave
+ * them unchanged: the memo runs the design once for all of those. The inputs compare equal
+ * value by value (==: a NaN never does, so it is designed, and refused, each time); the design
+ * is a function of those values, so the memo gives what the design would. */
+static uint32_t g_design_runs;
+
+/* Background: a and b equal value by value. */
+static bool servo_derive_same_input(const smrc_pp_model_t *a, const smrc_pp_model_t *b)
+{
+    bool same = (a->na == b->na) && (a->nb == b->nb);
+    for (int32_t i = 0; i < SMRC_PP_ORDER_MAX; ++i) {
+        same = same && (a->a[i] == b->a[i]) && (a->b[i] == b->b[i]);
+    }
+    return same;
+}
+
+/* Background. */
+static servo_err_t servo_derive_design(const smrc_pp_model_t *m, float ts, const smrc_pp_spec_t *spec,
+                                       smrc_pp_design_t *out)
+{
+    static struct {
+        int32_t valid;
+        smrc_pp_model_t m;
+        float ts;
+        smrc_pp_spec_t spec;
+        servo_err_t err;
+        smrc_pp_design_t d;
+    } memo;
+    const smrc_pp_spec_t *ms = &memo.spec;
+    const bool same = (memo.valid != 0) && servo_derive_same_input(&memo.m, m) &&
+                      (memo.ts == ts) && (ms->pole_hz == spec->pole_hz) &&
+                      (ms->cancel_radius == spec->cancel_radius) &&
+                      (ms->extra_at_pole == spec->extra_at_pole) && (ms->q_filter == spec->q_filter);
+    if (!same) {
+        memo.m = *m;
+        memo.ts = ts;
+        memo.spec = *spec;
+        memo.err = smrc_pp_design(m, ts, spec, &memo.d);
+        memo.valid = 1;
+        ++g_design_runs;
+    }
+    if (memo.err == SERVO_OK) {
+        *out = memo.d;
+    }
+    return memo.err;
+}
+
+/* Background. */
+uint32_t servo_derive_design_runs(void)
+{
+    return g_design_runs;
+}
+
 servo_err_t servo_derive_form(const servo_params_t *p, int32_t rate_hz, servo_form_t *out)
 {
     const float ts = 1.0f / (float)rate_hz;
@@ -166,7 +221,7 @@ servo_err_t servo_derive_form(const servo_params_t *p, int32_t rate_hz, servo_fo
     spec.pole_hz = p->sliding_pole_hz;
     /* q_filter 0 (off: the paper's law (18)) lets the design choose for smrc_pp. */
     spec.q_filter = (p->q_filter == (int32_t)SMRC_Q_OFF) ? (int32_t)SMRC_PP_Q_AUTO : p->q_filter;
-    const servo_err_t err = smrc_pp_design(&m, ts, &spec, &out->design);
+    const servo_err_t err = servo_derive_design(&m, ts, &spec, &out->design);
     if (err != SERVO_OK) {
         return err;
     }

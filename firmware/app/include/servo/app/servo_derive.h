@@ -119,13 +119,18 @@ void servo_derive_limit_counts(const servo_params_t *p, int32_t *min_counts, int
  */
 servo_err_t servo_derive_form(const servo_params_t *p, int32_t rate_hz, servo_form_t *out);
 
+/** How many times servo_derive_form has run the design step since boot (background). The step
+ *  runs only when its input (model, rate, spec) differs from the last one's: checking and then
+ *  deriving one parameter set, or writing a parameter the design does not read, costs nothing. */
+uint32_t servo_derive_design_runs(void);
+
 /**
  * What params_check cannot see because it depends on the rate: the S-curve's averaging window
  * (move_jerk_time_s at rate_hz) must fit MOVE_PROFILE_MA_MAX (SERVO_E_RANGE), and the law form
  * must be admissible (servo_derive_form: its reason). Background context: it runs the design
- * step (bounded, a few ms on the target), and that cost is paid on every candidate parameter
- * set (SET_PARAM, SET_GAINS, RESTORE, the boot's NVM block); servo_derive_tracking and
- * servo_derive run it again (the functions keep no state).
+ * step (bounded, a few ms on the target) when the candidate's model, rate or spec differs from
+ * the last design's (servo_derive_design_runs: the one memo, the last input and result);
+ * servo_derive_tracking and servo_derive on the same parameters reuse it.
  */
 servo_err_t servo_derive_check(const servo_params_t *p, int32_t rate_hz);
 
