@@ -12,6 +12,9 @@ identified model and the design step's defaults (no per-axis tuning):
 and print a markdown table of the steady error (windows 3.. of 9 periods: max |e| and RMS, um)
 with the targets: SMRC max <= 10 um, RMS <= 2.5 um, RMS <= 1/4 of the tuned PID's.
 Usage: axes_bench.py SERVO_SIM [--out FILE.md] [--json FILE] [--only NAME] [--plot FILE.png]
+                     [--seed S]
+--seed passes identify's excitation seed (default: identify's own, 7): how much of a row is the
+identification's luck (docs/control-law.md has rows over seeds 1..8).
 --plot writes FILE.png's data beside it (axes.dat) and draws it with gnuplot
 (host_sim/plots/axes.gp): the README's figure, docs/figures/fig12_axes_rms.png.
 Exit status 0 always (a benchmark reports; the note on the issue says what is met).
@@ -58,6 +61,7 @@ def main():
     out_json = None
     only = None
     plot = None
+    seed = []
     i = 1
     while i < len(args):
         if args[i] == "--out":
@@ -65,6 +69,9 @@ def main():
             i += 2
         elif args[i] == "--json":
             out_json = args[i + 1]
+            i += 2
+        elif args[i] == "--seed":
+            seed = ["--seed", args[i + 1]]
             i += 2
         elif args[i] == "--plot":
             plot = args[i + 1]
@@ -81,7 +88,7 @@ def main():
         if only and only not in name:
             continue
         model = os.path.join(tmp, "model.txt")
-        rc, so, se = run([sim, "identify", "--plant", "pmslm"] + axis_args(ov) + ["--out", model])
+        rc, so, se = run([sim, "identify", "--plant", "pmslm"] + axis_args(ov) + seed + ["--out", model])
         row = {"axis": name, "overrides": ov, "reference": f"{amp} mm {freq} Hz"}
         if rc != 0:
             row["error"] = "identify: " + se
