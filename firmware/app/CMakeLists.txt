@@ -11,6 +11,7 @@ set(SERVO_APP_SOURCES
   src/dist_meter.c
   src/mailbox.c
   src/recorder.c
+  src/block_xfer.c
   src/excite.c
   src/can_codec.c
   src/servo_fault.c

@@ -29,6 +29,8 @@ const char *servo_err_name(servo_err_t err)
     case SERVO_E_ABORTED: return "aborted";
     case SERVO_E_UNCONTROLLABLE: return "uncontrollable";
     case SERVO_E_UNSTABLE: return "unstable";
+    case SERVO_E_TIMEOUT: return "timeout";
+    case SERVO_E_SEQUENCE: return "sequence";
     default: return "?";
     }
 }

@@ -4,9 +4,9 @@
 # The core uses only the firmware's codec, parameter table and fault names (no HAL function), in
 # files by concern: args.c (numbers, each verb's arguments, options, scripts), bus.c (the session's
 # I/O), commands.c (the verb table {name, args, help, parse, exec} and each command), servoctl.c
-# (servoctl_main); servoctl_internal.h is what they share.
+# (servoctl_main), upload.c (the block upload's client); servoctl_internal.h is what they share.
 servo_add_library(servoctl_core
-  SOURCES servoctl.c args.c bus.c commands.c
+  SOURCES servoctl.c args.c bus.c commands.c upload.c
   INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}
   DEPENDS servo_app servo_hal
   LIBS m

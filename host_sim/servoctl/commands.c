@@ -452,6 +452,9 @@ static const servoctl_verb_t k_verbs[] = {
     {"status", 0, 0, "", "GET_STATUS: state, faults, flags, position and error", NULL, servoctl_status, false},
     {"clear", 0, 0, "", "CLEAR_FAULTS: FAULT -> DISABLED", NULL, servoctl_clear, false},
     {"estop", 0, 0, "", "ESTOP: disable at once, latch the estop fault", NULL, servoctl_estop, false},
+    {"upload", 2, 4, "[--object capture|params] --out FILE|-",
+     "block upload of the recorder's capture (or a parameter set) to FILE, CRC-checked", servoctl_args_upload,
+     servoctl_upload_cmd, false},
     {"log", 2, 2, "SECONDS FILE|-", "heartbeats and telemetry to CSV, KEEPALIVE every 0.1 s", servoctl_args_log,
      servoctl_log, false},
     /* exec NULL: servoctl_main expands a script into its lines before anything is sent */
@@ -490,7 +493,7 @@ void servoctl_usage(FILE *f)
     }
     fprintf(f, "  COMMAND --help                     that command's usage\n"
                "exit status: 0 done, 1 refused by the drive (reason printed), 2 usage (nothing sent),\n"
-               "             3 no answer before the timeout, or no such interface\n");
+               "             3 no answer before the timeout, or no such interface, 4 upload CRC mismatch\n");
 }
 
 void servoctl_verb_usage(FILE *f, const servoctl_verb_t *v)

@@ -7,7 +7,8 @@
  *
  * Exit statuses: SERVOCTL_EXIT_OK 0 done, SERVOCTL_EXIT_REFUSED 1 refused by the drive (reason in
  * words), SERVOCTL_EXIT_USAGE 2 usage (nothing sent), SERVOCTL_EXIT_NO_ANSWER 3 no answer before
- * the timeout, no such interface, or a transport failure.
+ * the timeout, no such interface, or a transport failure, SERVOCTL_EXIT_BAD_DATA 4 an upload whose
+ * CRC does not match.
  */
 #ifndef SERVOCTL_H
 #define SERVOCTL_H
@@ -27,6 +28,7 @@ extern "C" {
 #define SERVOCTL_EXIT_REFUSED 1
 #define SERVOCTL_EXIT_USAGE 2
 #define SERVOCTL_EXIT_NO_ANSWER 3
+#define SERVOCTL_EXIT_BAD_DATA 4 /**< upload: the data fail their CRC (the drive was told: ABORT) */
 
 #define SERVOCTL_DEFAULT_IFACE "can0"
 #define SERVOCTL_DEFAULT_NODE 1

@@ -39,7 +39,8 @@ typedef struct {
     params_value_t value;  /* set */
     uint16_t source;       /* restore: 0 NVM, 1 defaults */
     double seconds;        /* log, wait */
-    char file[SERVOCTL_FILE_MAX]; /* log */
+    char file[SERVOCTL_FILE_MAX]; /* log, upload */
+    uint16_t object;       /* upload: BLOCK_OBJECT_* */
 } servoctl_cmd_t;
 
 /* One connection's state while executing. */
@@ -114,6 +115,29 @@ int servoctl_request(servoctl_session_t *s, const can_cmd_t *c, can_reply_t *r);
 int servoctl_simple(servoctl_session_t *s, const can_cmd_t *c, can_reply_t *r);
 void servoctl_ok(servoctl_session_t *s, const can_reply_t *r);
 int servoctl_drain(servoctl_session_t *s, bool *heard, uint32_t *tick);
+
+/* ---- upload.c ---- */
+#define BLOCK_OBJECT_CAPTURE 0u /* the drive's objects (block_xfer.h's BLOCK_XFER_OBJECT_*) */
+#define BLOCK_OBJECT_PARAMS 1u
+#define SERVOCTL_UPLOAD_REPEATS 3 /* a request that hears nothing is sent again this often */
+
+/* One upload's result and counters. */
+typedef struct {
+    uint32_t words, crc;  /* as the drive announced them (the CRC checked against the bytes) */
+    uint8_t *data;        /* bytes (4 per word, little-endian), malloc'd: the caller frees */
+    int32_t bytes;
+    int32_t blocks;       /* ACKs sent */
+    int32_t resumes;      /* ACKs short of their block: a lost segment resumed */
+    int32_t repeats;      /* requests sent again after silence */
+    int32_t frames_out, frames_in;
+} servoctl_upload_t;
+
+/* Upload object in blocks of up to blksize (1..127) segments: 0 with *st filled (st->data
+ * malloc'd), 1 refused or aborted by the drive, 3 silence past the repeats or the transport,
+ * 4 the CRC (or the object) does not match; the message printed. */
+int servoctl_upload(servoctl_session_t *s, uint16_t object, uint16_t blksize, servoctl_upload_t *st);
+bool servoctl_args_upload(servoctl_cmd_t *c, int32_t argc, char *const argv[], const char **bad, FILE *err);
+int servoctl_upload_cmd(servoctl_session_t *s, const servoctl_cmd_t *cmd);
 
 /* ---- commands.c ---- */
 const servoctl_verb_t *servoctl_find_verb(const char *name, bool in_script);

@@ -87,3 +87,14 @@ servo_add_gtest(test_app_bg_link
   SOURCES test_bg_link.cpp
   DEPENDS servo_app app_hal_fake
   LABELS app)
+
+servo_add_gtest(test_app_block_xfer
+  SOURCES test_block_xfer.cpp
+  DEPENDS servo_app app_hal_fake
+  LABELS app)
+
+# servoctl's upload client against block_xfer in process (a lossy fake transport).
+servo_add_gtest(test_app_servoctl_upload
+  SOURCES test_servoctl_upload.cpp
+  DEPENDS servoctl_core servo_app app_hal_fake
+  LABELS app)

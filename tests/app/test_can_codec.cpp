@@ -51,6 +51,9 @@ TEST(CanCodec, EveryHostCommandRoundTrips)
         c.rho = (c.cmd == CAN_CMD_SET_GAINS) ? 0.4f : 0.0f;
         c.eps_mm = (c.cmd == CAN_CMD_SET_GAINS) ? 0.18f : 0.0f;
         c.delta_mm = (c.cmd == CAN_CMD_SET_GAINS) ? 0.1f : 0.0f;
+        if (c.cmd == CAN_CMD_UPLOAD) {
+            c.up = {CAN_UPLOAD_ACK, 1, 127, 126, 0xFEDC, 0};
+        }
         hal_can_frame_t f{};
         can_codec_encode_cmd(1, &c, &f);
         can_cmd_t d{};
@@ -61,9 +64,117 @@ TEST(CanCodec, EveryHostCommandRoundTrips)
         EXPECT_NEAR(d.rho, c.rho, 5e-5f);
         EXPECT_NEAR(d.eps_mm, c.eps_mm, 5e-7f);
         EXPECT_NEAR(d.delta_mm, c.delta_mm, 5e-7f);
+        EXPECT_EQ(d.up.cs, c.up.cs) << msgs[i].name;
+        EXPECT_EQ(d.up.object, c.up.object) << msgs[i].name;
+        EXPECT_EQ(d.up.blksize, c.up.blksize) << msgs[i].name;
+        EXPECT_EQ(d.up.ackseq, c.up.ackseq) << msgs[i].name;
+        EXPECT_EQ(d.up.block, c.up.block) << msgs[i].name;
+        EXPECT_EQ(d.up.reason, c.up.reason) << msgs[i].name;
         ++checked;
     }
-    EXPECT_EQ(checked, 15);
+    EXPECT_EQ(checked, 16);
+}
+
+// UPLOAD: every client command specifier round-trips with its fields at their byte offsets;
+// a cs outside the list is refused (reason range) with the command known for the reply.
+TEST(CanCodec, UploadRoundTripsEveryCsAndRefusesAnUnknownOne)
+{
+    const can_upload_t reqs[] = {
+        {CAN_UPLOAD_INITIATE, 1, 127, 0, 0, 0}, {CAN_UPLOAD_START, 0, 0, 0, 0, 0},
+        {CAN_UPLOAD_ACK, 0, 64, 17, 0xBEEF, 0}, {CAN_UPLOAD_END, 0, 0, 0, 0, 0},
+        {CAN_UPLOAD_ABORT, 0, 0, 0, 0, SERVO_E_CRC},
+    };
+    for (const auto &r : reqs) {
+        can_cmd_t c{};
+        c.cmd = CAN_CMD_UPLOAD;
+        c.up = r;
+        hal_can_frame_t f{};
+        can_codec_encode_cmd(3, &c, &f);
+        EXPECT_EQ(f.id, 0x076u);
+        EXPECT_EQ(f.dlc, 8u);
+        EXPECT_EQ(f.data[0], r.cs);
+        EXPECT_EQ(f.data[1], r.object);
+        EXPECT_EQ(f.data[2], r.blksize);
+        EXPECT_EQ(f.data[3], r.ackseq);
+        EXPECT_EQ(f.data[4], r.block & 0xFF);
+        EXPECT_EQ(f.data[5], r.block >> 8);
+        EXPECT_EQ(f.data[6], r.reason);
+        EXPECT_EQ(f.data[7], 0u);
+        can_cmd_t d{};
+        ASSERT_EQ(can_codec_decode(&f, &d), SERVO_OK) << r.cs;
+        EXPECT_EQ(d.cmd, CAN_CMD_UPLOAD);
+        EXPECT_EQ(d.up.cs, r.cs);
+        EXPECT_EQ(d.up.object, r.object);
+        EXPECT_EQ(d.up.blksize, r.blksize);
+        EXPECT_EQ(d.up.ackseq, r.ackseq);
+        EXPECT_EQ(d.up.block, r.block);
+        EXPECT_EQ(d.up.reason, r.reason);
+    }
+    can_cmd_t c{};
+    c.cmd = CAN_CMD_UPLOAD;
+    c.up.cs = CAN_UPLOAD_CS_COUNT;
+    hal_can_frame_t f{};
+    can_codec_encode_cmd(1, &c, &f);
+    can_cmd_t d{};
+    EXPECT_EQ(can_codec_decode(&f, &d), SERVO_E_RANGE);
+    EXPECT_EQ(d.cmd, CAN_CMD_UPLOAD);
+    c.up.cs = CAN_UPLOAD_ACK;
+    can_codec_encode_cmd(1, &c, &f);
+    f.dlc = 7;
+    EXPECT_EQ(can_codec_decode(&f, &d), SERVO_E_LENGTH);
+}
+
+TEST(CanCodec, UploadInfoAndSegmentRoundTripAndMaskTheirFields)
+{
+    hal_can_frame_t f{};
+    const can_upload_info_t info = {100, 1, 0x00123456u, 0xDEADBEEFu};
+    can_codec_encode_upload_info(2, &info, &f);
+    EXPECT_EQ(f.id, 0x057u);
+    EXPECT_EQ(f.dlc, 8u);
+    EXPECT_EQ(f.data[0], 100u | 0x80u);
+    EXPECT_EQ(f.data[1], 0x56u);
+    EXPECT_EQ(f.data[3], 0x12u);
+    EXPECT_EQ(f.data[4], 0xEFu);
+    EXPECT_EQ(f.data[7], 0xDEu);
+    can_upload_info_t i2{};
+    can_codec_decode_upload_info(&f, &i2);
+    EXPECT_EQ(i2.blksize, 100u);
+    EXPECT_EQ(i2.end, 1u);
+    EXPECT_EQ(i2.words, 0x00123456u);
+    EXPECT_EQ(i2.crc, 0xDEADBEEFu);
+    // Out-of-width values are masked, never spilled into the neighbour field.
+    const can_upload_info_t wide = {0x1FF, 0, 0x7F000001u, 0};
+    can_codec_encode_upload_info(1, &wide, &f);
+    can_codec_decode_upload_info(&f, &i2);
+    EXPECT_EQ(i2.blksize, 0x7Fu);
+    EXPECT_EQ(i2.end, 0u);
+    EXPECT_EQ(i2.words, 1u);
+
+    can_upload_seg_t s{};
+    s.seq = 127;
+    s.last = 1;
+    for (int i = 0; i < CAN_UPLOAD_SEG_BYTES; ++i) {
+        s.data[i] = (uint16_t)(0x100 | (0x10 + i)); // a stray high bit in a 16-bit char is masked
+    }
+    can_codec_encode_upload_seg(1, &s, &f);
+    EXPECT_EQ(f.id, 0x038u);
+    EXPECT_EQ(f.data[0], 0xFFu);
+    for (int i = 0; i < CAN_UPLOAD_SEG_BYTES; ++i) {
+        EXPECT_EQ(f.data[1 + i], (uint16_t)(0x10 + i));
+    }
+    can_upload_seg_t s2{};
+    can_codec_decode_upload_seg(&f, &s2);
+    EXPECT_EQ(s2.seq, 127u);
+    EXPECT_EQ(s2.last, 1u);
+    for (int i = 0; i < CAN_UPLOAD_SEG_BYTES; ++i) {
+        EXPECT_EQ(s2.data[i], (uint16_t)(0x10 + i));
+    }
+    s.seq = 1;
+    s.last = 0;
+    can_codec_encode_upload_seg(1, &s, &f);
+    can_codec_decode_upload_seg(&f, &s2);
+    EXPECT_EQ(s2.seq, 1u);
+    EXPECT_EQ(s2.last, 0u);
 }
 
 TEST(CanCodec, FormatErrorsAreRefusedWithTheirReason)

@@ -250,7 +250,7 @@ TEST(Dbc, EveryCodecMessageIsInTheDbcWithItsIdNameLengthAndSender)
 
 TEST(Dbc, EveryDbcMessageIsACodecMessage)
 {
-    EXPECT_EQ(dbc().size(), 22u);
+    EXPECT_EQ(dbc().size(), 25u);
     for (const auto &kv : dbc()) {
         EXPECT_EQ(kv.first >> 5, 1u) << kv.second.name << ": the DBC describes node 1";
         const can_codec_msg_t *m = can_codec_find(kv.first & 0x1F);
@@ -295,6 +295,22 @@ TEST(Dbc, CommandSignalsDecodeInTheFirmwareWithTheDbcScaling)
              EXPECT_EQ(c.value.i, -5);
          }},
         {CAN_CMD_RESTORE, {{"source", 1}}, [](const can_cmd_t &c) { EXPECT_EQ(c.source, 1); }},
+        {CAN_CMD_UPLOAD,
+         {{"cs", CAN_UPLOAD_ACK}, {"object", 1}, {"blksize", 100}, {"ackseq", 93}, {"block", 0xA51C}, {"reason", 0}},
+         [](const can_cmd_t &c) {
+             EXPECT_EQ(c.up.cs, CAN_UPLOAD_ACK);
+             EXPECT_EQ(c.up.object, 1);
+             EXPECT_EQ(c.up.blksize, 100);
+             EXPECT_EQ(c.up.ackseq, 93);
+             EXPECT_EQ(c.up.block, 0xA51C);
+             EXPECT_EQ(c.up.reason, 0);
+         }},
+        {CAN_CMD_UPLOAD,
+         {{"cs", CAN_UPLOAD_ABORT}, {"object", 0}, {"blksize", 0}, {"ackseq", 0}, {"block", 0}, {"reason", SERVO_E_CRC}},
+         [](const can_cmd_t &c) {
+             EXPECT_EQ(c.up.cs, CAN_UPLOAD_ABORT);
+             EXPECT_EQ(c.up.reason, SERVO_E_CRC);
+         }},
     };
     for (const auto &p : probes) {
         const Message &m = dbc().at(can_codec_id(1, p.cmd));
@@ -376,6 +392,30 @@ TEST(Dbc, DriveFramesDecodeThroughTheDbcToTheFirmwareValues)
     can_codec_encode_param_value(1, 0, &v, &f);
     EXPECT_EQ(dbc_decode_frame(f)["value_i32"], (double)INT32_MIN);
 
+    // The block upload's drive frames.
+    const can_upload_info_t info = {127, 1, 0x00ABCDEFu, 0xCBF43926u};
+    can_codec_encode_upload_info(1, &info, &f);
+    d = dbc_decode_frame(f);
+    EXPECT_EQ(names(d), "blksize crc end words");
+    EXPECT_EQ(d["blksize"], 127);
+    EXPECT_EQ(d["end"], 1);
+    EXPECT_EQ(d["words"], (double)0x00ABCDEFu);
+    EXPECT_EQ(d["crc"], (double)0xCBF43926u);
+    can_upload_seg_t seg{};
+    seg.seq = 77;
+    seg.last = 0;
+    for (int i = 0; i < CAN_UPLOAD_SEG_BYTES; ++i) {
+        seg.data[i] = (uint16_t)(0x31 * (i + 1));
+    }
+    can_codec_encode_upload_seg(1, &seg, &f);
+    d = dbc_decode_frame(f);
+    EXPECT_EQ(names(d), "data0 data1 data2 data3 data4 data5 data6 last seq");
+    EXPECT_EQ(d["seq"], 77);
+    EXPECT_EQ(d["last"], 0);
+    for (int i = 0; i < CAN_UPLOAD_SEG_BYTES; ++i) {
+        EXPECT_EQ(d["data" + std::to_string(i)], (0x31 * (i + 1)) & 0xFF) << i;
+    }
+
     const std::vector<std::pair<uint16_t, std::pair<const char *, const char *>>> pairs = {
         {CAN_CMD_TELEM_POS, {"pos_mm", "err_mm"}},
         {CAN_CMD_TELEM_CTRL, {"s_mm", "cmd_v"}},
@@ -429,6 +469,90 @@ TEST(Dbc, ParamMessagesAreMultiplexedOnTheCodecsType)
     EXPECT_EQ(names(dbc_decode_frame(f)), "index type");
     can_cmd_t c{};
     EXPECT_EQ(can_codec_decode(&f, &c), SERVO_E_TYPE);
+}
+
+// The block upload's fields: each DBC signal covers exactly the bits the codec writes for it
+// (the frame with the field all ones XOR the frame with it zero).
+TEST(Dbc, UploadSignalsCoverExactlyTheCodecsBits)
+{
+    auto mask_of = [](const hal_can_frame_t &a, const hal_can_frame_t &b) {
+        uint64_t m = 0;
+        for (int i = 0; i < 8; ++i) {
+            m |= (uint64_t)((a.data[i] ^ b.data[i]) & 0xFF) << (8 * i);
+        }
+        return m;
+    };
+    auto span_of = [](const Message &m, const char *sig) {
+        const Signal *s = m.find(sig);
+        EXPECT_NE(s, nullptr) << m.name << "." << sig;
+        return (s == nullptr) ? 0ull : (((1ull << s->len) - 1) << s->start);
+    };
+    size_t checked = 0;
+    {
+        const Message &m = dbc().at(can_codec_id(1, CAN_CMD_UPLOAD));
+        can_cmd_t z{};
+        z.cmd = CAN_CMD_UPLOAD;
+        hal_can_frame_t fz{}, fo{};
+        can_codec_encode_cmd(1, &z, &fz);
+        const std::vector<std::pair<const char *, uint16_t can_upload_t::*>> fields = {
+            {"cs", &can_upload_t::cs},         {"object", &can_upload_t::object}, {"blksize", &can_upload_t::blksize},
+            {"ackseq", &can_upload_t::ackseq}, {"block", &can_upload_t::block},   {"reason", &can_upload_t::reason}};
+        for (const auto &fl : fields) {
+            can_cmd_t o = z;
+            o.up.*fl.second = 0xFFFF;
+            can_codec_encode_cmd(1, &o, &fo);
+            EXPECT_EQ(mask_of(fo, fz), span_of(m, fl.first)) << m.name << "." << fl.first;
+            ++checked;
+        }
+        EXPECT_EQ(m.sigs.size(), fields.size());
+    }
+    {
+        const Message &m = dbc().at(can_codec_id(1, CAN_CMD_UPLOAD_INFO));
+        const can_upload_info_t z = {0, 0, 0, 0};
+        hal_can_frame_t fz{}, fo{};
+        can_codec_encode_upload_info(1, &z, &fz);
+        can_upload_info_t o = z;
+        o.blksize = 0xFFFF;
+        can_codec_encode_upload_info(1, &o, &fo);
+        EXPECT_EQ(mask_of(fo, fz), span_of(m, "blksize"));
+        o = z;
+        o.end = 0xFFFF;
+        can_codec_encode_upload_info(1, &o, &fo);
+        EXPECT_EQ(mask_of(fo, fz), span_of(m, "end"));
+        o = z;
+        o.words = 0xFFFFFFFFu;
+        can_codec_encode_upload_info(1, &o, &fo);
+        EXPECT_EQ(mask_of(fo, fz), span_of(m, "words"));
+        o = z;
+        o.crc = 0xFFFFFFFFu;
+        can_codec_encode_upload_info(1, &o, &fo);
+        EXPECT_EQ(mask_of(fo, fz), span_of(m, "crc"));
+        checked += 4;
+        EXPECT_EQ(m.sigs.size(), 4u);
+    }
+    {
+        const Message &m = dbc().at(can_codec_id(1, CAN_CMD_UPLOAD_SEG));
+        const can_upload_seg_t z{};
+        hal_can_frame_t fz{}, fo{};
+        can_codec_encode_upload_seg(1, &z, &fz);
+        can_upload_seg_t o = z;
+        o.seq = 0xFFFF;
+        can_codec_encode_upload_seg(1, &o, &fo);
+        EXPECT_EQ(mask_of(fo, fz), span_of(m, "seq"));
+        o = z;
+        o.last = 0xFFFF;
+        can_codec_encode_upload_seg(1, &o, &fo);
+        EXPECT_EQ(mask_of(fo, fz), span_of(m, "last"));
+        for (int i = 0; i < CAN_UPLOAD_SEG_BYTES; ++i) {
+            o = z;
+            o.data[i] = 0xFFFF;
+            can_codec_encode_upload_seg(1, &o, &fo);
+            EXPECT_EQ(mask_of(fo, fz), span_of(m, ("data" + std::to_string(i)).c_str())) << i;
+        }
+        checked += 2 + CAN_UPLOAD_SEG_BYTES;
+        EXPECT_EQ(m.sigs.size(), 2u + CAN_UPLOAD_SEG_BYTES);
+    }
+    EXPECT_EQ(checked, 19u);
 }
 
 TEST(Dbc, SignalsFitTheirFramesAndDoNotOverlap)

@@ -154,6 +154,41 @@ static void f32_pair(uint16_t cmd, const char *na, float a, const char *nb, floa
     frame_end();
 }
 
+static void upload_info(uint16_t blksize, uint16_t end, uint32_t words, uint32_t crc)
+{
+    const can_upload_info_t in = {blksize, end, words, crc};
+    hal_can_frame_t f;
+    can_codec_encode_upload_info(1u, &in, &f);
+    frame_begin(&f);
+    sig_int("blksize", blksize);
+    sig_int("end", end);
+    sig_int("words", words);
+    sig_int("crc", crc);
+    frame_end();
+}
+
+static void upload_seg(uint16_t seq, uint16_t last, uint16_t d0)
+{
+    can_upload_seg_t sg;
+    memset(&sg, 0, sizeof sg);
+    sg.seq = seq;
+    sg.last = last;
+    for (int i = 0; i < CAN_UPLOAD_SEG_BYTES; ++i) {
+        sg.data[i] = (uint16_t)((d0 + 37u * (unsigned)i) & 0xFFu);
+    }
+    hal_can_frame_t f;
+    can_codec_encode_upload_seg(1u, &sg, &f);
+    frame_begin(&f);
+    sig_int("seq", seq);
+    sig_int("last", last);
+    static const char *const names[CAN_UPLOAD_SEG_BYTES] = {"data0", "data1", "data2", "data3",
+                                                           "data4", "data5", "data6"};
+    for (int i = 0; i < CAN_UPLOAD_SEG_BYTES; ++i) {
+        sig_int(names[i], sg.data[i]);
+    }
+    frame_end();
+}
+
 static float ones_f32(void)
 {
     const uint32_t b = 0xFFFFFFFFu;
@@ -238,6 +273,39 @@ static void spans_drive(void)
         can_codec_encode_f32_pair(1u, pairs[i].cmd, 0.0f, ones_f32(), &fo);
         span(pairs[i].b, &fo, &fz);
     }
+    const can_upload_info_t iz = {0u, 0u, 0u, 0u};
+    can_upload_info_t io;
+    can_codec_encode_upload_info(1u, &iz, &fz);
+#define SPAN_UI(field, val)                                                                        \
+    do {                                                                                           \
+        io = iz;                                                                                   \
+        io.field = (val);                                                                          \
+        can_codec_encode_upload_info(1u, &io, &fo);                                                \
+        span(#field, &fo, &fz);                                                                    \
+    } while (0)
+    SPAN_UI(blksize, 0xFFFFu);
+    SPAN_UI(end, 0xFFFFu);
+    SPAN_UI(words, 0xFFFFFFFFu);
+    SPAN_UI(crc, 0xFFFFFFFFu);
+#undef SPAN_UI
+    can_upload_seg_t sz, so;
+    memset(&sz, 0, sizeof sz);
+    can_codec_encode_upload_seg(1u, &sz, &fz);
+    so = sz;
+    so.seq = 0xFFFFu;
+    can_codec_encode_upload_seg(1u, &so, &fo);
+    span("seq", &fo, &fz);
+    so = sz;
+    so.last = 0xFFFFu;
+    can_codec_encode_upload_seg(1u, &so, &fo);
+    span("last", &fo, &fz);
+    static const char *const dn[CAN_UPLOAD_SEG_BYTES] = {"data0", "data1", "data2", "data3", "data4", "data5", "data6"};
+    for (int i = 0; i < CAN_UPLOAD_SEG_BYTES; ++i) {
+        so = sz;
+        so.data[i] = 0xFFFFu;
+        can_codec_encode_upload_seg(1u, &so, &fo);
+        span(dn[i], &fo, &fz);
+    }
 }
 
 static can_cmd_t cmd_of(uint16_t id)
@@ -283,6 +351,14 @@ static void command(const can_cmd_t *c)
     case CAN_CMD_RESTORE:
         sig_int("source", c->source);
         break;
+    case CAN_CMD_UPLOAD:
+        sig_int("cs", c->up.cs);
+        sig_int("object", c->up.object);
+        sig_int("blksize", c->up.blksize);
+        sig_int("ackseq", c->up.ackseq);
+        sig_int("block", c->up.block);
+        sig_int("reason", c->up.reason);
+        break;
     default:
         break; /* no fields */
     }
@@ -315,6 +391,12 @@ static void spans_commands(void)
     SPAN_CMD(CAN_CMD_SET_PARAM, value.type, (params_type_t)0xFF, "type");
     SPAN_CMD(CAN_CMD_SET_PARAM, value.f, ones_f32(), "value_f32");
     SPAN_CMD(CAN_CMD_RESTORE, source, 0xFFFFu, "source");
+    SPAN_CMD(CAN_CMD_UPLOAD, up.cs, 0xFFFFu, "cs");
+    SPAN_CMD(CAN_CMD_UPLOAD, up.object, 0xFFFFu, "object");
+    SPAN_CMD(CAN_CMD_UPLOAD, up.blksize, 0xFFFFu, "blksize");
+    SPAN_CMD(CAN_CMD_UPLOAD, up.ackseq, 0xFFFFu, "ackseq");
+    SPAN_CMD(CAN_CMD_UPLOAD, up.block, 0xFFFFu, "block");
+    SPAN_CMD(CAN_CMD_UPLOAD, up.reason, 0xFFFFu, "reason");
 #undef SPAN_CMD
     z = cmd_of(CAN_CMD_SET_PARAM);
     z.value.type = PARAMS_INT;
@@ -350,6 +432,10 @@ int main(void)
     f32_pair(CAN_CMD_TELEM_CTRL, "s_mm", -1.25e-3f, "cmd_v", 7.3f);
     f32_pair(CAN_CMD_TELEM_BAND, "band_mm", 0.0123f, "meter_band_mm", 1.5e-7f);
     f32_pair(CAN_CMD_TELEM_METER, "delta_mm", 0.0625f, "mid_mm", -12.375f);
+    upload_info(127u, 0u, 8190u, 0xCBF43926u);
+    upload_info(0x55u, 1u, 0xABCDEFu, 0x80000001u);
+    upload_seg(1u, 0u, 0x5Au);
+    upload_seg(127u, 1u, 0xA5u);
 
     /* Host -> drive: every command. */
     static const uint16_t bare[] = {CAN_CMD_ESTOP, CAN_CMD_ENABLE, CAN_CMD_DISABLE, CAN_CMD_SAVE,
@@ -400,6 +486,21 @@ int main(void)
     c.source = 1u;
     command(&c);
     c.source = 0u;
+    command(&c);
+    c = cmd_of(CAN_CMD_UPLOAD);
+    c.up.cs = CAN_UPLOAD_INITIATE;
+    c.up.object = 1u;
+    c.up.blksize = 127u;
+    command(&c);
+    c = cmd_of(CAN_CMD_UPLOAD);
+    c.up.cs = CAN_UPLOAD_ACK;
+    c.up.blksize = 0x5Au;
+    c.up.ackseq = 0x3Cu;
+    c.up.block = 0xA51Cu;
+    command(&c);
+    c = cmd_of(CAN_CMD_UPLOAD);
+    c.up.cs = CAN_UPLOAD_ABORT;
+    c.up.reason = 0xC3u;
     command(&c);
 
     spans_drive();

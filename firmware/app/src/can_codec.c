@@ -33,6 +33,9 @@ static const can_codec_msg_t k_msgs[] = {
     {CAN_CMD_TELEM_CTRL, "TELEM_CTRL", CAN_DIR_TO_HOST},
     {CAN_CMD_TELEM_BAND, "TELEM_BAND", CAN_DIR_TO_HOST},
     {CAN_CMD_TELEM_METER, "TELEM_METER", CAN_DIR_TO_HOST},
+    {CAN_CMD_UPLOAD, "UPLOAD", CAN_DIR_TO_DRIVE},
+    {CAN_CMD_UPLOAD_INFO, "UPLOAD_INFO", CAN_DIR_TO_HOST},
+    {CAN_CMD_UPLOAD_SEG, "UPLOAD_SEG", CAN_DIR_TO_HOST},
 };
 
 #define CAN_CODEC_N_MSGS ((int32_t)(sizeof k_msgs / sizeof k_msgs[0]))
@@ -72,6 +75,12 @@ static void can_codec_clear_cmd(can_cmd_t *c, uint16_t cmd)
     c->rho = 0.0f;
     c->eps_mm = 0.0f;
     c->delta_mm = 0.0f;
+    c->up.cs = 0u;
+    c->up.object = 0u;
+    c->up.blksize = 0u;
+    c->up.ackseq = 0u;
+    c->up.block = 0u;
+    c->up.reason = 0u;
 }
 
 static void can_codec_frame(uint16_t node, uint16_t cmd, hal_can_frame_t *f)
@@ -149,6 +158,14 @@ servo_err_t can_codec_decode(const hal_can_frame_t *frame, can_cmd_t *out)
     case CAN_CMD_RESTORE:
         out->source = (uint16_t)wire_get_uint(b, 0, 1);
         return (out->source <= 1u) ? SERVO_OK : SERVO_E_RANGE;
+    case CAN_CMD_UPLOAD:
+        out->up.cs = (uint16_t)wire_get_uint(b, 0, 1);
+        out->up.object = (uint16_t)wire_get_uint(b, 1, 1);
+        out->up.blksize = (uint16_t)wire_get_uint(b, 2, 1);
+        out->up.ackseq = (uint16_t)wire_get_uint(b, 3, 1);
+        out->up.block = (uint16_t)wire_get_uint(b, 4, 2);
+        out->up.reason = (uint16_t)wire_get_uint(b, 6, 1);
+        return (out->up.cs < (uint16_t)CAN_UPLOAD_CS_COUNT) ? SERVO_OK : SERVO_E_RANGE;
     default:
         return SERVO_OK; /* no fields */
     }
@@ -193,6 +210,14 @@ void can_codec_encode_cmd(uint16_t node, const can_cmd_t *cmd, hal_can_frame_t *
         break;
     case CAN_CMD_RESTORE:
         wire_put_uint(b, 0, 1, cmd->source);
+        break;
+    case CAN_CMD_UPLOAD:
+        wire_put_uint(b, 0, 1, cmd->up.cs);
+        wire_put_uint(b, 1, 1, cmd->up.object);
+        wire_put_uint(b, 2, 1, cmd->up.blksize);
+        wire_put_uint(b, 3, 1, cmd->up.ackseq);
+        wire_put_uint(b, 4, 2, cmd->up.block);
+        wire_put_uint(b, 6, 1, cmd->up.reason);
         break;
     default:
         break;
@@ -251,4 +276,40 @@ void can_codec_decode_f32_pair(const hal_can_frame_t *frame, float *a, float *b)
 {
     *a = wire_get_f32(frame->data, 0);
     *b = wire_get_f32(frame->data, 4);
+}
+
+void can_codec_encode_upload_info(uint16_t node, const can_upload_info_t *info, hal_can_frame_t *frame)
+{
+    can_codec_frame(node, CAN_CMD_UPLOAD_INFO, frame);
+    wire_put_uint(frame->data, 0, 1, ((uint32_t)info->blksize & 0x7Fu) | (((uint32_t)info->end & 1u) << 7));
+    wire_put_uint(frame->data, 1, 3, info->words);
+    wire_put_uint(frame->data, 4, 4, info->crc);
+}
+
+void can_codec_decode_upload_info(const hal_can_frame_t *frame, can_upload_info_t *info)
+{
+    const uint32_t b0 = wire_get_uint(frame->data, 0, 1);
+    info->blksize = (uint16_t)(b0 & 0x7Fu);
+    info->end = (uint16_t)(b0 >> 7);
+    info->words = wire_get_uint(frame->data, 1, 3);
+    info->crc = wire_get_uint(frame->data, 4, 4);
+}
+
+void can_codec_encode_upload_seg(uint16_t node, const can_upload_seg_t *seg, hal_can_frame_t *frame)
+{
+    can_codec_frame(node, CAN_CMD_UPLOAD_SEG, frame);
+    wire_put_uint(frame->data, 0, 1, ((uint32_t)seg->seq & 0x7Fu) | (((uint32_t)seg->last & 1u) << 7));
+    for (int32_t i = 0; i < CAN_UPLOAD_SEG_BYTES; ++i) {
+        wire_put_uint(frame->data, 1 + i, 1, seg->data[i]);
+    }
+}
+
+void can_codec_decode_upload_seg(const hal_can_frame_t *frame, can_upload_seg_t *seg)
+{
+    const uint32_t b0 = wire_get_uint(frame->data, 0, 1);
+    seg->seq = (uint16_t)(b0 & 0x7Fu);
+    seg->last = (uint16_t)(b0 >> 7);
+    for (int32_t i = 0; i < CAN_UPLOAD_SEG_BYTES; ++i) {
+        seg->data[i] = (uint16_t)wire_get_uint(frame->data, 1 + i, 1);
+    }
 }

@@ -38,7 +38,9 @@ typedef enum {
     SERVO_E_NVM = 21,          /**< non-volatile storage read or write failed */
     SERVO_E_ABORTED = 22,      /**< superseded by a later ESTOP or DISABLE before it was run */
     SERVO_E_UNCONTROLLABLE = 23, /**< the model's A (1 - q^-1) and B share a root: no surface places the loop */
-    SERVO_E_UNSTABLE = 24      /**< the closed loop of this model and surface is not proven stable */
+    SERVO_E_UNSTABLE = 24,     /**< the closed loop of this model and surface is not proven stable */
+    SERVO_E_TIMEOUT = 25,      /**< the other side fell silent for longer than its timeout */
+    SERVO_E_SEQUENCE = 26      /**< a frame out of its protocol's sequence (block number, sequence number) */
 } servo_err_t;
 
 /** Short, stable, human-readable name of a reason code ("rho_range", ...). Any context. */

@@ -45,8 +45,51 @@ typedef enum {
     CAN_CMD_TELEM_POS = 0x12,     /**< drive -> host: pos_mm f32, err_mm f32 */
     CAN_CMD_TELEM_CTRL = 0x13,    /**< drive -> host: s_mm f32, cmd_v f32 */
     CAN_CMD_TELEM_BAND = 0x14,    /**< drive -> host: band_mm f32, meter_band_mm f32 */
-    CAN_CMD_TELEM_METER = 0x15    /**< drive -> host: delta_mm f32, mid_mm f32 */
+    CAN_CMD_TELEM_METER = 0x15,   /**< drive -> host: delta_mm f32, mid_mm f32 */
+    CAN_CMD_UPLOAD = 0x16,        /**< host -> drive: block upload (cs u8, object, blksize, ackseq, block, reason) */
+    CAN_CMD_UPLOAD_INFO = 0x17,   /**< drive -> host: blksize u7, end u1, words u24, crc u32 */
+    CAN_CMD_UPLOAD_SEG = 0x18     /**< drive -> host: seq u7, last u1, 7 data bytes */
 } can_cmd_id_t;
+
+/** UPLOAD's client command specifier (byte 0; the names of CiA 301's SDO block upload). */
+typedef enum {
+    CAN_UPLOAD_INITIATE = 0, /**< object, blksize: the drive answers UPLOAD_INFO or refuses (REPLY) */
+    CAN_UPLOAD_START = 1,    /**< send block 0 */
+    CAN_UPLOAD_ACK = 2,      /**< block, ackseq (last seq received in order), blksize of the next block */
+    CAN_UPLOAD_END = 3,      /**< the host took the end (CRC checked): the drive goes idle (REPLY 0) */
+    CAN_UPLOAD_ABORT = 4,    /**< reason: the drive goes idle (REPLY 0) */
+    CAN_UPLOAD_CS_COUNT = 5
+} can_upload_cs_t;
+
+#define CAN_UPLOAD_SEG_BYTES 7   /**< payload bytes of one UPLOAD_SEG */
+#define CAN_UPLOAD_SEQ_MAX 127u  /**< sequence numbers 1..127: the largest block */
+#define CAN_UPLOAD_WORDS_MAX 0xFFFFFFu /**< UPLOAD_INFO's words field is 24 bits */
+
+/** UPLOAD's fields (those cs does not use are zero on the wire and not checked). */
+typedef struct {
+    uint16_t cs;      /**< can_upload_cs_t */
+    uint16_t object;  /**< INITIATE: 0 the recorder's capture, 1 a parameter set (reserved) */
+    uint16_t blksize; /**< INITIATE, ACK: segments per block the host takes, 1..127 */
+    uint16_t ackseq;  /**< ACK: last sequence number received in order, 0..blksize */
+    uint16_t block;   /**< ACK: the block acknowledged (0 = the first after START, mod 2^16) */
+    uint16_t reason;  /**< ABORT: servo_err_t */
+} can_upload_t;
+
+/** UPLOAD_INFO: the answer to INITIATE (end 0) and the end of the upload (end 1). */
+typedef struct {
+    uint16_t blksize; /**< the block size the drive uses, 1..127 (7 bits) */
+    uint16_t end;     /**< 0: answer to INITIATE, 1: every segment acknowledged */
+    uint32_t words;   /**< the object's size in 32-bit words (24 bits) */
+    uint32_t crc;     /**< CRC-32 (zlib's) of the object's bytes, 4 little-endian bytes per word */
+} can_upload_info_t;
+
+/** UPLOAD_SEG: one segment. Segment i of the upload (0-based, over all blocks) carries the
+ *  object's bytes 7i .. 7i + 6 (bytes past the end are 0). */
+typedef struct {
+    uint16_t seq;   /**< 1..127 within its block */
+    uint16_t last;  /**< 1: the object's last segment */
+    uint16_t data[CAN_UPLOAD_SEG_BYTES]; /**< one byte per uint16_t (low 8 bits) */
+} can_upload_seg_t;
 
 #define CAN_CODEC_CMD_BITS 5u
 #define CAN_CODEC_CMD_MASK 0x1Fu
@@ -79,6 +122,7 @@ typedef struct {
     float f0;               /**< MOVE_TO target_mm, SET_TRACKING amp_mm, SET_TRACKING_OFFSET offset_mm */
     float f1;               /**< SET_TRACKING freq_hz */
     float rho, eps_mm, delta_mm; /**< SET_GAINS */
+    can_upload_t up;        /**< UPLOAD */
 } can_cmd_t;
 
 /** CAN ID of cmd for node. Any context. */
@@ -88,7 +132,7 @@ uint32_t can_codec_id(uint16_t node, uint16_t cmd);
  * Decode a host -> drive frame (its ID's node bits are not checked here). out->cmd is set
  * even when refused, for the reply. SERVO_E_LENGTH (dlc != 8; ESTOP and DISABLE: dlc > 8, any
  * shorter length is taken), SERVO_E_UNKNOWN (unused ID or
- * a drive -> host message), SERVO_E_NOT_FINITE, SERVO_E_RANGE (mode, source), SERVO_E_TYPE.
+ * a drive -> host message), SERVO_E_NOT_FINITE, SERVO_E_RANGE (mode, source, UPLOAD's cs), SERVO_E_TYPE.
  * Background context.
  */
 servo_err_t can_codec_decode(const hal_can_frame_t *frame, can_cmd_t *out);
@@ -122,6 +166,12 @@ void can_codec_encode_param_value(uint16_t node, uint16_t index, const params_va
 /** Two f32 fields (the TELEM_* frames). */
 void can_codec_encode_f32_pair(uint16_t node, uint16_t cmd, float a, float b, hal_can_frame_t *frame);
 void can_codec_decode_f32_pair(const hal_can_frame_t *frame, float *a, float *b);
+/** UPLOAD_INFO and UPLOAD_SEG (drive -> host; decode for hosts and tests). Fields are masked to
+ *  their widths (blksize and seq 7 bits, words 24 bits). Any context. */
+void can_codec_encode_upload_info(uint16_t node, const can_upload_info_t *info, hal_can_frame_t *frame);
+void can_codec_decode_upload_info(const hal_can_frame_t *frame, can_upload_info_t *info);
+void can_codec_encode_upload_seg(uint16_t node, const can_upload_seg_t *seg, hal_can_frame_t *frame);
+void can_codec_decode_upload_seg(const hal_can_frame_t *frame, can_upload_seg_t *seg);
 
 #ifdef __cplusplus
 }
