@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <random>
 #include <vector>
 
@@ -459,6 +460,75 @@ TEST(MoveProfileMean, StartWhileMovingIsBumplessWithTheLongestWindow)
     }
     EXPECT_LE(a_peak, a_max * 1.002 + 0.5);
     EXPECT_GT(a_peak, a_max * 0.99);
+}
+
+// Issue 19: at rest the step is the ring write only (inline, rest set) and a start at rest takes
+// the at-rest path while its window fills; either leaves the state the full step leaves, bit for
+// bit: a copy stepped by move_profile_step_full with rest cleared stays equal, byte for byte, to the
+// profile stepped by move_profile_step, through starts at rest and moving, moves, landings, target
+// changes and stops.
+TEST(MoveProfileRest, RestPathLeavesTheFullStepsState)
+{
+    static move_profile_t fast;
+    static move_profile_t full;
+    for (const int32_t m : {1, 2, 5, 40}) {
+        const move_profile_limits_t lim = {100.0f, 200.0f, m, 0.001f};
+        std::memset(&fast, 0, sizeof fast);
+        std::memset(&full, 0, sizeof full);
+        (void)move_profile_start(&fast, &lim, 3.0f, 0.0f);
+        (void)move_profile_start(&full, &lim, 3.0f, 0.0f);
+        int rest_ticks = 0;
+        for (int k = 0; k < 6000; ++k) {
+            if (k == 300) {
+                move_profile_set_target(&fast, 4.5f);
+                move_profile_set_target(&full, 4.5f);
+            } else if (k == 1500) {
+                move_profile_set_target(&fast, -0.0f);
+                move_profile_set_target(&full, -0.0f);
+            } else if (k == 1530) {
+                move_profile_stop(&fast);
+                move_profile_stop(&full);
+            } else if (k == 3000) {
+                (void)move_profile_start(&fast, &lim, 0.0f, 0.0f);
+                (void)move_profile_start(&full, &lim, 0.0f, 0.0f);
+            } else if (k == 3400) {
+                (void)move_profile_start(&fast, &lim, 1.0f, 20.0f);
+                (void)move_profile_start(&full, &lim, 1.0f, 20.0f);
+            } else if (k == 4000) {
+                move_profile_set_target(&fast, 1.0f);
+                move_profile_set_target(&full, 1.0f);
+            }
+            rest_ticks += fast.rest ? 1 : 0;
+            const float a = move_profile_step(&fast);
+            full.rest = false;
+            const float b = move_profile_step_full(&full);
+            full.rest = fast.rest; // the flag only says which path the next step may take
+            ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "m " << m << " tick " << k;
+            ASSERT_EQ(std::memcmp(&fast, &full, sizeof fast), 0) << "m " << m << " tick " << k;
+        }
+        EXPECT_GT(rest_ticks, 3000) << "m " << m << ": the rest path ran";
+    }
+}
+
+// A start from prepared limits (the drive's: prepared by the background) is the start.
+TEST(MoveProfileRest, PreparedStartIsTheStart)
+{
+    static move_profile_t a;
+    static move_profile_t b;
+    for (const move_profile_limits_t lim : {move_profile_limits_t{100.0f, 200.0f, 50, 0.001f},
+                                            move_profile_limits_t{0.0f, 1.0e9f, 0, 2.0f},
+                                            move_profile_limits_t{NAN, -1.0f, 5000, 1.0e-7f}}) {
+        for (const float v0 : {0.0f, -0.0f, 37.5f, NAN}) {
+            std::memset(&a, 0, sizeof a);
+            std::memset(&b, 0, sizeof b);
+            move_profile_prep_t prep;
+            move_profile_prepare(&prep, &lim);
+            const float ra = move_profile_start(&a, &lim, -12.25f, v0);
+            const float rb = move_profile_start_prepared(&b, &prep, -12.25f, v0);
+            ASSERT_EQ(std::memcmp(&ra, &rb, sizeof ra), 0);
+            ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "v0 " << v0;
+        }
+    }
 }
 
 } // namespace

@@ -349,6 +349,33 @@ TEST(trk_ref, BaseIsExactlyPeriodicInThePhase)
     }
 }
 
+// Issue 19: trk_ref_step advances the sine's argument by a recurrence (4 j + q kept reduced) and
+// calls the folded sine inline; every output on the path has the bits of trk_ref_base(phase), the
+// reduced form, for whole and fractional periods, at both entries, over several periods.
+TEST(trk_ref, StepOnThePathHasTheBitsOfBase)
+{
+    const move_profile_limits_t lim = limits(1000.0f);
+    for (const trk_path_t path : {trk_path_t{-3.5f, 2.0f, 2, 0}, trk_path_t{-3.5f, 2.0f, 7, 0},
+                                  trk_path_t{1.25f, 3.0f, 100, 0}, trk_path_t{0.0f, 5.0f, 4001, 0},
+                                  trk_path_t{5.0f, 20.0f, 333, 85}, trk_path_t{5.0f, 1.0f, 9, 255},
+                                  trk_path_t{-7.0f, 0.5f, 2, 1}}) {
+        for (const float p0 : {50.0f, -50.0f}) {
+            trk_ref_t t;
+            float r = trk_ref_enter(&t, &g_approach, &path, &lim, p0, 0.0f);
+            for (int i = 0; i < 200000 && !trk_ref_on_path(&t); ++i) {
+                r = trk_ref_step(&t);
+            }
+            ASSERT_TRUE(trk_ref_on_path(&t)) << path.period_n;
+            const int32_t ticks = 3 * path.period_n + 7;
+            for (int32_t k = 0; k < ticks; ++k) {
+                ASSERT_EQ(bits(r), bits(trk_ref_base(&t, trk_ref_phase(&t))))
+                    << "N " << path.period_n << " + " << path.frac_q8 << "/256, tick " << k;
+                r = trk_ref_step(&t);
+            }
+        }
+    }
+}
+
 TEST(trk_ref, PathTicksSaturate)
 {
     const trk_path_t path = {0.0f, 1.0f, 10};

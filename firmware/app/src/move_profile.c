@@ -3,6 +3,7 @@
 
 #include <math.h>
 
+#include "servo/app/wire.h"
 #include "servo/fmath.h"
 
 /*
@@ -16,7 +17,6 @@
  * the window is the one added when it entered, so the sum never drifts.
  */
 #define MP_Q_INV 1073741824.0f             /* 2^30 per mm */
-#define MP_Q_LIM 1125899906842624.0f       /* 2^50 */
 #define MP_RAMP_V_LIM 549755813888.0f      /* 2^39 */
 
 /* Braking-curve levels computed exactly (piecewise linear); above, the curve is the smooth one. */
@@ -149,9 +149,42 @@ static int64_t mp_div_trunc(int64_t q, uint32_t d)
     return neg ? -(int64_t)m : (int64_t)m;
 }
 
-static int64_t mp_q(float x_mm)
+/*
+ * q(x) = (int64_t) clamp(x 2^30, -2^50, 2^50) (NaN -> -2^50) from the float's fields: x 2^30 is
+ * exact (a power of two; an overflow to Inf clamps as the product would), so the truncation of
+ * mant 2^(e - 150 + 30) is the mantissa shifted by e - 120 (right: truncation toward zero of the
+ * magnitude; left: at most 26 places from |x| < 2^20, a multiplication by 2^(e - 120)). From |x| >= 2^20 (biased exponent 147 up)
+ * the clamp gives +-2^50 (exactly 2^20 is 2^50 anyway). The same integer as
+ * mp_f2i64(mp_clamp(x_mm * 2^30, -2^50, 2^50)) for every float, with 32-bit shifts
+ * and a 32 x 32 -> 64-bit multiplication only (two of them per moving tick: issue 19).
+ */
+static inline int64_t mp_q(float x_mm)
 {
-    return mp_f2i64(mp_clamp(x_mm * MP_Q_INV, -MP_Q_LIM, MP_Q_LIM));
+    const uint32_t u = wire_f32_bits(x_mm); /* the one reinterpretation of bits (wire.c) */
+    const uint32_t e = (u >> 23) & 0xFFu;
+    const bool neg = (u & 0x80000000u) != 0u;
+    uint64_t mag;
+    if (e >= 147u) {
+        if (e == 255u && (u & 0x7FFFFFu) != 0u) {
+            return -(int64_t)1125899906842624; /* NaN: the clamp's lower bound, -2^50 */
+        }
+        mag = (uint64_t)1125899906842624u; /* 2^50 */
+    } else if (e == 0u) {
+        return 0; /* zero or subnormal: |x| 2^30 < 1 */
+    } else {
+        const uint32_t mant = (u & 0x7FFFFFu) | 0x800000u;
+        if (e >= 120u) {
+            const uint32_t sh = e - 120u; /* 0..26: mant 2^sh < 2^50, one 32 x 32 -> 64 multiply */
+            const uint32_t one = 1u;
+            const uint32_t scale = one << sh;
+            mag = (uint64_t)mant * (uint64_t)scale;
+        } else {
+            const uint32_t sh = 120u - e; /* 1..119 */
+            const uint32_t part = (sh >= 24u) ? 0u : (mant >> sh);
+            mag = (uint64_t)part;
+        }
+    }
+    return neg ? -(int64_t)mag : (int64_t)mag;
 }
 
 int32_t move_profile_ma_len_for(float jerk_time_s, float ts_s)
@@ -166,19 +199,39 @@ int32_t move_profile_ma_len_for(float jerk_time_s, float ts_s)
     return (t < 1.0f) ? 1 : (int32_t)t;
 }
 
+void move_profile_prepare(move_profile_prep_t *out, const move_profile_limits_t *lim)
+{
+    out->lim.v_max_mm_s = mp_clamp(lim->v_max_mm_s, MP_V_MIN, MP_V_MAX);
+    out->lim.a_max_mm_s2 = mp_clamp(lim->a_max_mm_s2, MP_A_MIN, MP_A_MAX);
+    out->lim.ts_s = mp_clamp(lim->ts_s, MP_TS_MIN, MP_TS_MAX);
+    out->lim.ma_len = (lim->ma_len < 1) ? 1 : ((lim->ma_len > MOVE_PROFILE_MA_MAX) ? MOVE_PROFILE_MA_MAX : lim->ma_len);
+    const int32_t m = out->lim.ma_len;
+    const float ts = out->lim.ts_s;
+    out->dstep_mm = out->lim.a_max_mm_s2 * ts * ts;
+    out->step_max_mm = out->lim.v_max_mm_s * ts;
+    /* m (m-1) / 2 < 2^21: in 32 bits, exactly (no 64-bit division). */
+    out->ramp_steps = (m * (m - 1)) / 2;
+}
+
 float move_profile_start(move_profile_t *mp, const move_profile_limits_t *lim, float p0_mm,
                          float v0_mm_s)
 {
-    mp->lim.v_max_mm_s = mp_clamp(lim->v_max_mm_s, MP_V_MIN, MP_V_MAX);
-    mp->lim.a_max_mm_s2 = mp_clamp(lim->a_max_mm_s2, MP_A_MIN, MP_A_MAX);
-    mp->lim.ts_s = mp_clamp(lim->ts_s, MP_TS_MIN, MP_TS_MAX);
-    mp->lim.ma_len = (lim->ma_len < 1) ? 1 : ((lim->ma_len > MOVE_PROFILE_MA_MAX) ? MOVE_PROFILE_MA_MAX : lim->ma_len);
+    move_profile_prep_t prep;
+    move_profile_prepare(&prep, lim);
+    return move_profile_start_prepared(mp, &prep, p0_mm, v0_mm_s);
+}
+
+float move_profile_start_prepared(move_profile_t *mp, const move_profile_prep_t *prep, float p0_mm,
+                                  float v0_mm_s)
+{
+    mp->lim = prep->lim;
     const int32_t m = mp->lim.ma_len;
     const float ts = mp->lim.ts_s;
-    const float v0 = fmath_is_finite(v0_mm_s) ? v0_mm_s : 0.0f;
+    /* fmath_is_finite(v0), one comparison (NaN fails) */
+    const float v0 = (fabsf(v0_mm_s) <= FMATH_FLT_MAX) ? v0_mm_s : 0.0f;
     /* The mean of a ramp ending at p_raw lags it by v0 Ts (m-1)/2: lead by that much. */
-    mp->dstep_mm = mp->lim.a_max_mm_s2 * ts * ts;
-    mp->step_max_mm = mp->lim.v_max_mm_s * ts;
+    mp->dstep_mm = prep->dstep_mm;
+    mp->step_max_mm = prep->step_max_mm;
     mp->step_mm = v0 * ts;
     mp->step_lo_mm = 0.0f;
     mp->v_raw_mm_s = v0;
@@ -187,10 +240,9 @@ float move_profile_start(move_profile_t *mp, const move_profile_limits_t *lim, f
      * written since the start holds ramp_p - ramp_v (m-1-j) (integers, so its exit from the sum
      * is exact), and their sum has a closed form. O(1) whatever m. */
     mp->ramp_p_q = mp_q(mp->p_raw_mm);
-    mp->ramp_v_q = mp_f2i64(mp_clamp(mp->step_mm * MP_Q_INV, -MP_RAMP_V_LIM, MP_RAMP_V_LIM));
-    /* m (m-1) / 2 < 2^21: in 32 bits, exactly (no 64-bit division). */
-    const int32_t ramp_steps = (m * (m - 1)) / 2;
-    mp->sum_q = (int64_t)m * mp->ramp_p_q - mp->ramp_v_q * (int64_t)ramp_steps;
+    /* At rest (step +-0) the clamp and the conversion give 0. */
+    mp->ramp_v_q = (mp->step_mm == 0.0f) ? 0 : mp_f2i64(mp_clamp(mp->step_mm * MP_Q_INV, -MP_RAMP_V_LIM, MP_RAMP_V_LIM));
+    mp->sum_q = (int64_t)m * mp->ramp_p_q - mp->ramp_v_q * (int64_t)prep->ramp_steps;
     mp->written = 0;
     mp->head = 0;
     /* At rest every entry equals p_raw; moving, only the newest does. */
@@ -198,11 +250,13 @@ float move_profile_start(move_profile_t *mp, const move_profile_limits_t *lim, f
     mp->target_mm = p0_mm;
     mp->stopping = true;
     mp->out_mm = p0_mm;
+    mp->rest = false;
     return p0_mm;
 }
 
 void move_profile_set_target(move_profile_t *mp, float target_mm)
 {
+    mp->rest = false;
     if (!fmath_is_finite(target_mm)) {
         mp->stopping = true;
         return;
@@ -214,6 +268,7 @@ void move_profile_set_target(move_profile_t *mp, float target_mm)
 void move_profile_stop(move_profile_t *mp)
 {
     mp->stopping = true;
+    mp->rest = false;
 }
 
 /*
@@ -292,13 +347,20 @@ static void move_profile_inner(move_profile_t *mp)
  * target, p_lo = +0, step = d) or keeps its zero step (stopping: step and step_lo +0, p_lo as it
  * was), v_raw = +0; the slot leaving holds a float equal to p (the last ma_len entries all compared
  * equal to it), so the sum does not change; run_len stays ma_len; the output is p. Bit for bit the
- * state the full step leaves. Returns false when not at rest.
+ * state the full step leaves. Also while the window is not yet all written since a start at rest
+ * (ramp_v_q 0; run_len >= ma_len then means p_raw has not moved since that start, so every slot
+ * not yet written holds ramp_p_q = q(p_raw)): the slot leaving is the ramp's ramp_p_q, the one
+ * entering q(p_raw), the same integer; written counts the slot as the full step does. Returns
+ * false when not at rest. On true the state is the canonical rest (p_lo, step, step_lo, v_raw +0;
+ * p_raw = target unless stopping), so until the profile is changed (start, set_target, stop) the
+ * next ticks are this path's ring write only: rest says so (move_profile_step, inline).
  */
 static bool mp_step_at_rest(move_profile_t *mp)
 {
     const int32_t m = mp->lim.ma_len;
-    if (mp->written < m || mp->run_len < m || mp->v_raw_mm_s != 0.0f || mp->step_mm != 0.0f ||
-        mp->step_lo_mm != 0.0f || mp->p_lo_mm != 0.0f || (!mp->stopping && mp->p_raw_mm != mp->target_mm)) {
+    /* Cheapest refusals first: moving (run_len), a new target (the first tick of a move). */
+    if (mp->run_len < m || (!mp->stopping && mp->p_raw_mm != mp->target_mm) || (mp->written < m && mp->ramp_v_q != 0) ||
+        mp->v_raw_mm_s != 0.0f || mp->step_mm != 0.0f || mp->step_lo_mm != 0.0f || mp->p_lo_mm != 0.0f) {
         return false;
     }
     if (!mp->stopping) {
@@ -314,12 +376,14 @@ static bool mp_step_at_rest(move_profile_t *mp)
     const float p = mp->p_raw_mm;
     mp->ring_mm[mp->head] = p;
     mp->head = (mp->head + 1 >= m) ? 0 : mp->head + 1;
+    mp->written = (mp->written < m) ? (mp->written + 1) : m;
     mp->run_len = m;
     mp->out_mm = p;
+    mp->rest = mp->written >= m; /* from now on only the ring write (while written < m: this path) */
     return true;
 }
 
-float move_profile_step(move_profile_t *mp)
+float move_profile_step_full(move_profile_t *mp)
 {
     if (mp_step_at_rest(mp)) {
         return mp->out_mm;
@@ -354,14 +418,6 @@ float move_profile_step(move_profile_t *mp)
         mp->out_mm = p; /* exact rest: the fixed-point mean of equal floats can round */
     }
     return mp->out_mm;
-}
-
-bool move_profile_done(const move_profile_t *mp)
-{
-    if (mp->v_raw_mm_s != 0.0f || (!mp->stopping && mp->p_raw_mm != mp->target_mm)) {
-        return false;
-    }
-    return mp->run_len >= mp->lim.ma_len; /* the whole average window holds p_raw */
 }
 
 float move_profile_stop_point(const move_profile_t *mp)

@@ -96,9 +96,9 @@ static const smrc_gains_t *servo_isr_act_trk_gains(const servo_rt_t *act)
 
 /* The safe point: a new configuration is taken whole at the start of a tick; its gains are
  * published then (only then: a tick without a swap writes nothing). */
-static void servo_isr_swap(servo_isr_t *z)
+static void servo_isr_swap(servo_isr_t *z, bool handover)
 {
-    if (servo_link_config_take(&z->act)) {
+    if (handover && servo_link_config_take(&z->act, &z->prof_prep)) {
         servo_link_gains_publish(servo_isr_act_trk_gains(&z->act));
         z->band.m = (z->act.band_m < 1) ? 1 : z->act.band_m;
         if (z->meter.window != z->act.meter_window) {
@@ -212,6 +212,15 @@ static void servo_isr_commands(servo_isr_t *z)
     }
 }
 
+/* fmath_clamp's result (NaN -> lo), inline: the command's clamp, every tick. Interrupt context. */
+static inline float servo_isr_clamp(float x, float lo, float hi)
+{
+    if (!(x >= lo)) {
+        return lo;
+    }
+    return (x > hi) ? hi : x;
+}
+
 /* Band monitor, disturbance meter and following error of the law that ran (its tick). */
 static void servo_isr_monitors(servo_isr_t *z, const smrc_tick_t *tick, uint16_t law_id)
 {
@@ -222,8 +231,13 @@ static void servo_isr_monitors(servo_isr_t *z, const smrc_tick_t *tick, uint16_t
     z->law_id = law_id;
     z->lag = tick->lag;
     z->band_mm = (law_id != 0u && tick->lag > 1) ? z->act.band_trk_mm : z->act.band_smc_mm;
-    (void)band_monitor_update(&z->band, fabsf(z->s_mm), z->band_mm);
-    if (dist_meter_update(&z->meter, tick->d_meas, tick->d_meas_lag) != 0) {
+    if (fabsf(z->s_mm) <= z->band_mm) {
+        z->band.over = 0; /* band_monitor_update's inside case, inline (the usual one) */
+        z->band.flag = false;
+    } else {
+        (void)band_monitor_update(&z->band, fabsf(z->s_mm), z->band_mm);
+    }
+    if (dist_meter_tick(&z->meter, tick->d_meas, tick->d_meas_lag) != 0) {
         z->meter_law = law_id;
     }
     if (fabsf(z->e_mm) > z->act.follow_max_mm) {
@@ -299,42 +313,46 @@ static void servo_isr_control(servo_isr_t *z)
         z->ref_next_on_path = 0;
     }
     float y = z->y_mm;
-    if (z->inject_nan != 0) {
+#ifdef SERVO_APP_FAULT_INJECTION
+    if (z->inject_nan != 0) { /* set only by servo_inject_nan_once (test builds) */
         z->inject_nan = 0;
         y = wire_bits_f32(0x7FC00000u); /* quiet NaN */
     }
+#endif
+    /* The form bound to the rings (pp_on, set only at a configuration swap) decides once which
+     * law computes, records and marks; the role (tracking) which instance of it computes. */
     float u_req = 0.0f;
-    servo_err_t err = SERVO_OK;
     const smrc_tick_t *tick = NULL; /* the tick of the law that runs */
     if (z->pp_on != 0) {
         smrc_pp_t *law = (tracking != 0) ? &z->trk_pp : &z->smc_pp;
-        err = smrc_pp_compute(law, y, z->ref_k, z->ref_next, &u_req);
+        if (smrc_pp_compute(law, y, z->ref_k, z->ref_next, &u_req) != SERVO_OK) {
+            servo_isr_fault(z, SERVO_FAULT_NOT_FINITE);
+            return;
+        }
         tick = &law->tick;
-    } else {
-        smrc_arx_t *law = (tracking != 0) ? &z->trk : &z->smc;
-        err = smrc_arx_compute(law, y, z->ref_k, z->ref_next, &u_req);
-        tick = &law->tick;
-    }
-    if (err != SERVO_OK) {
-        servo_isr_fault(z, SERVO_FAULT_NOT_FINITE);
-        return;
-    }
-    const float u = fmath_clamp(u_req, -z->act.cmd_limit_v, z->act.cmd_limit_v);
-    hal_drive_set_command(u);
-    z->u_v = u;
-    /* Both rings hold what was applied (the clamped u): no wind-up of the period memory. */
-    if (z->pp_on != 0) {
+        const float u = servo_isr_clamp(u_req, -z->act.cmd_limit_v, z->act.cmd_limit_v);
+        hal_drive_set_command(u);
+        z->u_v = u;
+        /* Both rings hold what was applied (the clamped u): no wind-up of the period memory. */
         smrc_pp_record(&z->smc_pp, z->y_mm, z->ref_k, u);
         smrc_pp_record(&z->trk_pp, z->y_mm, z->ref_k, u);
+        if (tracking != 0 && z->ref_k_on_path == 0) {
+            smrc_pp_mark(&z->trk_pp); /* the repetitive law engages only on a full period on the path */
+        }
     } else {
+        smrc_arx_t *law = (tracking != 0) ? &z->trk : &z->smc;
+        if (smrc_arx_compute(law, y, z->ref_k, z->ref_next, &u_req) != SERVO_OK) {
+            servo_isr_fault(z, SERVO_FAULT_NOT_FINITE);
+            return;
+        }
+        tick = &law->tick;
+        const float u = servo_isr_clamp(u_req, -z->act.cmd_limit_v, z->act.cmd_limit_v);
+        hal_drive_set_command(u);
+        z->u_v = u;
         smrc_arx_record(&z->smc, z->y_mm, z->ref_k, u);
         smrc_arx_record(&z->trk, z->y_mm, z->ref_k, u);
-    }
-    if (tracking != 0 && z->ref_k_on_path == 0) {
-        /* The repetitive law engages only on a full period recorded on the path. */
-        if (z->pp_on != 0) {
-            smrc_pp_mark(&z->trk_pp);
-        } else {
+        if (tracking != 0 && z->ref_k_on_path == 0) {
+            /* The repetitive law engages only on a full period recorded on the path. */
             smrc_arx_mark(&z->trk);
         }
     }
@@ -442,7 +460,13 @@ void servo_isr(void)
 {
     servo_isr_t *z = &g_isr;
     z->tick += 1u;
-    servo_isr_swap(z);
+    /* Any hand-over since the last tick (configuration, command, ESTOP, DISABLE)? Only then do the
+     * swap and the commands look at them. One core: the background does not run during the tick,
+     * so the count read here holds for the whole tick, and each tick takes all it finds. */
+    const uint32_t posted = servo_link_post_seq();
+    const bool handover = posted != z->post_seen;
+    z->post_seen = posted;
+    servo_isr_swap(z, handover);
     servo_isr_sense(z);
     if (servo_mode_enabled(z->state)) {
         z->ref_prev = z->ref_k; /* r[k] is what the last tick planned as r[k+1] */
@@ -450,7 +474,9 @@ void servo_isr(void)
         z->ref_k_on_path = z->ref_next_on_path;
     }
     servo_isr_watchdog(z);
-    servo_isr_commands(z);
+    if (handover) {
+        servo_isr_commands(z);
+    }
     if (servo_mode_enabled(z->state)) {
         servo_isr_control(z);
     } else {
@@ -465,6 +491,8 @@ void servo_isr_init(const servo_rt_t *rt, uint16_t boot_faults)
     servo_isr_t *z = &g_isr;
     *z = k_isr_zero;
     z->act = *rt;
+    z->post_seen = servo_link_post_seq() - 1u; /* the first tick looks whatever the count */
+    move_profile_prepare(&z->prof_prep, &z->act.prof);
     servo_link_gains_publish(servo_isr_act_trk_gains(&z->act));
     uint16_t faults = boot_faults;
     /* The storage is static, sized for both forms (2 floats per sample, N + 1 + extra); the

@@ -7,12 +7,21 @@
 
 #define SERVO_LINK_SNAP_TRIES 4 /* seqlock read attempts */
 
+/* After a hand-over is complete: the interrupt looks at the hand-overs when this changed.
+ * Background context (as is every function of this file). */
+static void servo_link_posted(void)
+{
+    hal_board_barrier();
+    g_servo_link.post_seq = g_servo_link.post_seq + 1u;
+}
+
 servo_link_t g_servo_link;
 
 void servo_link_init(void)
 {
     g_servo_link.shadow_ready = 0;
     g_servo_link.feed_seq = 0u;
+    g_servo_link.post_seq = 0u;
     g_servo_link.estop = 0;
     g_servo_link.disable = 0;
     g_servo_link.snap_seq = 0u;
@@ -33,22 +42,31 @@ bool servo_link_config_post(const servo_rt_t *rt)
     if (g_servo_link.shadow_ready != 0) {
         return false;
     }
+    /* What a start in the interrupt would otherwise derive (the shadow is free: only we write it). */
+    move_profile_prepare(&g_servo_link.shadow_prof, &rt->prof);
     g_servo_link.shadow = *rt;
     hal_board_barrier();
     g_servo_link.shadow_ready = 1;
+    servo_link_posted();
     return true;
 }
 
 void servo_link_config_post_stopped(const servo_rt_t *rt)
 {
+    move_profile_prepare(&g_servo_link.shadow_prof, &rt->prof);
     g_servo_link.shadow = *rt;
     hal_board_barrier();
     g_servo_link.shadow_ready = 1;
+    servo_link_posted();
 }
 
 bool servo_link_cmd_post(const mailbox_msg_t *m)
 {
-    return mailbox_post(&g_servo_link.cmd, m);
+    if (!mailbox_post(&g_servo_link.cmd, m)) {
+        return false;
+    }
+    servo_link_posted();
+    return true;
 }
 
 bool servo_link_result_take(mailbox_msg_t *m)
@@ -64,11 +82,13 @@ void servo_link_feed(void)
 void servo_link_estop(void)
 {
     g_servo_link.estop = 1;
+    servo_link_posted();
 }
 
 void servo_link_disable(void)
 {
     g_servo_link.disable = 1;
+    servo_link_posted();
 }
 
 bool servo_link_estop_pending(void)

@@ -43,7 +43,7 @@ static float servo_mode_ref_velocity(const servo_isr_t *z)
 static void servo_mode_profile_from_ref(servo_isr_t *z)
 {
     const float v0 = servo_mode_ref_velocity(z);
-    z->ref_k = move_profile_start(&z->prof, &z->act.prof, z->ref_k, v0);
+    z->ref_k = move_profile_start_prepared(&z->prof, &z->prof_prep, z->ref_k, v0);
     z->prof_lim = z->act.prof;
 }
 
@@ -70,7 +70,7 @@ static void servo_mode_limits_at_rest(servo_isr_t *z)
 {
     if (z->state != SERVO_STATE_TRACKING && move_profile_done(&z->prof) &&
         !servo_mode_same_limits(&z->prof_lim, &z->act.prof)) {
-        z->ref_k = move_profile_start(&z->prof, &z->act.prof, z->ref_k, 0.0f);
+        z->ref_k = move_profile_start_prepared(&z->prof, &z->prof_prep, z->ref_k, 0.0f);
         z->prof_lim = z->act.prof;
     }
 }
@@ -96,7 +96,7 @@ static servo_err_t act_enable(servo_isr_t *z, uint16_t bits, float target_mm)
         smrc_arx_reset(&z->smc);
         smrc_arx_reset(&z->trk);
     }
-    z->ref_k = move_profile_start(&z->prof, &z->act.prof, z->y_mm, 0.0f);
+    z->ref_k = move_profile_start_prepared(&z->prof, &z->prof_prep, z->y_mm, 0.0f);
     z->prof_lim = z->act.prof;
     z->ref_prev = z->ref_k;
     z->ref_next = z->ref_k;
@@ -320,12 +320,6 @@ static const servo_transition_t k_table[SERVO_N_STATES][SERVO_EV_COUNT] = {
         [SERVO_EV_STALL] = STAY_,
     },
 };
-
-bool servo_mode_enabled(servo_state_t st)
-{
-    return st == SERVO_STATE_HOLD || st == SERVO_STATE_POSITIONING || st == SERVO_STATE_TRACKING ||
-           st == SERVO_STATE_STOPPING;
-}
 
 servo_state_t servo_mode_next(servo_state_t st, servo_event_t ev)
 {

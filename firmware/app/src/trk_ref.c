@@ -95,10 +95,17 @@ static void trk_ref_setup(trk_ref_t *t, move_profile_t *prof, const trk_path_t *
     t->sub_step = step;
     t->phase = 0;
     t->path_ticks = 0;
-    const float crest = trk_ref_base_q(t->offset_mm, t->amp_mm, p_sub, p_sub, 0);
-    const float trough = trk_ref_base_q(t->offset_mm, t->amp_mm, p_sub, 3 * p_sub, 0);
+    const int32_t p4 = 4 * p_sub;
+    t->turns_den = (float)p4; /* exact: 4 P <= 2^24 */
+    /* base(0) of each entry, trk_ref_base_q(offset, A, P, q, 0) without its arithmetic: the turns
+     * are P / (4 P) = 0.25 (crest, q = P) and 3 P / (4 P) = 0.75 (trough, q = 3 P), both exact,
+     * which fmath_sin_turns reduces to 0.25 and 0.75 - 1 = -0.25: fmath_sin_half_turn of those
+     * constants, the same bits (and no sine at run time: the compiler folds them). */
+    const float crest = t->offset_mm + (t->amp_mm * fmath_sin_half_turn(0.25f));
+    const float trough = t->offset_mm + (t->amp_mm * fmath_sin_half_turn(-0.25f));
     const bool use_trough = fabsf(p_stop_mm - trough) < fabsf(p_stop_mm - crest); /* ties: crest */
     t->quarter_q = use_trough ? 3 * p_sub : p_sub;
+    t->quarter_pos = t->quarter_q; /* 4 * 0 + q, in [0, 4 P) */
     t->entry_mm = use_trough ? trough : crest;
 }
 
@@ -184,11 +191,6 @@ float trk_ref_stop_reach(const trk_path_t *path, float ts_s, float a_max_mm_s2, 
     return (reach > amp) ? reach : amp;
 }
 
-bool trk_ref_on_path(const trk_ref_t *t)
-{
-    return t->mode == TRK_REF_PATH;
-}
-
 int32_t trk_ref_path_ticks(const trk_ref_t *t)
 {
     return (t->mode == TRK_REF_PATH) ? t->path_ticks : 0;
@@ -209,6 +211,7 @@ float trk_ref_step(trk_ref_t *t)
         /* The profile's output rested on the entry point last tick: the path starts at j = 0. */
         t->mode = TRK_REF_PATH;
         t->phase = 0;
+        t->quarter_pos = t->quarter_q;
         t->path_ticks = 1;
         t->out_mm = trk_ref_base(t, 0);
         return t->out_mm;
@@ -217,6 +220,14 @@ float trk_ref_step(trk_ref_t *t)
     const int32_t next = t->phase + t->sub_step;
     t->phase = (next >= t->period_sub) ? (next - t->period_sub) : next;
     t->path_ticks = (t->path_ticks < INT32_MAX) ? t->path_ticks + 1 : INT32_MAX;
-    t->out_mm = trk_ref_base(t, t->phase);
+    /* trk_ref_base(t, phase) without its reduction: the phase is in [0, P) already and 4 j + q
+     * advances by 4 sub_step <= 4 P, so one wrap keeps it in [0, 4 P); the turns qq / (4 P) are in
+     * [0, 1), where fmath_sin_turns' reduction is t -> t - 1 above a half (fmath_sin_half_turn
+     * does the rest): the same operations on the same floats, so the same bits. */
+    const int32_t n4 = 4 * t->period_sub;
+    const int32_t qq = t->quarter_pos + (4 * t->sub_step);
+    t->quarter_pos = (qq >= n4) ? (qq - n4) : qq;
+    const float turns = (float)t->quarter_pos / t->turns_den;
+    t->out_mm = t->offset_mm + (t->amp_mm * fmath_sin_half_turn((turns > 0.5f) ? (turns - 1.0f) : turns));
     return t->out_mm;
 }

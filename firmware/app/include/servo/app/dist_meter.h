@@ -11,7 +11,10 @@
 #ifndef SERVO_APP_DIST_METER_H
 #define SERVO_APP_DIST_METER_H
 
+#include <math.h>
 #include <stdint.h>
+
+#include "servo/fmath.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -46,6 +49,28 @@ void dist_meter_restart(dist_meter_t *dm);
  * window closed with at least one valid sample and a new result was published. Interrupt context.
  */
 int32_t dist_meter_update(dist_meter_t *dm, float d, int32_t lag);
+
+/**
+ * dist_meter_update, inline on the ticks that only move the running min and max (no change of lag,
+ * the window not closing); the others call it. Same results, tick for tick. Interrupt context.
+ */
+static inline int32_t dist_meter_tick(dist_meter_t *dm, float d, int32_t lag)
+{
+    if ((lag != 0 && lag != dm->lag) || (dm->k + 1) >= dm->window) {
+        return dist_meter_update(dm, d, lag);
+    }
+    if (lag != 0 && fabsf(d) <= FMATH_FLT_MAX) { /* fmath_is_finite(d), one comparison (NaN fails) */
+        if (dm->n_valid == 0 || d < dm->lo) {
+            dm->lo = d;
+        }
+        if (dm->n_valid == 0 || d > dm->hi) {
+            dm->hi = d;
+        }
+        dm->n_valid += 1;
+    }
+    dm->k += 1;
+    return 0;
+}
 
 #ifdef __cplusplus
 }

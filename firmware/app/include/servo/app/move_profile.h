@@ -60,6 +60,15 @@ typedef struct {
     float ts_s;         /**< tick period */
 } move_profile_limits_t;
 
+/** What a start derives from the limits alone (move_profile_prepare): prepared once per
+ *  configuration by the background, so that a start in the interrupt does not redo it. */
+typedef struct {
+    move_profile_limits_t lim; /**< the limits clamped into their admissible ranges */
+    float dstep_mm;            /**< a_max Ts^2 */
+    float step_max_mm;         /**< v_max Ts */
+    int32_t ramp_steps;        /**< ma_len (ma_len - 1) / 2 */
+} move_profile_prep_t;
+
 /** State (static allocation by the owner). */
 typedef struct {
     move_profile_limits_t lim;
@@ -83,6 +92,9 @@ typedef struct {
     int32_t head;       /**< next ring slot */
     int32_t run_len;    /**< latest ring entries equal to p_raw_mm (saturates at ma_len) */
     float out_mm;       /**< present output r[k] */
+    bool rest;          /**< at the canonical rest since the last step, the profile unchanged since
+                             (start, set_target and stop clear it): the next step only writes the
+                             ring slot (move_profile_step) */
 } move_profile_t;
 
 /**
@@ -96,10 +108,20 @@ int32_t move_profile_ma_len_for(float jerk_time_s, float ts_s);
 /**
  * Start at position p0 with velocity v0, stopping (no target yet). Returns r[k] = p0.
  * Limits are clamped into their admissible ranges (ma_len into 1..MOVE_PROFILE_MA_MAX).
- * Interrupt context, O(1) (the pre-filled ramp is implicit).
+ * Interrupt context, O(1) (the pre-filled ramp is implicit). move_profile_prepare then
+ * move_profile_start_prepared.
  */
 float move_profile_start(move_profile_t *mp, const move_profile_limits_t *lim, float p0_mm,
                          float v0_mm_s);
+
+/** What move_profile_start derives from lim alone, into *out. Any context (the drive's
+ *  background prepares it with each configuration: servo_link_config_post), O(1). */
+void move_profile_prepare(move_profile_prep_t *out, const move_profile_limits_t *lim);
+
+/** move_profile_start with the limits prepared by move_profile_prepare: the same state, bit for
+ *  bit. Interrupt context, O(1). */
+float move_profile_start_prepared(move_profile_t *mp, const move_profile_prep_t *prep, float p0_mm,
+                                  float v0_mm_s);
 
 /**
  * Head for target_mm from the present state (no restart, no bump). A non-finite target stops
@@ -110,15 +132,37 @@ void move_profile_set_target(move_profile_t *mp, float target_mm);
 /** Decelerate to rest at a_max from the present state. Interrupt context. */
 void move_profile_stop(move_profile_t *mp);
 
-/** Advance one tick; returns the new output r[k+1]. Interrupt context, O(1). */
-float move_profile_step(move_profile_t *mp);
+/** move_profile_step on a profile not at rest (rest false). Interrupt context, O(1). */
+float move_profile_step_full(move_profile_t *mp);
+
+/**
+ * Advance one tick; returns the new output r[k+1]. At rest (rest: the window full of the output,
+ * no step, nothing changed since) the step only writes the ring slot, inline: the state it leaves is
+ * that of the full step, bit for bit (move_profile.c, mp_step_at_rest). Interrupt context, O(1).
+ */
+static inline float move_profile_step(move_profile_t *mp)
+{
+    if (mp->rest) {
+        const int32_t h = mp->head;
+        mp->ring_mm[h] = mp->p_raw_mm;
+        mp->head = (h + 1 >= mp->lim.ma_len) ? 0 : h + 1;
+        return mp->out_mm;
+    }
+    return move_profile_step_full(mp);
+}
 
 /**
  * True once the output last returned by move_profile_step() (or start) is at rest: the inner
  * trapezoid at rest (at the target unless stopping) and the whole window holding it, so that
- * output equals it exactly. Interrupt context, O(1).
+ * output equals it exactly. Interrupt context, O(1) (inline: the interrupt and the mode changes ask).
  */
-bool move_profile_done(const move_profile_t *mp);
+static inline bool move_profile_done(const move_profile_t *mp)
+{
+    if (mp->v_raw_mm_s != 0.0f || (!mp->stopping && mp->p_raw_mm != mp->target_mm)) {
+        return false;
+    }
+    return mp->run_len >= mp->lim.ma_len; /* the whole average window holds p_raw */
+}
 
 /**
  * Where the output comes to rest if the profile is stopped now (move_profile_stop): at rest, the

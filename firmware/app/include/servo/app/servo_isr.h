@@ -25,21 +25,17 @@
 extern "C" {
 #endif
 
-/** The interrupt's state. */
+/** The interrupt's state. The scalars the tick reads come first, the configuration next and the
+ *  laws and the move profile (its 8 KiB window) last: on the Cortex-M4F a field within 1020 bytes
+ *  of the start is one load or store (a float's VLDR/VSTR reaches no farther), one beyond it needs
+ *  an address computed first (issue 19). */
 typedef struct {
-    servo_rt_t act;          /**< configuration in use (from the last swap) */
     servo_state_t state;
     uint16_t faults;         /**< latched */
     uint16_t pending_faults; /**< latched when the fault reaction (STOPPING) ends */
     uint32_t tick;
-    smrc_arx_t smc, trk;     /**< the SMC (N = 1) and the tracking law; both record every enabled tick */
-    smrc_pp_t smc_pp, trk_pp;/**< the same two roles in the smrc_pp form; each shares its ring
-                                  with the smrc_arx instance of its role: only the form of pp_on
-                                  computes and records */
     int32_t pp_on;           /**< the form bound to the rings: 1 smrc_pp, 0 law (18) */
     int32_t laws_need_cfg;   /**< the swap's gains are not yet in the laws */
-    move_profile_t prof;     /**< HOLD, POSITIONING, STOPPING reference; runs TRACKING's approach */
-    trk_ref_t tref;          /**< TRACKING reference: approach, then the path */
     float ref_prev, ref_k, ref_next; /**< r[k-1], r[k], r[k+1] (mm) */
     int32_t ref_k_on_path;   /**< r[k] is a sample of the tracking path */
     int32_t ref_next_on_path;
@@ -52,6 +48,7 @@ typedef struct {
     uint16_t law_id;         /**< 0 = SMC instance, 1 = tracking instance */
     int32_t follow_count;
     uint32_t feed_seen;
+    uint32_t post_seen;      /**< servo_link_post_seq at the last tick's look at the hand-overs */
     int32_t host_silent;
     band_monitor_t band;
     dist_meter_t meter;
@@ -59,9 +56,18 @@ typedef struct {
     int32_t stop_settle;
     int32_t inject_nan;
     move_profile_limits_t prof_lim; /**< the limits prof was last started with */
+    move_profile_prep_t prof_prep;  /**< act.prof prepared by the background (servo_link_config_take;
+                                         at boot servo_isr_init): what a start uses */
     int32_t brake_left;      /**< > 0: the feedback-loss stop runs (zero command), ticks left */
     int32_t stall_counts;    /**< the count when it last changed */
     float stall_ref_mm;      /**< r[k] when the count last changed */
+    trk_ref_t tref;          /**< TRACKING reference: approach, then the path */
+    servo_rt_t act;          /**< configuration in use (from the last swap) */
+    smrc_arx_t smc, trk;     /**< the SMC (N = 1) and the tracking law; both record every enabled tick */
+    smrc_pp_t smc_pp, trk_pp;/**< the same two roles in the smrc_pp form; each shares its ring
+                                  with the smrc_arx instance of its role: only the form of pp_on
+                                  computes and records */
+    move_profile_t prof;     /**< HOLD, POSITIONING, STOPPING reference; runs TRACKING's approach */
 } servo_isr_t;
 
 /** Events of the mode state machine (servo_mode.c). */
@@ -90,8 +96,12 @@ servo_err_t servo_mode_event(servo_isr_t *z, servo_event_t ev, uint16_t fault_bi
 /** The state the table leads to from st on ev, when ev is not refused (for tests). Any context. */
 servo_state_t servo_mode_next(servo_state_t st, servo_event_t ev);
 
-/** True in the states where the amplifier is on. Any context. */
-bool servo_mode_enabled(servo_state_t st);
+/** True in the states where the amplifier is on (HOLD, POSITIONING, TRACKING, STOPPING). Any
+ *  context (inline: the interrupt asks twice a tick). */
+static inline bool servo_mode_enabled(servo_state_t st)
+{
+    return ((uint32_t)st - (uint32_t)SERVO_STATE_HOLD) <= ((uint32_t)SERVO_STATE_STOPPING - (uint32_t)SERVO_STATE_HOLD);
+}
 
 /** The gains of the tracking law of the form bound to the rings (TRACKING's law). Interrupt
  *  context (inline: the mode transitions and the status). */

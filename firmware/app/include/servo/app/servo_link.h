@@ -6,7 +6,10 @@
  *
  *   configuration  background -> interrupt   shadow set + ready flag: the background writes the
  *                                            shadow only while the flag is clear, the interrupt
- *                                            copies it at the start of a tick and clears the flag
+ *                                            copies it at the start of a tick and clears the flag;
+ *                                            the background prepares with it what the interrupt
+ *                                            would otherwise derive at a mode change (the move
+ *                                            profile's start constants, shadow_prof)
  *   commands       background -> interrupt   mailbox (mode changes, moves: the interrupt decides)
  *   results        interrupt -> background   mailbox (one per command: the REPLY's reason)
  *   watchdog feed  background -> interrupt   a counter the background increments
@@ -38,8 +41,13 @@ extern "C" {
 /** The shared data (defined in servo_link.c; touch it only through the functions below). */
 typedef struct {
     servo_rt_t shadow;             /**< background writes while !shadow_ready */
+    move_profile_prep_t shadow_prof; /**< background: shadow.prof prepared (move_profile_prepare),
+                                        written with shadow, taken with it */
     volatile int32_t shadow_ready; /**< background sets, interrupt clears */
     volatile uint32_t feed_seq;    /**< background increments: a valid host command was seen */
+    volatile uint32_t post_seq;    /**< background increments after each hand-over below it
+                                        (configuration, command, ESTOP, DISABLE): a tick whose
+                                        count is unchanged has none to take (one look, not four) */
     volatile int32_t estop;        /**< background sets, interrupt clears */
     volatile int32_t disable;      /**< background sets, interrupt clears */
     mailbox_t cmd;                 /**< background -> interrupt */
@@ -114,17 +122,25 @@ bool servo_link_gains_read(smrc_gains_t *out);
 
 /* ---- interrupt side (inline: the control path) ---- */
 
-/** Copy a pending configuration into *act and release the shadow; false when none. Interrupt context. */
-static inline bool servo_link_config_take(servo_rt_t *act)
+/** Copy a pending configuration into *act, its prepared profile constants into *prof, and release
+ *  the shadow; false when none. Interrupt context. */
+static inline bool servo_link_config_take(servo_rt_t *act, move_profile_prep_t *prof)
 {
     if (g_servo_link.shadow_ready == 0) {
         return false;
     }
     hal_board_barrier();
     *act = g_servo_link.shadow;
+    *prof = g_servo_link.shadow_prof;
     hal_board_barrier();
     g_servo_link.shadow_ready = 0;
     return true;
+}
+
+/** The hand-over counter (post_seq). Interrupt context. */
+static inline uint32_t servo_link_post_seq(void)
+{
+    return g_servo_link.post_seq;
 }
 
 /** The watchdog counter. Interrupt context. */
@@ -153,9 +169,13 @@ static inline bool servo_link_disable_take(void)
     return true;
 }
 
-/** The next command; false when none. Interrupt context. */
+/** The next command; false when none (the empty ring is seen inline: no call on a tick without
+ *  a command). Interrupt context. */
 static inline bool servo_link_cmd_take(mailbox_msg_t *m)
 {
+    if (g_servo_link.cmd.tail == g_servo_link.cmd.head) {
+        return false;
+    }
     return mailbox_take(&g_servo_link.cmd, m);
 }
 

@@ -88,6 +88,8 @@ typedef struct {
     int32_t quarter_q;   /**< base(j) = offset + A sin(2 pi (4 j + q) / (4 P)), P = period_sub,
                               j the phase in units: q = P crest entry, 3 P trough entry */
     int32_t phase;       /**< j in [0, P): phase of the present output, in phase units */
+    int32_t quarter_pos; /**< 4 j + q reduced into [0, 4 P): the sine's argument is this / (4 P) */
+    float turns_den;     /**< 4 P as a float (exact: 4 P <= 2^24) */
     int32_t path_ticks;  /**< path samples output, present one included (saturating) */
     trk_ref_mode_t mode;
     float entry_mm;      /**< base(0): target of the approach */
@@ -149,8 +151,11 @@ float trk_ref_enter_moving(trk_ref_t *t, move_profile_t *prof, const trk_path_t 
 float trk_ref_step(trk_ref_t *t);
 
 /** True from the first tick the periodic part runs (the present output is base(phase)). Any
- *  context, O(1). */
-bool trk_ref_on_path(const trk_ref_t *t);
+ *  context, O(1) (inline: the interrupt asks every tick). */
+static inline bool trk_ref_on_path(const trk_ref_t *t)
+{
+    return t->mode == TRK_REF_PATH;
+}
 
 /** Path samples output so far, the present one included (0 during the approach), saturating at
  *  INT32_MAX. r[k] and r[k-N] are both on the path once this exceeds N. Any context, O(1). */
