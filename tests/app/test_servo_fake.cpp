@@ -16,6 +16,7 @@
 extern "C" {
 #include "fake/hal_fake.h"
 #include "servo/app/servo_derive.h"
+#include "servo/app/servo_isr.h"
 #include "hal/hal_encoder.h"
 #include "servo/app/nvm_block.h"
 }
@@ -1005,3 +1006,63 @@ TEST_F(ServoFake, FramesForAnotherNodePastTheFilterAreIgnored)
 }
 
 } // namespace
+
+// The recorder runs in the drive's interrupt (issue 18): armed from the background through
+// servo_isr_recorder, it keeps one record per tick in every state, and the records are what the
+// interrupt saw (the encoder's counts, the state in the status word). A fault trigger keeps the
+// records before the fault.
+TEST_F(ServoFake, RecorderInTheInterruptCapturesTicksAndAFaultsLastRecords)
+{
+    recorder_t *r = servo_isr_recorder();
+    ASSERT_NE(r, nullptr);
+    recorder_config_t c{};
+    c.trigger = RECORDER_TRIG_NOW;
+    c.decimation = 1;
+    c.length = 20;
+    c.pre = 0;
+    ASSERT_EQ(SERVO_OK, recorder_arm(r, &c));
+    hal_fake.enc_counts = 1234;
+    step(1); // the tick that takes the arm
+    enable();
+    step(30);
+    ASSERT_EQ(RECORDER_DONE, recorder_state(r));
+    recorder_header_t h{};
+    ASSERT_EQ(SERVO_OK, recorder_header(r, &h));
+    EXPECT_EQ(20, h.records);
+    std::vector<uint32_t> w((size_t)h.words);
+    ASSERT_EQ(SERVO_OK, recorder_read_words(r, 0, w.data(), h.words));
+    int hold = 0;
+    for (int i = 0; i < h.records; ++i) {
+        const uint32_t *rec = &w[(size_t)i * RECORDER_RECORD_WORDS];
+        EXPECT_EQ(1234u, rec[RECORDER_CH_POS_COUNTS]) << i;
+        const uint32_t st = rec[RECORDER_CH_STATUS] & 0xFFu;
+        EXPECT_TRUE(st == SERVO_STATE_DISABLED || st == SERVO_STATE_HOLD) << i;
+        hold += (st == SERVO_STATE_HOLD) ? 1 : 0;
+    }
+    EXPECT_GT(hold, 0);          // the enable is in the capture
+    EXPECT_EQ(SERVO_STATE_HOLD, (int)(w[(size_t)(h.records - 1) * RECORDER_RECORD_WORDS +
+                                       RECORDER_CH_STATUS] & 0xFFu));
+
+    // a fault's last records: armed on FAULT with 2 before and 2 after (a fixture's axis that
+    // never moves would trip the stall monitor some ticks later: the encoder error comes first)
+    recorder_config_t f{};
+    f.trigger = RECORDER_TRIG_FAULT;
+    f.decimation = 1;
+    f.length = 4;
+    f.pre = 2;
+    ASSERT_EQ(SERVO_OK, recorder_arm(r, &f));
+    step(3);
+    EXPECT_EQ(RECORDER_ARMED, recorder_state(r));
+    hal_fake.enc_status = (int32_t)HAL_ENCODER_ERROR; // the drive faults
+    step(10);
+    ASSERT_EQ(RECORDER_DONE, recorder_state(r));
+    ASSERT_EQ(SERVO_OK, recorder_header(r, &h));
+    EXPECT_EQ(4, h.records);
+    EXPECT_EQ(2, h.trigger_index);
+    w.assign((size_t)h.words, 0u);
+    ASSERT_EQ(SERVO_OK, recorder_read_words(r, 0, w.data(), h.words));
+    for (int i = 0; i < h.trigger_index; ++i) {
+        EXPECT_EQ(0u, w[(size_t)i * RECORDER_RECORD_WORDS + RECORDER_CH_STATUS] >> 16) << i;
+    }
+    EXPECT_NE(0u, w[(size_t)h.trigger_index * RECORDER_RECORD_WORDS + RECORDER_CH_STATUS] >> 16);
+}

@@ -31,6 +31,10 @@ static void servo_isr_fault(servo_isr_t *z, uint16_t bits);
 static float g_trk_store[SERVO_TRK_FLOATS];
 static float g_smc_store[SERVO_SMC_FLOATS];
 static servo_isr_t g_isr;
+/* The capture recorder (issue 18): its state, owned by the interrupt while it runs (its store is
+ * servo_isr_init's); the background reaches it through servo_isr_recorder (recorder.h's request
+ * handshake). */
+static recorder_t g_rec;
 static const servo_isr_t k_isr_zero;
 
 /* The form of the configuration in act (use_pp) bound to the rings: each role's ring is shared
@@ -483,7 +487,20 @@ void servo_isr(void)
         z->u_v = 0.0f;
         hal_drive_set_command(0.0f);
     }
+    /* The recorder's record of this tick, in every state (a fault's last records stay readable);
+     * built only while the recorder has something to do. */
+    if (recorder_isr_busy(&g_rec)) {
+        const recorder_record_t x = {z->counts, z->ref_k, z->e_mm, z->u_v, z->s_mm,
+                                     recorder_status((uint16_t)z->state, servo_isr_flags(z),
+                                                     (uint16_t)(z->faults | z->pending_faults))};
+        recorder_isr_sample(&g_rec, &x);
+    }
     /* No status write: the background computes it from this state (servo_isr_status_copy). */
+}
+
+recorder_t *servo_isr_recorder(void)
+{
+    return &g_rec;
 }
 
 void servo_isr_init(const servo_rt_t *rt, uint16_t boot_faults)
@@ -491,6 +508,8 @@ void servo_isr_init(const servo_rt_t *rt, uint16_t boot_faults)
     servo_isr_t *z = &g_isr;
     *z = k_isr_zero;
     z->act = *rt;
+    static recorder_record_t rec_store[RECORDER_CAPACITY];
+    (void)recorder_init(&g_rec, rec_store, RECORDER_CAPACITY); /* capacity is the store's: OK */
     z->post_seen = servo_link_post_seq() - 1u; /* the first tick looks whatever the count */
     move_profile_prepare(&z->prof_prep, &z->act.prof);
     servo_link_gains_publish(servo_isr_act_trk_gains(&z->act));

@@ -191,6 +191,14 @@ bool recorder_pending(const recorder_t *r);
  */
 void recorder_isr_sample(recorder_t *r, const recorder_record_t *x);
 
+/** Whether this tick's recorder_isr_sample has anything to do (running, or a request pending):
+ *  the interrupt builds the record only then, so an idle recorder costs a few instructions.
+ *  Interrupt context. */
+static inline bool recorder_isr_busy(const recorder_t *r)
+{
+    return (r->phase != 0) || (r->req_seq != r->ack_seq);
+}
+
 /** The header of a DONE or STOPPED capture (computes the CRC once per capture: O(words)).
  *  SERVO_E_BUSY: a request pending; SERVO_E_STATE: IDLE or a capture running. Background context. */
 servo_err_t recorder_header(recorder_t *r, recorder_header_t *out);

@@ -15,6 +15,7 @@
 #include "servo/app/dist_meter.h"
 #include "servo/app/mailbox.h"
 #include "servo/app/move_profile.h"
+#include "servo/app/recorder.h"
 #include "servo/app/servo.h"
 #include "servo/app/servo_derive.h"
 #include "servo/app/trk_ref.h"
@@ -120,6 +121,12 @@ void servo_isr_stall_reset(servo_isr_t *z);
  * own context between ticks); servo_link_status_read is the one caller.
  */
 bool servo_isr_status_copy(servo_status_t *out);
+
+/** The capture recorder the interrupt feeds every tick (docs/recorder.md). The background arms,
+ *  stops and reads it with recorder.h's background functions only (the request handshake: the
+ *  interrupt owns the rest). Any context (the pointer). */
+recorder_t *servo_isr_recorder(void);
+
 
 /** The interrupt's tick count (servo_status_t.tick of its last completed tick). Any context. */
 uint32_t servo_isr_tick(void);
