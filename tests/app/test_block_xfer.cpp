@@ -5,6 +5,8 @@
 // poll per tick, the host counting its silence in the same ticks.
 #include <gtest/gtest.h>
 
+#include "recorder_test_util.h"
+
 #include <cstdio>
 #include <cstring>
 #include <deque>
@@ -47,21 +49,7 @@ struct Capture {
         }
         EXPECT_EQ(recorder_state(&r), RECORDER_DONE);
     }
-    // The capture's bytes as the recorder reads them out: 4 little-endian bytes per word.
-    std::vector<uint8_t> bytes()
-    {
-        recorder_header_t h;
-        EXPECT_EQ(recorder_header(&r, &h), SERVO_OK);
-        std::vector<uint32_t> w((size_t)h.words);
-        EXPECT_EQ(recorder_read_words(&r, 0, w.data(), h.words), SERVO_OK);
-        std::vector<uint8_t> b;
-        for (uint32_t v : w) {
-            for (int i = 0; i < 4; ++i) {
-                b.push_back((uint8_t)(v >> (8 * i)));
-            }
-        }
-        return b;
-    }
+    std::vector<uint8_t> bytes() { return apptest::recorder_bytes(&r); }
 };
 
 // Any block of words as a source (the 16 kB board's capture size, an empty object, failures).
