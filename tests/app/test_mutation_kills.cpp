@@ -333,6 +333,35 @@ TEST_F(MutationKills, EveryDistinctConfigurationReachesTheInterruptWhereverThePo
     EXPECT_GT(covered, 3);
 }
 
+// Kills link.shadow_flag_first where the test above cannot: the interrupt only looks at the
+// configuration when the hand-over count changed since its last tick, so the stale-shadow window
+// opens only when an earlier hand-over is still unseen. A SET_PARAM and a DISABLE in one pass (the
+// DISABLE posted at once, no tick after it), then the configuration's post in the next pass with the
+// interrupt at every point of it: the new eps must be the active one whatever the point.
+TEST_F(MutationKills, AConfigurationPostedBehindAnUnseenDisableReachesTheInterruptWhole)
+{
+    enable();
+    int covered = 0;
+    for (int at = 1; at < 40; ++at) {
+        const float eps = 0.004f + 0.0001f * (float)at;
+        queue_frames({set_param_f((uint16_t)param_index("eps_mm"), eps), simple(CAN_CMD_DISABLE)});
+        servo_poll(); // SET_PARAM accepted (the master changes), DISABLE handed over: no tick since
+        ASSERT_TRUE(servo_link_disable_pending()) << "the DISABLE waits for the interrupt";
+        const int points = poll_preempted_at(at); // the configuration's post, the interrupt at point at
+        step(3);
+        smrc_gains_t g{};
+        ASSERT_TRUE(servo_get_active_gains(&g));
+        EXPECT_EQ(g.law.eps, eps) << "preempted at point " << at << " of " << points;
+        EXPECT_FALSE(servo_link_config_pending());
+        EXPECT_EQ(state(), SERVO_STATE_DISABLED);
+        if (at <= points) {
+            ++covered;
+        }
+        enable();
+    }
+    EXPECT_GT(covered, 3);
+}
+
 // Kills mb.head_before_slot and mb.full_check_dropped: distinct MOVE_TO targets, each handed over
 // while the interrupt preempts the pass at any point: each is executed once, with its own target
 // (a head published before its slot hands the interrupt the slot's previous message).
