@@ -25,8 +25,9 @@ servo_add_program(servo_sim
     servo_sim/cmd_drive.c
     servo_sim/cmd_params.c
     servo_sim/cmd_design.c
+    servo_sim/cmd_commission.c
     servo_sim/drive_can.c
-  DEPENDS sim_tools sim_plant servo_app servo_board_host servo_socketcan
+  DEPENDS sim_tools sim_plant servo_app servo_board_host servo_socketcan servoctl_core
   OPTIONS -Wall -Wextra -Wshadow -Werror)
 
 # servoctl, the PC's tool on SocketCAN (its own folder; a missing folder is a configure error).

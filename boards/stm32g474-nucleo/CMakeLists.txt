@@ -39,6 +39,9 @@ add_custom_command(TARGET servo_g474 POST_BUILD
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/stack_depth.py
           --size ${CMAKE_SIZE} --objdump ${CMAKE_OBJDUMP} --elf $<TARGET_FILE:servo_g474> --root TIM6_DAC_IRQHandler --background main
           --indirect "servo_mode_event=*/servo_mode.c:act_*" --nm ${CMAKE_NM}
+          --indirect "block_xfer_command=*/block_xfer.c:block_xfer_rec_open"
+          --indirect "block_xfer_poll=*/block_xfer.c:block_xfer_rec_read"
+          --indirect "block_xfer_poll=*/servo_bg.c:servo_bg_xfer_send"
           --vector 0x4=Reset_Handler --vector 0x118=TIM6_DAC_IRQHandler --vector 0x8=Default_Handler
           --out $<TARGET_FILE_DIR:servo_g474>/servo_g474.report ${CMAKE_BINARY_DIR}
   VERBATIM)

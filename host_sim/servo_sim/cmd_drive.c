@@ -17,6 +17,7 @@
 #include "servo/app/servo.h"
 #include "sim/disturbance.h"
 #include "sim/identify.h"
+#include "sim/params_file.h"
 #include "sim/plants.h"
 
 #define DRIVE_LINE_MAX 512
@@ -234,10 +235,23 @@ static int32_t drive_param_index(const char *name)
     return -1;
 }
 
+/* SET_PARAM of parameter index with value v to node 1 at t = 0, onto log. */
+static void drive_push_set(drive_log_t *log, int32_t index, const params_value_t *v)
+{
+    can_cmd_t c;
+    memset(&c, 0, sizeof c);
+    c.cmd = CAN_CMD_SET_PARAM;
+    c.index = (uint16_t)index;
+    c.value = *v;
+    drive_rx_t r;
+    r.t_s = 0.0;
+    can_codec_encode_cmd(1u, &c, &r.f);
+    drive_log_push(log, &r);
+}
+
 /* --model FILE: the law's model as a host would set it, SET_PARAM frames to node 1 at t = 0
- * (the drive boots DISABLED, where the model may change). Prepended to the log, whose times are
- * relative to its first frame: they go out at that frame's tick, just before it. */
-static void drive_model_frames(const char *path, drive_log_t *log)
+ * (the drive boots DISABLED, where the model may change), into boot. */
+static void drive_model_frames(const char *path, drive_log_t *boot)
 {
     sim_model_t m;
     char err[256];
@@ -245,27 +259,54 @@ static void drive_model_frames(const char *path, drive_log_t *log)
         cli_fail("drive", "--model: %s", err);
     }
     if (m.na != 2 || m.nb != 2) {
-        cli_fail("drive", "--model: %s is ARX(%ld,%ld); the drive takes ARX(2,2)", path,
-                 (long)m.na, (long)m.nb);
+        cli_fail("drive", "--model: %s is ARX(%ld,%ld); the drive takes ARX(2,2) here (--params "
+                          "FILE carries any order the drive takes)", path, (long)m.na, (long)m.nb);
     }
     const char *const names[4] = {"a1", "a2", "b1", "b2"};
     const double vals[4] = {m.a[0], m.a[1], m.b[0], m.b[1]};
-    drive_log_t out = {NULL, 0, 0, log->t0_s};
     for (int j = 0; j < 4; ++j) {
         const int32_t idx = drive_param_index(names[j]);
         if (idx < 0) {
             cli_fail("drive", "--model: the firmware has no parameter '%s'", names[j]);
         }
-        can_cmd_t c;
-        memset(&c, 0, sizeof c);
-        c.cmd = CAN_CMD_SET_PARAM;
-        c.index = (uint16_t)idx;
-        c.value.type = PARAMS_FLOAT;
-        c.value.f = (float)vals[j];
-        drive_rx_t r;
-        r.t_s = 0.0;
-        can_codec_encode_cmd(1u, &c, &r.f);
-        drive_log_push(&out, &r);
+        params_value_t v;
+        v.type = PARAMS_FLOAT;
+        v.f = (float)vals[j];
+        v.i = 0;
+        drive_push_set(boot, idx, &v);
+    }
+}
+
+/* --params FILE: every parameter of the file as SET_PARAM frames to node 1 at t = 0, in an order
+ * the drive takes each of them in from its defaults (params_file_send_order), into boot. The file
+ * is checked first as the drive would check it at the plant's rate: a bad one is refused
+ * (FILE:LINE: reason, status 2) before anything runs. */
+static void drive_params_frames(const char *path, int32_t rate_hz, drive_log_t *boot)
+{
+    static params_file_t pf;
+    static int32_t order[PARAMS_FILE_MAX];
+    char err[1024];
+    if (params_file_read(path, rate_hz, &pf, err, sizeof err) != 0 ||
+        params_file_send_order(&pf, rate_hz, order, err, sizeof err) != 0) {
+        cli_fail("drive", "--params: %s", err);
+    }
+    for (int32_t j = 0; j < pf.count; ++j) {
+        params_value_t v;
+        (void)params_get(&pf.set, order[j], &v);
+        drive_push_set(boot, order[j], &v);
+    }
+}
+
+/* The boot frames ahead of the log's, whose times are relative to its first frame: they go out
+ * at that frame's tick, just before it. */
+static void drive_log_prepend(drive_log_t *log, const drive_log_t *boot)
+{
+    if (boot->n == 0) {
+        return;
+    }
+    drive_log_t out = {NULL, 0, 0, log->t0_s};
+    for (size_t i = 0; i < boot->n; ++i) {
+        drive_log_push(&out, &boot->v[i]);
     }
     for (size_t i = 0; i < log->n; ++i) {
         drive_log_push(&out, &log->v[i]);
@@ -307,10 +348,10 @@ static void drive_usage(FILE *f)
     fprintf(f,
             "usage: servo_sim drive [--plant paper|pmslm] [--log FILE|-] [--csv FILE] [--tail SECONDS]\n"
             "                       [--disturbance none|paper|csv:FILE] [--mm-per-count MM]\n"
-            "                       [--model FILE] [--max-gap S] [--axis NAME=VALUE ...]\n"
+            "                       [--model FILE | --params FILE] [--max-gap S] [--axis NAME=VALUE ...]\n"
             "       servo_sim drive --can IFACE [--duration S] [--plant paper|pmslm] [--csv FILE]\n"
             "                       [--disturbance none|paper|csv:FILE] [--mm-per-count MM]\n"
-            "                       [--model FILE] [--axis NAME=VALUE ...]\n"
+            "                       [--model FILE | --params FILE] [--axis NAME=VALUE ...]\n"
             "Runs the drive firmware on the simulated plant. Reads candump -l lines\n"
             "'(SECONDS) IFACE ID#DATA' (stdin by default), delivers each frame at its time\n"
             "relative to the first frame (the drive boots then; epoch stamps work as they are),\n"
@@ -318,8 +359,12 @@ static void drive_usage(FILE *f)
             "clock, and stops --tail seconds (default 1) after the last frame. Malformed lines\n"
             "are reported on stderr with their line number and skipped; a stamp going backwards\n"
             "or more than --max-gap seconds (default 3600, at most 86400) after the previous\n"
-            "frame refuses the log (status 2). --model FILE (as identify --out writes it) is\n"
-            "sent to node 1 as SET_PARAM frames of a1, a2, b1, b2 at t = 0.\n"
+            "frame refuses the log (status 2). --model FILE (as identify --out writes it, ARX(2,2))\n"
+            "is sent to node 1 as SET_PARAM frames of a1, a2, b1, b2 at t = 0. --params FILE (name =\n"
+            "value lines, as commission --out writes them; any model order the drive takes) is sent\n"
+            "the same way, every parameter of the file, in an order the drive accepts each frame in\n"
+            "from its defaults; the file is checked first as the drive checks it (a bad one: FILE:LINE:\n"
+            "reason, status 2, nothing run).\n"
             "--can IFACE runs the drive on a SocketCAN interface instead (not with --log,\n"
             "--tail or --max-gap): the control tick paced in wall-clock time, a kernel\n"
             "acceptance filter for the drive's node, error frames reported on stderr (bus-off\n"
@@ -347,17 +392,14 @@ static FILE *drive_csv_open(const char *csv_path)
 
 /* --can: the socket is opened first, so a missing interface is refused before any file is made. */
 static int drive_on_can(const char *iface, double duration_s, plant_t *plant, const char *plant_name,
-                        disturbance_t *dist, const char *model_path, const char *csv_path, double mm_per_count)
+                        disturbance_t *dist, drive_log_t *boot_log, const char *csv_path, double mm_per_count)
 {
     const int32_t nominal = (int32_t)lround(1.0 / plant->ts_s);
     if (duration_s * (double)nominal > (double)(INT32_MAX - 1)) {
         cli_fail("drive", "--duration: %.0f s is more than the %.0f s the tick counter holds", duration_s,
                  (double)(INT32_MAX - 1) / (double)nominal);
     }
-    drive_log_t boot = {NULL, 0, 0, 0.0};
-    if (model_path != NULL) {
-        drive_model_frames(model_path, &boot);
-    }
+    drive_log_t boot = *boot_log;
     drive_can_open(iface);
     drive_tick_t d = {drive_csv_open(csv_path), nominal, plant_name, 0};
 
@@ -365,7 +407,7 @@ static int drive_on_can(const char *iface, double duration_s, plant_t *plant, co
     g_drive_dist = dist;
     host_hal_set_disturbance(drive_dist, NULL);
     servo_init();
-    hal_can_frame_t boot_frames[8];
+    static hal_can_frame_t boot_frames[PARAMS_FILE_MAX];
     size_t n_boot = 0;
     for (size_t i = 0; i < boot.n && n_boot < sizeof boot_frames / sizeof boot_frames[0]; ++i) {
         boot_frames[n_boot++] = boot.v[i].f;
@@ -397,6 +439,7 @@ int cmd_drive(int argc, char **argv)
     const char *csv_path = NULL;
     const char *dist_spec = "none";
     const char *model_path = NULL;
+    const char *params_path = NULL;
     double tail_s = 1.0;
     double max_gap_s = DRIVE_MAX_GAP_S;
     double mm_per_count = 0.005;
@@ -426,6 +469,8 @@ int cmd_drive(int argc, char **argv)
             cli_axis("drive", cli_value("drive", argc, argv, &i));
         } else if (strcmp(a, "--model") == 0) {
             model_path = cli_value("drive", argc, argv, &i);
+        } else if (strcmp(a, "--params") == 0) {
+            params_path = cli_value("drive", argc, argv, &i);
         } else if (strcmp(a, "--tail") == 0) {
             tail_s = cli_double("drive", a, cli_value("drive", argc, argv, &i));
             if (tail_s < 0.0 || tail_s > 3600.0) {
@@ -454,6 +499,9 @@ int cmd_drive(int argc, char **argv)
     if (can_iface != NULL && (log_given || tail_given || max_gap_given)) {
         cli_fail("drive", "--can replaces --log (and its --tail, --max-gap): give one of them");
     }
+    if (model_path != NULL && params_path != NULL) {
+        cli_fail("drive", "--model and --params: the parameter file carries the model; give one of them");
+    }
     if (can_iface == NULL && duration_given) {
         cli_fail("drive", "--duration applies to --can (a log ends --tail seconds after its last frame)");
     }
@@ -461,13 +509,21 @@ int cmd_drive(int argc, char **argv)
     if (sim_plant_open(plant_name, &plant) != 0) {
         cli_fail("drive", "--plant: unknown plant '%s' (known: %s)", plant_name, sim_plant_names());
     }
+    /* The frames a host sends at boot, checked before anything else runs. */
+    drive_log_t boot = {NULL, 0, 0, 0.0};
+    if (model_path != NULL) {
+        drive_model_frames(model_path, &boot);
+    }
+    if (params_path != NULL) {
+        drive_params_frames(params_path, (int32_t)lround(1.0 / plant.ts_s), &boot);
+    }
     disturbance_t dist;
     char err[256];
     if (dist_parse(dist_spec, 400, &dist, err, sizeof err) != 0) {
         cli_fail("drive", "--disturbance: %s", err);
     }
     if (can_iface != NULL) {
-        return drive_on_can(can_iface, duration_s, &plant, plant_name, &dist, model_path, csv_path, mm_per_count);
+        return drive_on_can(can_iface, duration_s, &plant, plant_name, &dist, &boot, csv_path, mm_per_count);
     }
     FILE *in = stdin;
     if (strcmp(log_path, "-") != 0) {
@@ -482,9 +538,8 @@ int cmd_drive(int argc, char **argv)
     if (in != stdin) {
         fclose(in);
     }
-    if (model_path != NULL) {
-        drive_model_frames(model_path, &log);
-    }
+    drive_log_prepend(&log, &boot);
+    free(boot.v);
     const double t_end = ((log.n > 0) ? log.v[log.n - 1].t_s : 0.0) + tail_s;
     const int32_t nominal = (int32_t)lround(1.0 / plant.ts_s);
     if (t_end * (double)nominal > (double)(INT32_MAX - 1)) {

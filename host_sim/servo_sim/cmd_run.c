@@ -1,5 +1,7 @@
 /* SPDX-License-Identifier: MIT */
-/* servo_sim run: one closed-loop simulation, JSON summary on stdout, optional CSV trace. */
+/* servo_sim run: one closed-loop simulation, JSON summary on stdout, optional CSV trace.
+ * --params FILE: the drive's parameter set (its defaults, then the file; sim/params_file.h says
+ * which parameters map to what and which have no counterpart in a run) sets the law. */
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
@@ -11,6 +13,7 @@
 #include "servo/smc_bounds.h"
 #include "servo/smrc_period.h"
 #include "sim/identify.h"
+#include "sim/params_file.h"
 #include "sim/plants.h"
 #include "sim/scenario.h"
 #include "sim/sim_run.h"
@@ -173,6 +176,26 @@ static void run_set_period(const char *cmd, double n, sim_run_cfg_t *cfg)
     }
 }
 
+static void run_usage(FILE *f)
+{
+    fprintf(f,
+            "usage: servo_sim run [--scenario NAME] [--plant paper|pmslm] [--law smrc|smc|pid]\n"
+            "                     [--rho R] [--eps E] [--delta D] [--Delta X] [--dstar D] [--c C1[,C2]]\n"
+            "                     [--N SAMPLES] [--periods P] [--reference SPEC] [--disturbance SPEC]\n"
+            "                     [--interp linear|cubic] [--q-filter off|fir3|fir5|fir9|fir13] [--umax U]\n"
+            "                     [--model FILE] [--form auto|18|pp] [--pole HZ] [--cancel R]\n"
+            "                     [--params FILE] [--axis NAME=VALUE ...] [--y0 MM] [--pid-tuned]\n"
+            "                     [--compare LIST] [--csv FILE]\n"
+            "--params FILE: the drive's parameter file (name = value lines, servo_sim commission --out\n"
+            "writes one): the drive's defaults, then the file, checked as the drive checks them (a bad\n"
+            "file: FILE:LINE: reason, status 2). It sets the model, the law's form, pole and Q filter,\n"
+            "rho, eps, delta, c1, d* and Delta (dstar_mm, big_delta_mm for the SMRC; d1star_mm,\n"
+            "big_delta1_mm for the SMC) and the clamp (cmd_limit_v); ctrl_rate_hz must be 0 or the\n"
+            "plant's rate. The drive's supervision (limits, monitors, profile, link, encoder\n"
+            "resolution) has no counterpart in a run: accepted and ignored. Not with --model, --rho,\n"
+            "--eps, --delta, --Delta, --dstar, --c, --q-filter, --umax, --form, --pole or --cancel.\n");
+}
+
 int cmd_run(int argc, char **argv)
 {
     const char *cmd = "run";
@@ -180,6 +203,8 @@ int cmd_run(int argc, char **argv)
     sim_run_defaults(&cfg);
     const char *csv_path = NULL;
     const char *compare = NULL;
+    const char *params_path = NULL;
+    const char *law_opt = NULL; /* the first option --params sets too (refused together) */
     int n_given = 0;
     /* A scenario sets the base; explicit options after it (or before) override it. */
     for (int i = 1; i < argc; ++i) {
@@ -209,16 +234,22 @@ int cmd_run(int argc, char **argv)
                 cli_fail(cmd, "--law: '%s' is not smrc, smc or pid", v);
             }
         } else if (strcmp(o, "--rho") == 0) {
+            law_opt = (law_opt == NULL) ? o : law_opt;
             cfg.rho = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
         } else if (strcmp(o, "--eps") == 0) {
+            law_opt = (law_opt == NULL) ? o : law_opt;
             cfg.eps = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
         } else if (strcmp(o, "--delta") == 0) {
+            law_opt = (law_opt == NULL) ? o : law_opt;
             cfg.delta = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
         } else if (strcmp(o, "--Delta") == 0) {
+            law_opt = (law_opt == NULL) ? o : law_opt;
             cfg.big_delta = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
         } else if (strcmp(o, "--dstar") == 0) {
+            law_opt = (law_opt == NULL) ? o : law_opt;
             cfg.dstar = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
         } else if (strcmp(o, "--c") == 0) {
+            law_opt = (law_opt == NULL) ? o : law_opt;
             parse_c(cmd, cli_value(cmd, argc, argv, &i), &cfg);
         } else if (strcmp(o, "--N") == 0) {
             run_set_period(cmd, cli_double(cmd, o, cli_value(cmd, argc, argv, &i)), &cfg);
@@ -233,6 +264,7 @@ int cmd_run(int argc, char **argv)
                 cli_fail(cmd, "--interp: '%s' is not linear or cubic", v);
             }
         } else if (strcmp(o, "--q-filter") == 0) {
+            law_opt = (law_opt == NULL) ? o : law_opt;
             const char *v = cli_value(cmd, argc, argv, &i);
             if (smrc_q_parse(v, &cfg.q_filter) != SERVO_OK) {
                 cli_fail(cmd, "--q-filter: '%s' is not off, fir3, fir5, fir9 or fir13", v);
@@ -240,6 +272,7 @@ int cmd_run(int argc, char **argv)
         } else if (strcmp(o, "--periods") == 0) {
             cfg.periods = cli_int(cmd, o, cli_value(cmd, argc, argv, &i), 1, 100000);
         } else if (strcmp(o, "--umax") == 0) {
+            law_opt = (law_opt == NULL) ? o : law_opt;
             cfg.u_max = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
             if (!(cfg.u_max > 0.0)) {
                 cli_fail(cmd, "--umax must be > 0");
@@ -254,12 +287,14 @@ int cmd_run(int argc, char **argv)
         } else if (strcmp(o, "--y0") == 0) {
             cfg.y0_offset_mm = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
         } else if (strcmp(o, "--model") == 0) {
+            law_opt = (law_opt == NULL) ? o : law_opt;
             char err[512];
             if (ident_model_load_ts(cli_value(cmd, argc, argv, &i), &cfg.model, &cfg.model_ts_s,
                                     err, sizeof err) != 0) {
                 cli_fail(cmd, "--model: %s", err);
             }
         } else if (strcmp(o, "--form") == 0) {
+            law_opt = (law_opt == NULL) ? o : law_opt;
             const char *v = cli_value(cmd, argc, argv, &i);
             if (strcmp(v, "auto") == 0) {
                 cfg.form = SIM_FORM_AUTO;
@@ -271,11 +306,13 @@ int cmd_run(int argc, char **argv)
                 cli_fail(cmd, "--form: '%s' is not auto, 18 or pp", v);
             }
         } else if (strcmp(o, "--pole") == 0) {
+            law_opt = (law_opt == NULL) ? o : law_opt;
             cfg.pole_hz = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
             if (!(cfg.pole_hz >= 0.0)) {
                 cli_fail(cmd, "--pole must be >= 0 Hz (0: the design's rule)");
             }
         } else if (strcmp(o, "--cancel") == 0) {
+            law_opt = (law_opt == NULL) ? o : law_opt;
             cfg.cancel_radius = cli_double(cmd, o, cli_value(cmd, argc, argv, &i));
             if (!(cfg.cancel_radius >= 0.0 && cfg.cancel_radius < 1.0)) {
                 cli_fail(cmd, "--cancel must be in [0, 1)");
@@ -288,8 +325,30 @@ int cmd_run(int argc, char **argv)
             cfg.dist_spec = cli_value(cmd, argc, argv, &i);
         } else if (strcmp(o, "--csv") == 0) {
             csv_path = cli_value(cmd, argc, argv, &i);
+        } else if (strcmp(o, "--params") == 0) {
+            params_path = cli_value(cmd, argc, argv, &i);
+        } else if (strcmp(o, "--help") == 0 || strcmp(o, "-h") == 0) {
+            run_usage(stdout);
+            return 0;
         } else {
+            run_usage(stderr);
             cli_fail(cmd, "unknown option '%s'", o);
+        }
+    }
+    if (params_path != NULL) {
+        if (law_opt != NULL) {
+            cli_fail(cmd, "%s and --params: the parameter file sets the law, its gains and model; "
+                          "give one of them", law_opt);
+        }
+        plant_t plant;
+        if (sim_plant_open(cfg.plant, &plant) != 0) {
+            cli_fail(cmd, "--plant: '%s' is not one of %s", cfg.plant, sim_plant_names());
+        }
+        static params_file_t pf;
+        char err[1024];
+        if (params_file_read(params_path, (int32_t)lround(1.0 / plant.ts_s), &pf, err, sizeof err) != 0 ||
+            params_file_run_cfg(&pf, plant.ts_s, &cfg, err, sizeof err) != 0) {
+            cli_fail(cmd, "--params: %s", err);
         }
     }
     if (!n_given && cfg.ref.kind == REF_SINE) {

@@ -15,5 +15,6 @@ int cmd_drive(int argc, char **argv);
 int cmd_identify(int argc, char **argv);
 int cmd_params(int argc, char **argv);
 int cmd_design(int argc, char **argv);
+int cmd_commission(int argc, char **argv);
 
 #endif /* SERVO_SIM_COMMANDS_H */

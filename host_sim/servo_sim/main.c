@@ -17,6 +17,7 @@ static const command_t k_commands[] = {
     {"tune", cmd_tune, "eps that minimises Delta_QSM for --rho --delta --Delta"},
     {"run", cmd_run, "simulate a law against a plant (--scenario NAME or explicit options)"},
     {"report", cmd_report, "the paper's tables: bounds and simulated bands (markdown)"},
+    {"commission", cmd_commission, "servoctl's commissioning in-process: excite, upload, fit, design, verify"},
     {"drive", cmd_drive, "the drive firmware on the plant, fed by a candump log (CAN in and out)"},
     /* further subcommands: one line each below */
     {"identify", cmd_identify, "least-squares ARX(na,nb) fit, order by validation, from a PRBS/chirp run or a CSV (--out FILE)"},

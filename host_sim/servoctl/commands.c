@@ -211,100 +211,45 @@ static void servoctl_put_words(FILE *f, uint16_t bits, int32_t nbits, const char
     }
 }
 
-/* Tick a came before tick b (the drive's tick counter wraps: compared modulo 2^32). */
-static bool servoctl_tick_before(uint32_t a, uint32_t b)
-{
-    return (uint32_t)(a - b) > UINT32_C(0x7FFFFFFF);
-}
-
-/* GET_STATUS is answered by a heartbeat. Not an answer: anything queued before the request
- * (drained first), a heartbeat older than the last one drained (a frame held back on the way),
- * and a TELEM_POS that comes before the answer (it describes an earlier tick). */
+/* GET_STATUS is answered by a heartbeat (servoctl_status_read says which frames are not the answer). */
 static int servoctl_status(servoctl_session_t *s, const servoctl_cmd_t *command)
 {
     (void)command; /* GET_STATUS has no arguments */
-    bool heard = false;
-    uint32_t heard_tick = 0u;
-    if (servoctl_drain(s, &heard, &heard_tick) < 0) {
-        return SERVOCTL_EXIT_NO_ANSWER;
-    }
-    const can_cmd_t c = {.cmd = CAN_CMD_GET_STATUS};
-    if (!servoctl_send(s, &c)) {
-        return SERVOCTL_EXIT_NO_ANSWER;
-    }
-    const int64_t deadline = servoctl_now(s) + s->timeout_us;
-    bool have_hb = false, have_pos = false;
-    can_heartbeat_t hb = {0};
-    float pos_mm = 0.0f, err_mm = 0.0f;
-    hal_can_frame_t f;
-    int got = 0;
-    while (!(have_hb && have_pos) && (got = servoctl_recv(s, deadline, &f)) > 0) {
-        const uint32_t cmd = f.id & CAN_CODEC_CMD_MASK;
-        if (cmd == CAN_CMD_HEARTBEAT && !have_hb) {
-            can_codec_decode_heartbeat(&f, &hb);
-            have_hb = !(heard && servoctl_tick_before(hb.tick, heard_tick));
-        } else if (cmd == CAN_CMD_TELEM_POS && have_hb) {
-            can_codec_decode_f32_pair(&f, &pos_mm, &err_mm);
-            have_pos = true;
-        }
-    }
-    if (got < 0) {
-        return SERVOCTL_EXIT_NO_ANSWER;
-    }
-    if (!have_hb) {
-        return servoctl_no_answer(s, CAN_CMD_GET_STATUS);
+    servoctl_status_t st;
+    const int rc = servoctl_status_read(s, &st);
+    if (rc != SERVOCTL_EXIT_OK) {
+        return rc;
     }
     FILE *o = s->env->out;
-    fprintf(o, "state=%s faults=", servoctl_state_name(hb.state));
-    servoctl_put_words(o, hb.faults, 16, servo_fault_name);
+    fprintf(o, "state=%s faults=", servoctl_state_name(st.hb.state));
+    servoctl_put_words(o, st.hb.faults, 16, servo_fault_name);
     fputs(" flags=", o);
-    servoctl_put_words(o, hb.flags, 8, servoctl_flag_name);
-    if (have_pos) {
-        fprintf(o, " pos_mm=%.6f err_mm=%.6f", (double)pos_mm, (double)err_mm);
+    servoctl_put_words(o, st.hb.flags, 8, servoctl_flag_name);
+    if (st.have_pos) {
+        fprintf(o, " pos_mm=%.6f err_mm=%.6f", (double)st.pos_mm, (double)st.err_mm);
     } else {
         fputs(" pos_mm=n/a err_mm=n/a", o);
     }
-    fprintf(o, " tick=%lu\n", (unsigned long)hb.tick);
+    fprintf(o, " tick=%lu\n", (unsigned long)st.hb.tick);
     return SERVOCTL_EXIT_OK;
 }
 
 static int servoctl_get(servoctl_session_t *s, const servoctl_cmd_t *cmd)
 {
-    const can_cmd_t c = {.cmd = CAN_CMD_GET_PARAM, .index = (uint16_t)cmd->index};
-    if (!servoctl_send(s, &c)) {
-        return SERVOCTL_EXIT_NO_ANSWER;
+    params_value_t v;
+    const int rc = servoctl_param_read(s, cmd->index, &v);
+    if (rc != SERVOCTL_EXIT_OK) {
+        return rc;
     }
-    const int64_t deadline = servoctl_now(s) + s->timeout_us;
-    hal_can_frame_t f;
-    int got;
-    while ((got = servoctl_recv(s, deadline, &f)) > 0) {
-        const uint32_t id = f.id & CAN_CODEC_CMD_MASK;
-        if (id == CAN_CMD_REPLY) {
-            can_reply_t r;
-            can_codec_decode_reply(&f, &r);
-            if (r.cmd == CAN_CMD_GET_PARAM) {
-                return (r.reason != (uint16_t)SERVO_OK) ? servoctl_refused(s, &r) : SERVOCTL_EXIT_OK;
-            }
-        } else if (id == CAN_CMD_PARAM_VALUE) {
-            /* PARAM_VALUE has SET_PARAM's layout: the codec reads it under SET_PARAM's ID. */
-            hal_can_frame_t as_set = f;
-            as_set.id = can_codec_id(s->node, CAN_CMD_SET_PARAM);
-            can_cmd_t v;
-            if (can_codec_decode(&as_set, &v) != SERVO_OK || v.index != c.index) {
-                continue;
-            }
-            const params_desc_t *d = params_desc(cmd->index);
-            char buf[32];
-            if (v.value.type == PARAMS_INT) {
-                snprintf(buf, sizeof buf, "%ld", (long)v.value.i);
-            } else {
-                servoctl_format_float(v.value.f, buf, sizeof buf);
-            }
-            fprintf(s->env->out, "%s=%s\n", d->name, buf);
-            return SERVOCTL_EXIT_OK;
-        }
+    const params_desc_t *d = params_desc(cmd->index);
+    char buf[32];
+    if (v.type == PARAMS_INT) {
+        snprintf(buf, sizeof buf, "%ld", (long)v.i);
+    } else {
+        servoctl_format_float(v.f, buf, sizeof buf);
     }
-    return (got < 0) ? SERVOCTL_EXIT_NO_ANSWER : servoctl_no_answer(s, CAN_CMD_GET_PARAM);
+    fprintf(s->env->out, "%s=%s\n", d->name, buf);
+    return SERVOCTL_EXIT_OK;
 }
 
 static void servoctl_log_row(FILE *f, double t_s, const hal_can_frame_t *fr)
@@ -455,6 +400,15 @@ static const servoctl_verb_t k_verbs[] = {
     {"upload", 2, 4, "[--object capture|params] --out FILE|-",
      "block upload of the recorder's capture (or a parameter set) to FILE, CRC-checked", servoctl_args_upload,
      servoctl_upload_cmd, false},
+    {"scope", 2, 14, "[--trigger now|fault|state:NAME|rise:CH:LEVEL|fall:CH:LEVEL] [--pre PCT] [--decimation N] "
+                     "[--wait-s S] [--rate-hz HZ] --csv FILE|- [--png FILE]",
+     "arm the recorder, upload its capture (CRC-checked), write CSV (and a gnuplot PNG)", servoctl_args_scope,
+     servoctl_scope, false},
+    {"commission", 0, 40, "[--window MM] [--fe MM] [--amp V] [--bit-s S] [--bits N] [--rate-hz HZ] "
+                          "[--verify-amp MM] [--verify-freq HZ] [--settle-periods N] [--verify-periods N] "
+                          "[--candidates K] [--accept-max-mm MM] [--dry-run] [--no-save] [--report FILE] [--out FILE] [--capture FILE]",
+     "identify the axis (excitation in HOLD, upload, fit, validation), design, verify by tracking, SAVE; "
+     "the previous parameters restored on any failure", servoctl_args_commission, servoctl_commission, false},
     {"log", 2, 2, "SECONDS FILE|-", "heartbeats and telemetry to CSV, KEEPALIVE every 0.1 s", servoctl_args_log,
      servoctl_log, false},
     /* exec NULL: servoctl_main expands a script into its lines before anything is sent */

@@ -15,6 +15,7 @@
 
 #include "servo/app/can_codec.h"
 #include "servo/app/params.h"
+#include "servo/app/recorder.h"
 #include "servoctl.h"
 
 #define SERVOCTL_LINE_MAX 1024
@@ -29,6 +30,39 @@
 
 typedef struct servoctl_verb servoctl_verb_t;
 
+/* REC_ARM's fields (can_codec.h): the length is the drive's whole buffer. */
+typedef struct {
+    uint16_t trigger;    /* recorder_trigger_t */
+    uint16_t sel;        /* the channel (level triggers) or the state (state trigger) */
+    uint16_t pre_pct;    /* pre-trigger records, percent of the length, 0..99 */
+    uint16_t decimation; /* 1..65535 */
+    float level;
+} servoctl_rec_arm_t;
+
+/* scope's options (scope.c). */
+typedef struct {
+    servoctl_rec_arm_t arm;
+    double wait_s;   /* a capture not complete by then is stopped */
+    double rate_hz;  /* 0: the drive's ctrl_rate_hz */
+    char csv[SERVOCTL_FILE_MAX];
+    char png[SERVOCTL_FILE_MAX];
+} servoctl_scope_opts_t;
+
+/* commission's options (commission.c; defaults in servoctl_args_commission). */
+typedef struct {
+    double window_mm, fe_mm;   /* the excitation's travel window (half-width) and following bound */
+    double amp_v, bit_s;       /* PRBS amplitude and bit time */
+    int32_t bits;              /* PRBS bits */
+    double rate_hz;            /* 0: the drive's ctrl_rate_hz */
+    double verify_amp_mm, verify_freq_hz; /* the verification run's sine */
+    int32_t settle_periods, verify_periods, candidates;
+    double accept_max_mm;      /* a verification run with a larger steady |e| fails */
+    bool dry_run, no_save;
+    char report[SERVOCTL_FILE_MAX];
+    char out[SERVOCTL_FILE_MAX];
+    char capture[SERVOCTL_FILE_MAX]; /* the excitation's records as CSV (segment, k, u_v, y_mm) */
+} servoctl_commission_opts_t;
+
 /* One parsed command, ready to execute (every number already checked). */
 typedef struct {
     const servoctl_verb_t *verb;
@@ -41,6 +75,8 @@ typedef struct {
     double seconds;        /* log, wait */
     char file[SERVOCTL_FILE_MAX]; /* log, upload */
     uint16_t object;       /* upload: BLOCK_OBJECT_* */
+    servoctl_scope_opts_t sc;      /* scope */
+    servoctl_commission_opts_t cm; /* commission */
 } servoctl_cmd_t;
 
 /* One connection's state while executing. */
@@ -138,6 +174,44 @@ typedef struct {
 int servoctl_upload(servoctl_session_t *s, uint16_t object, uint16_t blksize, servoctl_upload_t *st);
 bool servoctl_args_upload(servoctl_cmd_t *c, int32_t argc, char *const argv[], const char **bad, FILE *err);
 int servoctl_upload_cmd(servoctl_session_t *s, const servoctl_cmd_t *cmd);
+
+/* ---- drive_io.c: quiet requests (the verbs print, commission and scope compose these) ---- */
+
+/* GET_STATUS's answer: the heartbeat, and the TELEM_POS after it when one came in time. */
+typedef struct {
+    can_heartbeat_t hb;
+    bool have_pos;
+    float pos_mm, err_mm;
+} servoctl_status_t;
+
+/* An uploaded capture as records (recorder.h's layout), oldest first. */
+typedef struct {
+    recorder_record_t *r; /* malloc'd: servoctl_records_free */
+    int32_t n;
+    int32_t frames;       /* frames both ways of its upload */
+    int32_t resumes;
+} servoctl_records_t;
+
+/* Each returns an exit status (0, 1 refused with the reason printed, 3 no answer, 4 bad data). */
+int servoctl_param_read(servoctl_session_t *s, int32_t index, params_value_t *out);
+int servoctl_param_write(servoctl_session_t *s, int32_t index, const params_value_t *v);
+bool servoctl_tick_before(uint32_t a, uint32_t b);
+int servoctl_status_read(servoctl_session_t *s, servoctl_status_t *st);
+/* Receive (and drop) for us microseconds, the keepalive fed when the session feeds it. */
+int servoctl_wait_us(servoctl_session_t *s, int64_t us);
+int servoctl_rec_arm(servoctl_session_t *s, const servoctl_rec_arm_t *a, can_reply_t *r);
+int servoctl_rec_stop(servoctl_session_t *s, can_reply_t *r);
+/* CAPTURE_STATUS: the recorder's state (recorder_state_t) and the excitation's (excite_end_t). */
+int servoctl_capture_status(servoctl_session_t *s, uint16_t *recorder, uint16_t *excite);
+/* Upload the capture and split it into records. */
+int servoctl_capture_records(servoctl_session_t *s, servoctl_records_t *out);
+void servoctl_records_free(servoctl_records_t *r);
+
+/* ---- scope.c, commission.c ---- */
+bool servoctl_args_scope(servoctl_cmd_t *c, int32_t argc, char *const argv[], const char **bad, FILE *err);
+int servoctl_scope(servoctl_session_t *s, const servoctl_cmd_t *cmd);
+bool servoctl_args_commission(servoctl_cmd_t *c, int32_t argc, char *const argv[], const char **bad, FILE *err);
+int servoctl_commission(servoctl_session_t *s, const servoctl_cmd_t *cmd);
 
 /* ---- commands.c ---- */
 const servoctl_verb_t *servoctl_find_verb(const char *name, bool in_script);

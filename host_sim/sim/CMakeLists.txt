@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: MIT
 # sim_tools: the simulation around a plant (disturbance models, references, the closed-loop run
-# and its scenarios, ARX identification); used by servo_sim and the sim, paper and fault tests.
+# and its scenarios, ARX identification, the commissioning fit and the drive's parameter file);
+# used by servo_sim and the sim, paper and fault tests.
 servo_add_library(sim_tools
   SOURCES
     src/disturbance.c
@@ -10,7 +11,9 @@ servo_add_library(sim_tools
     src/identify.c
     src/ident_order.c
     src/pid_tune.c
+    src/commission_fit.c
+    src/params_file.c
   INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}/include
-  DEPENDS sim_plant servo_core
+  DEPENDS sim_plant servo_app servo_core
   LIBS m
   OPTIONS -Wall -Wextra -Wshadow -Werror)

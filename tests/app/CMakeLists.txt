@@ -98,3 +98,10 @@ servo_add_gtest(test_app_servoctl_upload
   SOURCES test_servoctl_upload.cpp
   DEPENDS servoctl_core servo_app app_hal_fake
   LABELS app)
+
+# Issue 18 wired into the drive: REC_ARM, REC_STOP, CAPTURE_STATUS, EXCITE_CFG, EXCITE and the
+# block upload of the capture, through servo_poll and the control interrupt on the fake HAL.
+servo_add_gtest(test_app_commission_frames
+  SOURCES test_commission_frames.cpp
+  DEPENDS servo_app app_hal_fake
+  LABELS app)

@@ -6,6 +6,7 @@
 
 extern "C" {
 #include "servo/app/can_codec.h"
+#include "servo/app/recorder.h"
 #include "servo/app/wire.h"
 }
 
@@ -54,6 +55,16 @@ TEST(CanCodec, EveryHostCommandRoundTrips)
         if (c.cmd == CAN_CMD_UPLOAD) {
             c.up = {CAN_UPLOAD_ACK, 1, 127, 126, 0xFEDC, 0};
         }
+        if (c.cmd == CAN_CMD_REC_ARM) {
+            c.rec = {RECORDER_TRIG_FALL, RECORDER_CH_S_MM, 99, 0xFEDC, -2.5f};
+        }
+        if (c.cmd == CAN_CMD_EXCITE_CFG) {
+            c.f0 = 4.5f;
+            c.f1 = 0.75f;
+        }
+        if (c.cmd == CAN_CMD_EXCITE) {
+            c.ex = {2.25f, 0xFEDC, 0x1FF0};
+        }
         hal_can_frame_t f{};
         can_codec_encode_cmd(1, &c, &f);
         can_cmd_t d{};
@@ -70,9 +81,17 @@ TEST(CanCodec, EveryHostCommandRoundTrips)
         EXPECT_EQ(d.up.ackseq, c.up.ackseq) << msgs[i].name;
         EXPECT_EQ(d.up.block, c.up.block) << msgs[i].name;
         EXPECT_EQ(d.up.reason, c.up.reason) << msgs[i].name;
+        EXPECT_EQ(d.rec.trigger, c.rec.trigger) << msgs[i].name;
+        EXPECT_EQ(d.rec.sel, c.rec.sel) << msgs[i].name;
+        EXPECT_EQ(d.rec.pre_pct, c.rec.pre_pct) << msgs[i].name;
+        EXPECT_EQ(d.rec.decimation, c.rec.decimation) << msgs[i].name;
+        EXPECT_EQ(d.rec.level, c.rec.level) << msgs[i].name;
+        EXPECT_EQ(d.ex.amp_v, c.ex.amp_v) << msgs[i].name;
+        EXPECT_EQ(d.ex.bit_ticks, c.ex.bit_ticks) << msgs[i].name;
+        EXPECT_EQ(d.ex.bits, c.ex.bits) << msgs[i].name;
         ++checked;
     }
-    EXPECT_EQ(checked, 16);
+    EXPECT_EQ(checked, 21);
 }
 
 // UPLOAD: every client command specifier round-trips with its fields at their byte offsets;

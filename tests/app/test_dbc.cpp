@@ -250,7 +250,7 @@ TEST(Dbc, EveryCodecMessageIsInTheDbcWithItsIdNameLengthAndSender)
 
 TEST(Dbc, EveryDbcMessageIsACodecMessage)
 {
-    EXPECT_EQ(dbc().size(), 25u);
+    EXPECT_EQ(dbc().size(), 30u);
     for (const auto &kv : dbc()) {
         EXPECT_EQ(kv.first >> 5, 1u) << kv.second.name << ": the DBC describes node 1";
         const can_codec_msg_t *m = can_codec_find(kv.first & 0x1F);
@@ -304,6 +304,25 @@ TEST(Dbc, CommandSignalsDecodeInTheFirmwareWithTheDbcScaling)
              EXPECT_EQ(c.up.ackseq, 93);
              EXPECT_EQ(c.up.block, 0xA51C);
              EXPECT_EQ(c.up.reason, 0);
+         }},
+        {CAN_CMD_REC_ARM, {{"trigger", 3}, {"sel", 2}, {"pre_pct", 25}, {"decimation", 0xA51C}, {"level", -0.375}},
+         [](const can_cmd_t &c) {
+             EXPECT_EQ(c.rec.trigger, 3);
+             EXPECT_EQ(c.rec.sel, 2);
+             EXPECT_EQ(c.rec.pre_pct, 25);
+             EXPECT_EQ(c.rec.decimation, 0xA51C);
+             EXPECT_EQ(c.rec.level, -0.375f);
+         }},
+        {CAN_CMD_EXCITE_CFG, {{"window_mm", 5.5}, {"fe_max_mm", 0.25}},
+         [](const can_cmd_t &c) {
+             EXPECT_EQ(c.f0, 5.5f);
+             EXPECT_EQ(c.f1, 0.25f);
+         }},
+        {CAN_CMD_EXCITE, {{"amp_v", 1.5}, {"bit_ticks", 0x1234}, {"bits", 1022}},
+         [](const can_cmd_t &c) {
+             EXPECT_EQ(c.ex.amp_v, 1.5f);
+             EXPECT_EQ(c.ex.bit_ticks, 0x1234);
+             EXPECT_EQ(c.ex.bits, 1022);
          }},
         {CAN_CMD_UPLOAD,
          {{"cs", CAN_UPLOAD_ABORT}, {"object", 0}, {"blksize", 0}, {"ackseq", 0}, {"block", 0}, {"reason", SERVO_E_CRC}},

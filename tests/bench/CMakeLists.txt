@@ -48,6 +48,16 @@ add_custom_target(axes_bench
   DEPENDS servo_sim
   USES_TERMINAL VERBATIM)
 
+# Issue 18's commissioning benchmark: servo_sim commission on every axis of the any-axis table, then
+# the tracking with the commissioned parameters against the offline identified model's.
+add_custom_target(commission_bench
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/commission_bench
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/commission/commission_bench.py $<TARGET_FILE:servo_sim>
+          --out ${CMAKE_BINARY_DIR}/commission_bench/commission.md
+          --json ${CMAKE_BINARY_DIR}/commission_bench/commission.json
+  DEPENDS servo_sim
+  USES_TERMINAL VERBATIM)
+
 find_program(VALGRIND_EXE valgrind)
 if(NOT VALGRIND_EXE)
   if(SERVO_REQUIRE_ALL)

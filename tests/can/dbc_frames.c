@@ -351,6 +351,22 @@ static void command(const can_cmd_t *c)
     case CAN_CMD_RESTORE:
         sig_int("source", c->source);
         break;
+    case CAN_CMD_REC_ARM:
+        sig_int("trigger", c->rec.trigger);
+        sig_int("sel", c->rec.sel);
+        sig_int("pre_pct", c->rec.pre_pct);
+        sig_int("decimation", c->rec.decimation);
+        sig_f32("level", c->rec.level);
+        break;
+    case CAN_CMD_EXCITE_CFG:
+        sig_f32("window_mm", c->f0);
+        sig_f32("fe_max_mm", c->f1);
+        break;
+    case CAN_CMD_EXCITE:
+        sig_f32("amp_v", c->ex.amp_v);
+        sig_int("bit_ticks", c->ex.bit_ticks);
+        sig_int("bits", c->ex.bits);
+        break;
     case CAN_CMD_UPLOAD:
         sig_int("cs", c->up.cs);
         sig_int("object", c->up.object);
@@ -397,6 +413,16 @@ static void spans_commands(void)
     SPAN_CMD(CAN_CMD_UPLOAD, up.ackseq, 0xFFFFu, "ackseq");
     SPAN_CMD(CAN_CMD_UPLOAD, up.block, 0xFFFFu, "block");
     SPAN_CMD(CAN_CMD_UPLOAD, up.reason, 0xFFFFu, "reason");
+    SPAN_CMD(CAN_CMD_REC_ARM, rec.trigger, 0xFFFFu, "trigger");
+    SPAN_CMD(CAN_CMD_REC_ARM, rec.sel, 0xFFFFu, "sel");
+    SPAN_CMD(CAN_CMD_REC_ARM, rec.pre_pct, 0xFFFFu, "pre_pct");
+    SPAN_CMD(CAN_CMD_REC_ARM, rec.decimation, 0xFFFFu, "decimation");
+    SPAN_CMD(CAN_CMD_REC_ARM, rec.level, ones_f32(), "level");
+    SPAN_CMD(CAN_CMD_EXCITE_CFG, f0, ones_f32(), "window_mm");
+    SPAN_CMD(CAN_CMD_EXCITE_CFG, f1, ones_f32(), "fe_max_mm");
+    SPAN_CMD(CAN_CMD_EXCITE, ex.amp_v, ones_f32(), "amp_v");
+    SPAN_CMD(CAN_CMD_EXCITE, ex.bit_ticks, 0xFFFFu, "bit_ticks");
+    SPAN_CMD(CAN_CMD_EXCITE, ex.bits, 0xFFFFu, "bits");
 #undef SPAN_CMD
     z = cmd_of(CAN_CMD_SET_PARAM);
     z.value.type = PARAMS_INT;
@@ -439,7 +465,8 @@ int main(void)
 
     /* Host -> drive: every command. */
     static const uint16_t bare[] = {CAN_CMD_ESTOP, CAN_CMD_ENABLE, CAN_CMD_DISABLE, CAN_CMD_SAVE,
-                                    CAN_CMD_CLEAR_FAULTS, CAN_CMD_KEEPALIVE, CAN_CMD_GET_STATUS};
+                                    CAN_CMD_CLEAR_FAULTS, CAN_CMD_KEEPALIVE, CAN_CMD_GET_STATUS,
+                                    CAN_CMD_REC_STOP,     CAN_CMD_CAPTURE_STATUS};
     for (size_t i = 0; i < sizeof bare / sizeof bare[0]; ++i) {
         const can_cmd_t c = cmd_of(bare[i]);
         command(&c);
@@ -501,6 +528,34 @@ int main(void)
     c = cmd_of(CAN_CMD_UPLOAD);
     c.up.cs = CAN_UPLOAD_ABORT;
     c.up.reason = 0xC3u;
+    command(&c);
+
+    /* Uneven patterns in every field, each trigger's sel nibble, the largest values. */
+    c = cmd_of(CAN_CMD_REC_ARM);
+    c.rec.trigger = 3u; /* RISE */
+    c.rec.sel = 0xAu;
+    c.rec.pre_pct = 0x63u;
+    c.rec.decimation = 0xA51Cu;
+    c.rec.level = -1234.5625f;
+    command(&c);
+    c.rec.trigger = 4u;
+    c.rec.sel = 0x5u;
+    c.rec.pre_pct = 0x2Au;
+    c.rec.decimation = 0xFFFFu;
+    c.rec.level = 3.0517578e-5f;
+    command(&c);
+    c = cmd_of(CAN_CMD_EXCITE_CFG);
+    c.f0 = 5.25f;
+    c.f1 = 0.0078125f;
+    command(&c);
+    c = cmd_of(CAN_CMD_EXCITE);
+    c.ex.amp_v = 1.375f;
+    c.ex.bit_ticks = 0xA51Cu;
+    c.ex.bits = 0x1FF0u;
+    command(&c);
+    c.ex.amp_v = -9.5f;
+    c.ex.bit_ticks = 0x5AC3u;
+    c.ex.bits = 0xFFFFu;
     command(&c);
 
     spans_drive();

@@ -32,8 +32,8 @@ else()
             --servo-sim $<TARGET_FILE:servo_sim>
             --servoctl $<TARGET_FILE:servoctl>
             --socket-tests $<TARGET_FILE:test_can_socketcan>
-            --timeout 200)
+            --timeout 330)
   # QEMU's emulated CPU is one host thread, its I/O another: the guest's pacing is measured, so
   # nothing else runs beside it under the preset's two jobs.
-  set_tests_properties(can.guest_session PROPERTIES LABELS can TIMEOUT 300 PROCESSORS 2)
+  set_tests_properties(can.guest_session PROPERTIES LABELS can TIMEOUT 420 PROCESSORS 2)
 endif()

@@ -122,6 +122,25 @@ static void random_cmd(uint16_t cmd, can_cmd_t *c)
     case CAN_CMD_RESTORE:
         c->source = (uint16_t)(rnd() & 1u);
         break;
+    case CAN_CMD_REC_ARM:
+        /* every combination the codec takes: sel only where the trigger has one (a state, or a
+         * channel of a level trigger), no pre-trigger with NOW, decimation 1..65535 */
+        c->rec.trigger = (uint16_t)(rnd() % 5u);
+        c->rec.sel = (c->rec.trigger == 1u) ? (uint16_t)(rnd() % 6u)
+                     : (c->rec.trigger >= 3u) ? (uint16_t)(rnd() % 5u) : 0u;
+        c->rec.pre_pct = (c->rec.trigger == 0u) ? 0u : (uint16_t)(rnd() % 100u);
+        c->rec.decimation = (uint16_t)(1u + rnd() % 65535u);
+        c->rec.level = rnd_finite();
+        break;
+    case CAN_CMD_EXCITE_CFG:
+        c->f0 = rnd_finite();
+        c->f1 = rnd_finite();
+        break;
+    case CAN_CMD_EXCITE:
+        c->ex.amp_v = rnd_finite();
+        c->ex.bit_ticks = (uint16_t)(rnd() & 0xFFFFu);
+        c->ex.bits = (uint16_t)(rnd() & 0xFFFFu);
+        break;
     default:
         break;
     }
@@ -133,7 +152,10 @@ static int same_cmd(const can_cmd_t *a, const can_cmd_t *b)
            a->value.type == b->value.type && f32_bits(a->value.f) == f32_bits(b->value.f) &&
            a->value.i == b->value.i && f32_bits(a->f0) == f32_bits(b->f0) && f32_bits(a->f1) == f32_bits(b->f1) &&
            f32_bits(a->rho) == f32_bits(b->rho) && f32_bits(a->eps_mm) == f32_bits(b->eps_mm) &&
-           f32_bits(a->delta_mm) == f32_bits(b->delta_mm);
+           f32_bits(a->delta_mm) == f32_bits(b->delta_mm) && a->rec.trigger == b->rec.trigger &&
+           a->rec.sel == b->rec.sel && a->rec.pre_pct == b->rec.pre_pct && a->rec.decimation == b->rec.decimation &&
+           f32_bits(a->rec.level) == f32_bits(b->rec.level) && f32_bits(a->ex.amp_v) == f32_bits(b->ex.amp_v) &&
+           a->ex.bit_ticks == b->ex.bit_ticks && a->ex.bits == b->ex.bits;
 }
 
 static void check_codec(void)

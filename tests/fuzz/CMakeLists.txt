@@ -41,7 +41,8 @@ set(_host
   ${_hs}/sim/src/identify.c ${_hs}/sim/src/disturbance.c ${_hs}/sim/src/reference.c
   ${_hs}/sim/src/sim_run.c ${_hs}/sim/src/scenario.c ${_hs}/sim/src/pid_tune.c)
 set(_board ${_src}/boards/host/src/host_hal.c)
-set(_sim_cli ${_hs}/servo_sim/cli.c ${_hs}/servo_sim/drive_can.c ${_hs}/socketcan/src/socketcan.c)
+set(_sim_cli ${_hs}/servo_sim/cli.c ${_hs}/servo_sim/drive_can.c ${_hs}/socketcan/src/socketcan.c
+             ${_hs}/sim/src/params_file.c) # cmd_drive.c's --params FILE
 file(GLOB_RECURSE _headers ${_src}/firmware/*.h ${_src}/hal/*.h ${_src}/boards/host/*.h ${_hs}/*.h)
 list(APPEND _headers ${_hs}/servo_sim/cmd_drive.c) # included by fuzz_candump.c
 set(_inc -I${_src}/firmware/include -I${_src}/firmware/app/include -I${_src}/hal/include

@@ -18,7 +18,8 @@
  *     handover g_servo_link; the NVM words);
  *   - a refused or ignored frame (and GET_STATUS, GET_PARAM) does not feed the watchdog
  *     (g_servo_link.feed_seq unchanged from the frame to its answer);
- *   - every command except KEEPALIVE and GET_STATUS is answered (README "CAN protocol");
+ *   - every command except KEEPALIVE and GET_STATUS is answered (README "CAN protocol"; an accepted
+ *     UPLOAD step by its UPLOAD_INFO or segments);
  *   - the command stays finite and within the clamp: |host_hal_command_v()| <= cmd_limit_v (the
  *     largest limit the background held over the last FUZZ_LIMIT_TICKS ticks: a new limit reaches
  *     the interrupt at its next safe point), no non-finite hal_drive_set_command;
@@ -140,6 +141,7 @@ typedef struct {
     int reason;      /* its reason */
     int param_value; /* a PARAM_VALUE came */
     int heartbeat;   /* a HEARTBEAT came */
+    int upload;      /* an UPLOAD_INFO or UPLOAD_SEG came: the answer of an accepted UPLOAD step */
 } answer_t;
 
 static void drain(answer_t *a)
@@ -160,6 +162,8 @@ static void drain(answer_t *a)
             a->param_value = 1;
         } else if (cmd == CAN_CMD_HEARTBEAT) {
             a->heartbeat = 1;
+        } else if (cmd == CAN_CMD_UPLOAD_INFO || cmd == CAN_CMD_UPLOAD_SEG) {
+            a->upload = 1;
         }
     }
 }
@@ -184,7 +188,7 @@ static void check_command(void)
 /* One control tick as the host board runs it; answers collected into a (may be NULL). */
 static void tick(int cmd_ev, answer_t *a)
 {
-    answer_t sink = {0, 0, 0, 0};
+    answer_t sink = {0, 0, 0, 0, 0};
     const servo_state_t before = state_now();
     servo_isr();
     const servo_state_t after = state_now();
@@ -240,7 +244,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     {
         const uint32_t h0 = drive_hash();
         servo_poll();
-        answer_t a = {0, 0, 0, 0};
+        answer_t a = {0, 0, 0, 0, 0};
         drain(&a);
         FUZZ_CHECK(drive_hash() == h0, "an idle servo_poll changed the state");
     }
@@ -280,7 +284,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 
         /* Settle first: a configuration accepted just before is handed over by the next poll. */
         {
-            answer_t idle = {0, 0, 0, 0};
+            answer_t idle = {0, 0, 0, 0, 0};
             servo_poll();
             drain(&idle);
         }
@@ -288,7 +292,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         const uint32_t feed0 = g_servo_link.feed_seq;
         (void)host_hal_can_inject(&f);
         servo_poll();
-        answer_t a = {0, 0, 0, 0};
+        answer_t a = {0, 0, 0, 0, 0};
         drain(&a);
         const int refused_at_once = a.replied && a.reason != 0;
         const int get_param_ok = ours && fcmd == CAN_CMD_GET_PARAM && a.param_value;
@@ -305,13 +309,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                        (unsigned)f.id);
         }
         int t = 0;
-        while (expect_answer && !a.replied && !a.param_value && t < FUZZ_ANSWER_TICKS) {
+        while (expect_answer && !a.replied && !a.param_value && !a.upload && t < FUZZ_ANSWER_TICKS) {
             tick(ev, &a);
             ++t;
         }
-        FUZZ_CHECK(!expect_answer || a.replied || a.param_value, "frame 0x%03X dlc %u not answered in %d ticks",
+        FUZZ_CHECK(!expect_answer || a.replied || a.param_value || a.upload, "frame 0x%03X dlc %u not answered in %d ticks",
                    (unsigned)f.id, (unsigned)f.dlc, FUZZ_ANSWER_TICKS);
         const int accepted = (a.replied && a.reason == 0 && fcmd != CAN_CMD_ESTOP) ||
+                             (fcmd == CAN_CMD_UPLOAD && a.upload && !a.replied) ||
                              (ours && !drive_msg && fcmd == CAN_CMD_KEEPALIVE && f.dlc == 8u);
         if (!accepted) {
             FUZZ_CHECK(g_servo_link.feed_seq == feed0, "frame 0x%03X dlc %u (reason %d) fed the watchdog",

@@ -97,3 +97,42 @@ servo_cli_test(sim.run_keeps_the_zero_of_a_heavier_carriage LABELS sim RC 0
   PRE identify --plant pmslm --axis mass_kg=6 --out {TMP}/m6a.model
   ARGS run --scenario pmslm-tracking-smrc --axis mass_kg=6 --model {TMP}/m6a.model --reference sine:50:0.25 --periods 5
   STDOUT "\"form\": \"pp\"")
+
+# Commissioning (issue 18): the fit of a closed-loop capture, its checks and the parameter set.
+servo_add_gtest(test_commission_fit SOURCES test_commission_fit.cpp DEPENDS sim_tools LABELS sim)
+# The drive's parameter file (issue 18): round trip, refusals by line, the SET_PARAM order, the run.
+servo_add_gtest(test_params_file SOURCES test_params_file.cpp DEPENDS sim_tools LABELS sim)
+# servo_sim run --params / drive --params on files params_file_write wrote (through the program).
+servo_add_gtest(test_params_cli SOURCES test_params_cli.cpp DEPENDS sim_tools LABELS sim)
+foreach(var_name IN LISTS SERVO_VARIANTS)
+  servo_variant_suffix(v)
+  target_compile_definitions(test_params_cli${v} PRIVATE
+    SERVO_SIM_EXE="$<TARGET_FILE:servo_sim${v}>"
+    SERVO_SESSION_LOG="${PROJECT_SOURCE_DIR}/tests/app/data/session.log")
+  add_dependencies(test_params_cli${v} servo_sim${v})
+endforeach()
+# --params FILE from the command line: a bad file is refused with FILE:LINE: reason, status 2; the
+# drive takes an ARX(2,3) model's frames (model_nb, index 32, and b3, index 35, answered reason 0),
+# which --model refuses.
+servo_cli_test(sim.run_params_refuses_a_bad_file LABELS sim RC 2
+  ARGS run --scenario pmslm-tracking-smrc --params ${DATA}/bad_params.txt
+  STDERR "bad_params\\.txt:4: duplicate 'b3' \\(first set on line 3\\)")
+servo_cli_test(sim.drive_params_refuses_a_bad_file LABELS sim RC 2
+  ARGS drive --plant pmslm --params ${DATA}/bad_params.txt --log ${PROJECT_SOURCE_DIR}/tests/app/data/session.log
+  STDERR "bad_params\\.txt:4: duplicate 'b3' \\(first set on line 3\\)")
+servo_cli_test(sim.run_params_refuses_another_rate LABELS sim RC 2
+  ARGS run --scenario pmslm-tracking-smrc --params ${DATA}/rate1000.params
+  STDERR "rate1000\\.params:2: ctrl_rate_hz = 1000: the simulated plant steps at 100 Hz")
+servo_cli_test(sim.run_params_refuses_a_gain_given_twice LABELS sim RC 2
+  ARGS run --scenario pmslm-tracking-smrc --rho 0.7 --params ${DATA}/arx23.params
+  STDERR "--rho and --params: the parameter file sets the law")
+servo_cli_test(sim.drive_refuses_model_and_params LABELS sim RC 2
+  PRE identify --plant pmslm --order 2,2 --out {TMP}/p22.model
+  ARGS drive --plant pmslm --model {TMP}/p22.model --params ${DATA}/arx23.params --log ${PROJECT_SOURCE_DIR}/tests/app/data/session.log
+  STDERR "--model and --params")
+servo_cli_test(sim.run_params_runs_an_arx23_model LABELS sim RC 0
+  ARGS run --scenario pmslm-tracking-smrc --periods 3 --params ${DATA}/arx23.params
+  STDOUT "\"form\": \"pp\", .*\"model\": \\[-1\\.444292, 0\\.44427636, 0\\.50921774, -0\\.089098096, -0\\.074467525\\]")
+servo_cli_test(sim.drive_params_takes_an_arx23_model LABELS sim RC 0
+  ARGS drive --plant pmslm --params ${DATA}/arx23.params --log ${PROJECT_SOURCE_DIR}/tests/app/data/session.log
+  STDOUT "031#0A00200000000000\n.*031#0A00230000000000\n")

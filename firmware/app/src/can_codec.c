@@ -4,6 +4,7 @@
 #include <stdbool.h>
 #include <stddef.h>
 
+#include "servo/app/recorder.h"
 #include "servo/app/wire.h"
 #include "servo/fmath.h"
 
@@ -36,6 +37,11 @@ static const can_codec_msg_t k_msgs[] = {
     {CAN_CMD_UPLOAD, "UPLOAD", CAN_DIR_TO_DRIVE},
     {CAN_CMD_UPLOAD_INFO, "UPLOAD_INFO", CAN_DIR_TO_HOST},
     {CAN_CMD_UPLOAD_SEG, "UPLOAD_SEG", CAN_DIR_TO_HOST},
+    {CAN_CMD_REC_ARM, "REC_ARM", CAN_DIR_TO_DRIVE},
+    {CAN_CMD_REC_STOP, "REC_STOP", CAN_DIR_TO_DRIVE},
+    {CAN_CMD_CAPTURE_STATUS, "CAPTURE_STATUS", CAN_DIR_TO_DRIVE},
+    {CAN_CMD_EXCITE_CFG, "EXCITE_CFG", CAN_DIR_TO_DRIVE},
+    {CAN_CMD_EXCITE, "EXCITE", CAN_DIR_TO_DRIVE},
 };
 
 #define CAN_CODEC_N_MSGS ((int32_t)(sizeof k_msgs / sizeof k_msgs[0]))
@@ -81,6 +87,36 @@ static void can_codec_clear_cmd(can_cmd_t *c, uint16_t cmd)
     c->up.ackseq = 0u;
     c->up.block = 0u;
     c->up.reason = 0u;
+    c->rec.trigger = 0u;
+    c->rec.sel = 0u;
+    c->rec.pre_pct = 0u;
+    c->rec.decimation = 0u;
+    c->rec.level = 0.0f;
+    c->ex.amp_v = 0.0f;
+    c->ex.bit_ticks = 0u;
+    c->ex.bits = 0u;
+}
+
+/* REC_ARM's format (the recorder checks the channel, the state and the pre share it gives). */
+static servo_err_t can_codec_get_rec_arm(const uint16_t *b, can_rec_arm_t *r)
+{
+    const uint32_t b0 = wire_get_uint(b, 0, 1);
+    r->trigger = (uint16_t)(b0 & 0x0Fu);
+    r->sel = (uint16_t)(b0 >> 4);
+    r->pre_pct = (uint16_t)wire_get_uint(b, 1, 1);
+    r->decimation = (uint16_t)wire_get_uint(b, 2, 2);
+    r->level = wire_get_f32(b, 4);
+    if (!fmath_is_finite(r->level)) {
+        return SERVO_E_NOT_FINITE; /* always: a NaN in an unused field is still a bad frame */
+    }
+    /* NOW and FAULT select nothing: their sel nibble must be 0. */
+    const bool selects = r->trigger == (uint16_t)RECORDER_TRIG_STATE || r->trigger == (uint16_t)RECORDER_TRIG_RISE ||
+                         r->trigger == (uint16_t)RECORDER_TRIG_FALL;
+    if (r->trigger >= (uint16_t)RECORDER_TRIG_COUNT || (!selects && r->sel != 0u) || r->pre_pct > CAN_REC_PRE_PCT_MAX ||
+        r->decimation == 0u) {
+        return SERVO_E_RANGE;
+    }
+    return SERVO_OK;
 }
 
 static void can_codec_frame(uint16_t node, uint16_t cmd, hal_can_frame_t *f)
@@ -126,8 +162,11 @@ servo_err_t can_codec_decode(const hal_can_frame_t *frame, can_cmd_t *out)
         return SERVO_E_UNKNOWN;
     }
     /* ESTOP and DISABLE carry nothing and make the axis safer: any length 0..8 is taken, so
-     * they never depend on padding. Every other command has exactly CAN_CODEC_DLC bytes. */
-    const bool any_length = (cmd == CAN_CMD_ESTOP || cmd == CAN_CMD_DISABLE);
+     * they never depend on padding; so are REC_STOP and CAPTURE_STATUS (no fields: DLC 0 on the
+     * wire, the 8 zero bytes of the codec's encoding too). Every other command has exactly
+     * CAN_CODEC_DLC bytes. */
+    const bool any_length = (cmd == CAN_CMD_ESTOP || cmd == CAN_CMD_DISABLE || cmd == CAN_CMD_REC_STOP ||
+                             cmd == CAN_CMD_CAPTURE_STATUS);
     if (frame->dlc > CAN_CODEC_DLC || (!any_length && frame->dlc != CAN_CODEC_DLC)) {
         return SERVO_E_LENGTH;
     }
@@ -141,9 +180,17 @@ servo_err_t can_codec_decode(const hal_can_frame_t *frame, can_cmd_t *out)
         out->f0 = wire_get_f32(b, 0);
         return fmath_is_finite(out->f0) ? SERVO_OK : SERVO_E_NOT_FINITE;
     case CAN_CMD_SET_TRACKING:
+    case CAN_CMD_EXCITE_CFG:
         out->f0 = wire_get_f32(b, 0);
         out->f1 = wire_get_f32(b, 4);
         return (fmath_is_finite(out->f0) && fmath_is_finite(out->f1)) ? SERVO_OK : SERVO_E_NOT_FINITE;
+    case CAN_CMD_REC_ARM:
+        return can_codec_get_rec_arm(b, &out->rec);
+    case CAN_CMD_EXCITE:
+        out->ex.amp_v = wire_get_f32(b, 0);
+        out->ex.bit_ticks = (uint16_t)wire_get_uint(b, 4, 2);
+        out->ex.bits = (uint16_t)wire_get_uint(b, 6, 2);
+        return fmath_is_finite(out->ex.amp_v) ? SERVO_OK : SERVO_E_NOT_FINITE;
     case CAN_CMD_SET_GAINS:
         out->rho = (float)wire_get_uint(b, 0, 2) * CAN_CODEC_RHO_SCALE;
         out->eps_mm = (float)wire_get_uint(b, 2, 3) * CAN_CODEC_GAIN_SCALE;
@@ -194,8 +241,20 @@ void can_codec_encode_cmd(uint16_t node, const can_cmd_t *cmd, hal_can_frame_t *
         wire_put_f32(b, 0, cmd->f0);
         break;
     case CAN_CMD_SET_TRACKING:
+    case CAN_CMD_EXCITE_CFG:
         wire_put_f32(b, 0, cmd->f0);
         wire_put_f32(b, 4, cmd->f1);
+        break;
+    case CAN_CMD_REC_ARM:
+        wire_put_uint(b, 0, 1, ((uint32_t)cmd->rec.trigger & 0x0Fu) | (((uint32_t)cmd->rec.sel & 0x0Fu) << 4));
+        wire_put_uint(b, 1, 1, cmd->rec.pre_pct);
+        wire_put_uint(b, 2, 2, cmd->rec.decimation);
+        wire_put_f32(b, 4, cmd->rec.level);
+        break;
+    case CAN_CMD_EXCITE:
+        wire_put_f32(b, 0, cmd->ex.amp_v);
+        wire_put_uint(b, 4, 2, cmd->ex.bit_ticks);
+        wire_put_uint(b, 6, 2, cmd->ex.bits);
         break;
     case CAN_CMD_SET_GAINS:
         wire_put_uint(b, 0, 2, can_codec_scaled(cmd->rho, CAN_CODEC_RHO_SCALE, 0xFFFFu));

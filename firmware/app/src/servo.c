@@ -26,6 +26,7 @@ void servo_init(void)
     const uint16_t boot_faults = servo_cfg_boot();
     servo_link_init();
     servo_isr_init(&g_servo_bg.rt, boot_faults);
+    servo_bg_boot(); /* after the recorder's init: the upload reads it */
     hal_can_set_filter((uint32_t)g_servo_bg.node << CAN_CODEC_CMD_BITS, CAN_CODEC_NODE_MASK);
     hal_timer_start(g_servo_bg.rt.rate_hz); /* last */
 }

@@ -147,7 +147,14 @@ static servo_frame_t servo_bg_to_isr(const can_cmd_t *c)
     if (g_servo_bg.dirty != 0 || servo_link_config_pending() || g_servo_bg.in_flight >= MAILBOX_DEPTH - 1) {
         return SERVO_FRAME_DEFER;
     }
-    const mailbox_msg_t m = {c->cmd, c->mode, c->f0, SERVO_OK};
+    /* EXCITE's own three values ride in its slot: amp_v as the float, bits as arg, bit_ticks as
+     * arg2 (the message's second small integer), so the interrupt takes the command whole and a
+     * refused EXCITE leaves nothing behind. Through the configuration path (as EXCITE_CFG's window
+     * and following limit go: settings that outlive one command) they would be background state a
+     * refusal had already changed, and every EXCITE would cost a configuration swap. */
+    const bool excite = c->cmd == (uint16_t)CAN_CMD_EXCITE;
+    const mailbox_msg_t m = {c->cmd, excite ? c->ex.bits : c->mode, excite ? c->ex.amp_v : c->f0, SERVO_OK,
+                             excite ? c->ex.bit_ticks : 0u};
     if (!servo_link_cmd_post(&m)) {
         return SERVO_FRAME_DEFER;
     }
@@ -178,16 +185,104 @@ static servo_frame_t servo_bg_local(const can_cmd_t *c)
     return SERVO_FRAME_DONE;
 }
 
+/* The mode commands (the interrupt decides them; a later ESTOP or DISABLE refuses those waiting).
+ * Any context (pure). */
+static bool servo_bg_is_mode(uint16_t cmd)
+{
+    return cmd == (uint16_t)CAN_CMD_ENABLE || cmd == (uint16_t)CAN_CMD_CLEAR_FAULTS ||
+           cmd == (uint16_t)CAN_CMD_SET_MODE || cmd == (uint16_t)CAN_CMD_MOVE_TO || cmd == (uint16_t)CAN_CMD_EXCITE;
+}
+
+/* REC_ARM: a capture of the whole buffer (RECORDER_CAPACITY records), pre = length * pct / 100
+ * records before the trigger; the recorder checks the rest (recorder_arm: channel, state, pre with
+ * NOW, a pending request, a capture running). Not while the capture is being uploaded: the arm
+ * would overwrite what the host is reading (SERVO_E_BUSY). The background owns the request, the
+ * interrupt takes it at its next tick. REPLY detail: the recorder's state as of the last tick.
+ * Background context. */
+static servo_err_t servo_bg_rec_arm(const can_rec_arm_t *a)
+{
+    recorder_t *rec = servo_isr_recorder();
+    if (block_xfer_phase(&g_servo_bg.xfer) != BLOCK_XFER_IDLE) {
+        return SERVO_E_BUSY;
+    }
+    const int32_t length = RECORDER_CAPACITY;
+    recorder_config_t cfg;
+    cfg.trigger = (recorder_trigger_t)a->trigger;
+    cfg.channel = (a->trigger == (uint16_t)RECORDER_TRIG_STATE) ? RECORDER_CH_POS_COUNTS : (recorder_channel_t)a->sel;
+    cfg.state = (a->trigger == (uint16_t)RECORDER_TRIG_STATE) ? a->sel : 0u;
+    cfg.level = a->level;
+    cfg.decimation = (int32_t)a->decimation;
+    cfg.length = length;
+    cfg.pre = (int32_t)(((int32_t)a->pre_pct * length) / 100); /* <= 99 x 2^20 / 6: fits int32_t */
+    return recorder_arm(rec, &cfg);
+}
+
+/* The controller's transmit for the block upload's segments. Background context. */
+static bool servo_bg_xfer_send(void *ctx, const hal_can_frame_t *f)
+{
+    (void)ctx;
+    return hal_can_send(f);
+}
+
+/* UPLOAD in its turn: the server's answer (a REPLY with the phase, or UPLOAD_INFO), or nothing
+ * (START, ACK: the segments go out from servo_poll). Background context. */
+static void servo_bg_upload(const can_upload_t *up)
+{
+    servo_bg_t *g = &g_servo_bg;
+    block_xfer_answer_t ans;
+    const block_xfer_ans_kind_t k = block_xfer_command(&g->xfer, g->node, up, servo_isr_tick(), &ans);
+    if (k != BLOCK_XFER_ANS_REPLY || ans.reason == SERVO_OK) {
+        /* a host reading a capture is alive, as a KEEPALIVE says; a refused frame feeds nothing
+         * (the protocol's rule for every command) */
+        servo_link_feed();
+    }
+    if (k == BLOCK_XFER_ANS_REPLY) {
+        servo_bg_reply((uint16_t)CAN_CMD_UPLOAD, ans.reason, ans.detail);
+    } else if (k == BLOCK_XFER_ANS_FRAME) {
+        servo_bg_answer(&ans.frame);
+    } else {
+        /* the segments follow */
+    }
+}
+
 /* A frame of ours in its turn (not KEEPALIVE, ESTOP or DISABLE: servo_bg_take). At most one answer. */
 static servo_frame_t servo_bg_frame(const hal_can_frame_t *f)
 {
     can_cmd_t c;
     const servo_err_t err = can_codec_decode(f, &c);
     if (err != SERVO_OK) {
-        servo_bg_reply(c.cmd, err, 0u);
+        /* an UPLOAD's refusal carries the transfer's phase, as the server's own refusals do */
+        const bool up = c.cmd == (uint16_t)CAN_CMD_UPLOAD;
+        servo_bg_reply(c.cmd, err, up ? (uint16_t)block_xfer_phase(&g_servo_bg.xfer) : 0u);
         return SERVO_FRAME_DONE;
     }
     switch (c.cmd) {
+    case CAN_CMD_UPLOAD:
+        servo_bg_upload(&c.up);
+        return SERVO_FRAME_DONE;
+    case CAN_CMD_REC_ARM:
+    case CAN_CMD_REC_STOP: {
+        recorder_t *rec = servo_isr_recorder();
+        const servo_err_t r = (c.cmd == (uint16_t)CAN_CMD_REC_ARM) ? servo_bg_rec_arm(&c.rec) : recorder_stop(rec);
+        if (r == SERVO_OK) {
+            servo_link_feed(); /* an accepted command, as servo_bg_local's */
+        }
+        servo_bg_reply(c.cmd, r, (uint16_t)recorder_state(rec));
+        return SERVO_FRAME_DONE;
+    }
+    case CAN_CMD_CAPTURE_STATUS: {
+        /* a read (does not feed the watchdog): the recorder's and the excitation's state as of
+         * the interrupt's last tick, the latter through the status computed from its state; after
+         * every earlier command was answered (an EXCITE before it is seen taken or refused) */
+        servo_status_t st;
+        if (g_servo_bg.in_flight > 0 || !servo_link_status_read(&st)) {
+            return SERVO_FRAME_DEFER;
+        }
+        const uint32_t detail = ((uint32_t)recorder_state(servo_isr_recorder()) & 0xFFu) |
+                                (((uint32_t)st.excite_state & 0xFFu) << 8);
+        servo_bg_reply(c.cmd, SERVO_OK, (uint16_t)detail);
+        return SERVO_FRAME_DONE;
+    }
     case CAN_CMD_GET_STATUS: {
         servo_status_t st;
         if (!servo_link_status_read(&st)) {
@@ -211,6 +306,7 @@ static servo_frame_t servo_bg_frame(const hal_can_frame_t *f)
     case CAN_CMD_CLEAR_FAULTS:
     case CAN_CMD_SET_MODE:
     case CAN_CMD_MOVE_TO:
+    case CAN_CMD_EXCITE:
         return servo_bg_to_isr(&c);
     default:
         return servo_bg_local(&c);
@@ -271,9 +367,7 @@ static void servo_bg_take(const hal_can_frame_t *f)
     }
     servo_bg_rx_t *e = &g->rxq[(g->rxq_head + g->rxq_count) % SERVO_BG_RXQ];
     e->frame = *f;
-    const bool mode = c.cmd == (uint16_t)CAN_CMD_ENABLE || c.cmd == (uint16_t)CAN_CMD_CLEAR_FAULTS ||
-                      c.cmd == (uint16_t)CAN_CMD_SET_MODE || c.cmd == (uint16_t)CAN_CMD_MOVE_TO;
-    e->mode = (valid && mode) ? 1 : 0;
+    e->mode = (valid && servo_bg_is_mode(c.cmd)) ? 1 : 0;
     e->aborted = 0;
     g->rxq_count += 1;
 }
@@ -342,12 +436,38 @@ static void servo_bg_periodic(const servo_status_t *st)
     }
 }
 
+/* The block upload's segments: only when no answer waits (answers go first), at most
+ * SERVO_BG_XFER_FRAMES per poll; the server's own abort (timeout, source unreadable) is answered
+ * with a REPLY {UPLOAD, reason, detail idle}. Background context. */
+static void servo_bg_xfer_poll(void)
+{
+    servo_bg_t *g = &g_servo_bg;
+    if (g->txq_count > 0 || !servo_bg_tx_room()) {
+        return;
+    }
+    const servo_err_t err =
+        block_xfer_poll(&g->xfer, g->node, servo_isr_tick(), SERVO_BG_XFER_FRAMES, servo_bg_xfer_send, NULL);
+    if (err != SERVO_OK) {
+        servo_bg_reply((uint16_t)CAN_CMD_UPLOAD, err, (uint16_t)BLOCK_XFER_IDLE);
+    }
+}
+
+void servo_bg_boot(void)
+{
+    servo_bg_t *g = &g_servo_bg;
+    (void)block_xfer_init(&g->xfer, (uint32_t)servo_derive_timeout_ticks(SERVO_BG_XFER_TIMEOUT_S, g->rt.ts_s));
+    block_xfer_source_t src;
+    block_xfer_recorder_source(servo_isr_recorder(), &src);
+    (void)block_xfer_set_source(&g->xfer, (uint16_t)BLOCK_XFER_OBJECT_CAPTURE, &src); /* idle: OK */
+}
+
 void servo_poll(void)
 {
     servo_bg_tx_flush();
     servo_bg_results();
     servo_cfg_publish();
     servo_bg_rx();
+    servo_bg_xfer_poll();
     servo_status_t st;
     (void)servo_link_status_read(&st); /* the last consistent copy will do for the cyclic frames */
     servo_cfg_meter(&st);

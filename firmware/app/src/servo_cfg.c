@@ -21,6 +21,14 @@
 #define SERVO_CFG_DSTAR 6  /* parameter index of dstar_mm */
 #define SERVO_CFG_D1STAR 7 /* parameter index of d1star_mm */
 
+void servo_cfg_derive(int32_t rate_hz)
+{
+    servo_bg_t *g = &g_servo_bg;
+    servo_derive(&g->master, &g->trk, rate_hz, &g->rt);
+    g->rt.excite.window_mm = g->excite_window_mm;
+    g->rt.excite.fe_max_mm = g->excite_fe_max_mm;
+}
+
 uint16_t servo_cfg_boot(void)
 {
     servo_bg_t *g = &g_servo_bg;
@@ -37,7 +45,11 @@ uint16_t servo_cfg_boot(void)
         g->defaults_loaded = 1;
         boot_faults = (nvm == NVM_BLOCK_BLANK) ? 0u : SERVO_FAULT_PARAM_CRC; /* saved but unusable */
     }
-    servo_derive(&g->master, &g->trk, servo_derive_rate_hz(&g->master, g->nominal_rate_hz), &g->rt);
+    excite_cfg_t ex;
+    excite_cfg_default(&ex, servo_derive_rate_hz(&g->master, g->nominal_rate_hz));
+    g->excite_window_mm = ex.window_mm; /* not saved: the defaults at every boot */
+    g->excite_fe_max_mm = ex.fe_max_mm;
+    servo_cfg_derive(servo_derive_rate_hz(&g->master, g->nominal_rate_hz));
     g->node = (uint16_t)g->master.node_id;
     return boot_faults;
 }
@@ -211,6 +223,23 @@ static servo_err_t servo_cfg_restore(const can_cmd_t *c, const servo_status_t *s
     return err;
 }
 
+/* EXCITE_CFG: the limits of the next EXCITE (window_mm, fe_max_mm; finite: can_codec), > 0; not
+ * while a run runs (it was started with the old ones); handed to the interrupt with the next
+ * configuration (rt.excite), which reaches it before a later EXCITE (servo_bg_to_isr). */
+static servo_err_t servo_cfg_excite(const can_cmd_t *c, const servo_status_t *st)
+{
+    if (!(c->f0 > 0.0f) || !(c->f1 > 0.0f)) {
+        return SERVO_E_RANGE;
+    }
+    if (st->excite_state == (uint16_t)EXCITE_RUNNING) {
+        return SERVO_E_STATE;
+    }
+    g_servo_bg.excite_window_mm = c->f0;
+    g_servo_bg.excite_fe_max_mm = c->f1;
+    g_servo_bg.dirty = 1;
+    return SERVO_OK;
+}
+
 servo_err_t servo_cfg_command(const can_cmd_t *c, const servo_status_t *st)
 {
     const bool enabled = servo_mode_enabled((servo_state_t)st->state);
@@ -227,6 +256,8 @@ servo_err_t servo_cfg_command(const can_cmd_t *c, const servo_status_t *st)
         return enabled ? SERVO_E_STATE : nvm_block_save(&g_servo_bg.master);
     case CAN_CMD_RESTORE:
         return enabled ? SERVO_E_STATE : servo_cfg_restore(c, st);
+    case CAN_CMD_EXCITE_CFG:
+        return servo_cfg_excite(c, st);
     default:
         return SERVO_E_UNKNOWN;
     }
@@ -246,8 +277,9 @@ void servo_cfg_apply_board(void)
         /* A new rate only with the interrupt stopped (the rate is a disabled-only parameter):
          * the first tick at the new rate takes the configuration derived for it. */
         hal_timer_stop();
-        servo_derive(&g->master, &g->trk, rate, &g->rt);
+        servo_cfg_derive(rate);
         servo_link_config_post_stopped(&g->rt);
+        block_xfer_set_timeout(&g->xfer, (uint32_t)servo_derive_timeout_ticks(SERVO_BG_XFER_TIMEOUT_S, g->rt.ts_s));
         g->dirty = 0;
         hal_timer_start(rate);
     }
@@ -259,7 +291,7 @@ void servo_cfg_publish(void)
     if (g->dirty == 0 || servo_link_config_pending()) {
         return;
     }
-    servo_derive(&g->master, &g->trk, servo_derive_rate_hz(&g->master, g->nominal_rate_hz), &g->rt);
+    servo_cfg_derive(servo_derive_rate_hz(&g->master, g->nominal_rate_hz));
     (void)servo_link_config_post(&g->rt); /* free: checked above, and only this context posts */
     g->dirty = 0;
 }

@@ -390,6 +390,7 @@ void servo_derive(const servo_params_t *p, const servo_trk_req_t *trk, int32_t r
     rt->trk_req = *trk;
     rt->stall_travel_mm = p->stall_travel_mm;
     rt->brake_ticks = servo_derive_timeout_ticks(SERVO_DERIVE_BRAKE_S, rt->ts_s);
+    excite_cfg_default(&rt->excite, rate_hz); /* the background then puts EXCITE_CFG's in */
     if (trk->ready == 0) {
         rt->trk_req.n = 1;
     }

@@ -167,6 +167,31 @@ static void servo_isr_watchdog(servo_isr_t *z)
     }
 }
 
+/* EXCITE (issue 18): a dither on the HOLD loop, started only in HOLD with the move profile at
+ * rest (the reference the run's window is centred on stays put) and an amplitude the clamp lets
+ * through. The message carries amp_v (value), bits (arg) and bit_ticks (arg2); window_mm,
+ * fe_max_mm and sat_ticks_max are the configuration's (act.excite: EXCITE_CFG's values, handed
+ * over before this command: servo_bg_to_isr waits for them). Not a mode event: HOLD stays. A run
+ * already running refuses it (SERVO_E_STATE, excite_start). Interrupt context. */
+static servo_err_t servo_isr_excite_start(servo_isr_t *z, const mailbox_msg_t *m)
+{
+    if (z->state != SERVO_STATE_HOLD || !move_profile_done(&z->prof) || z->ref_k != z->ref_next) {
+        return SERVO_E_STATE;
+    }
+    if (!(m->value > 0.0f && m->value <= z->act.cmd_limit_v)) {
+        return SERVO_E_RANGE;
+    }
+    excite_cfg_t cfg = z->act.excite;
+    cfg.amp_v = m->value;
+    cfg.bits = (int32_t)m->arg;
+    cfg.bit_ticks = (int32_t)m->arg2;
+    const servo_err_t err = excite_start(&z->ex, &cfg, z->ref_k); /* excite_check's bounds */
+    if (err == SERVO_OK) {
+        z->ex_sat = 0;
+    }
+    return err;
+}
+
 /* One queued command through the state machine (the interrupt's state is authoritative). */
 static servo_err_t servo_isr_command(servo_isr_t *z, const mailbox_msg_t *m)
 {
@@ -188,6 +213,8 @@ static servo_err_t servo_isr_command(servo_isr_t *z, const mailbox_msg_t *m)
                                                           : SERVO_E_RANGE;
     case CAN_CMD_MOVE_TO:
         return servo_mode_event(z, SERVO_EV_MOVE, 0u, m->value);
+    case CAN_CMD_EXCITE:
+        return servo_isr_excite_start(z, m);
     default:
         return SERVO_E_UNKNOWN;
     }
@@ -223,6 +250,31 @@ static inline float servo_isr_clamp(float x, float lo, float hi)
         return lo;
     }
     return (x > hi) ? hi : x;
+}
+
+/* A tick of a running excitation (HOLD's law ran: tracking is off while one runs, since every
+ * accepted mode event aborts it): the dither added to the law's request before the clamp, the
+ * following error the HOLD loop's e = y - r, and the saturation whether the previous excited
+ * tick's command was clamped. An end (window, following, saturation, done) gives 0 from this tick
+ * on and leaves the drive in HOLD: none is a fault. Kept out of line: the idle tick only tests
+ * ex.state (servo_isr_cmd). Interrupt context. */
+static float servo_isr_excite_tick(servo_isr_t *z, float u_req)
+{
+    const float lim = z->act.cmd_limit_v;
+    const float want = u_req + excite_step(&z->ex, z->y_mm, z->y_mm - z->ref_k, z->ex_sat);
+    const float u = servo_isr_clamp(want, -lim, lim);
+    z->ex_sat = (u != want) ? 1 : 0;
+    return u;
+}
+
+/* The command of this tick from the law's request: clamped, and excited while a run runs (one
+ * predictable branch when none does). Interrupt context. */
+static inline float servo_isr_cmd(servo_isr_t *z, float u_req)
+{
+    if (z->ex.state != (int32_t)EXCITE_RUNNING) {
+        return servo_isr_clamp(u_req, -z->act.cmd_limit_v, z->act.cmd_limit_v);
+    }
+    return servo_isr_excite_tick(z, u_req);
 }
 
 /* Band monitor, disturbance meter and following error of the law that ran (its tick). */
@@ -334,7 +386,7 @@ static void servo_isr_control(servo_isr_t *z)
             return;
         }
         tick = &law->tick;
-        const float u = servo_isr_clamp(u_req, -z->act.cmd_limit_v, z->act.cmd_limit_v);
+        const float u = servo_isr_cmd(z, u_req);
         hal_drive_set_command(u);
         z->u_v = u;
         /* Both rings hold what was applied (the clamped u): no wind-up of the period memory. */
@@ -350,7 +402,7 @@ static void servo_isr_control(servo_isr_t *z)
             return;
         }
         tick = &law->tick;
-        const float u = servo_isr_clamp(u_req, -z->act.cmd_limit_v, z->act.cmd_limit_v);
+        const float u = servo_isr_cmd(z, u_req);
         hal_drive_set_command(u);
         z->u_v = u;
         smrc_arx_record(&z->smc, z->y_mm, z->ref_k, u);
@@ -440,6 +492,7 @@ static void servo_isr_status_fill(const servo_isr_t *z, servo_status_t *s)
     const bool on_path = z->state == SERVO_STATE_TRACKING && trk_ref_on_path(&z->tref);
     s->ref_rest = rest ? 1u : 0u;
     s->on_path = on_path ? 1u : 0u;
+    s->excite_state = (uint16_t)z->ex.state;
 }
 
 uint32_t servo_isr_tick(void)

@@ -345,6 +345,9 @@ servo_err_t servo_mode_event(servo_isr_t *z, servo_event_t ev, uint16_t fault_bi
             return err;
         }
     }
+    /* Every accepted event ends a running excitation (a mode command, DISABLE, ESTOP, a fault, the
+     * host lost, a stall): it runs only on an undisturbed HOLD. A refused one changes nothing. */
+    excite_abort(&z->ex);
     if (t->next != SERVO_STAY) {
         z->state = (servo_state_t)t->next;
     }

@@ -57,17 +57,13 @@ static int32_t order_verdict(const ident_candidate_t *c, double ts_s, int32_t *r
     return IDENT_DESIGN_CLEAN;
 }
 
-int ident_order_choose(const double *u, const double *y, int32_t n, double ts_s,
-                       ident_select_t *sel, ident_order_t *out, char *err, size_t err_len)
+int32_t ident_order_verdict(const ident_candidate_t *c, double ts_s, int32_t *reason)
 {
-    if (!(ts_s > 0.0 && isfinite(ts_s))) {
-        snprintf(err, err_len, "sample time %g s: must be positive and finite", ts_s);
-        return -1;
-    }
-    if (sel->chosen < 0 || sel->chosen >= sel->count) {
-        snprintf(err, err_len, "no order chosen by validation to start from");
-        return -1;
-    }
+    return order_verdict(c, ts_s, reason);
+}
+
+int32_t ident_order_judge(const ident_select_t *sel, double ts_s, ident_order_t *out)
+{
     ident_order_t res;
     res.nrmse_choice = sel->chosen;
     res.clean_count = 0;
@@ -99,6 +95,23 @@ int ident_order_choose(const double *u, const double *y, int32_t n, double ts_s,
             }
         }
     }
+    *out = res;
+    return chosen;
+}
+
+int ident_order_choose(const double *u, const double *y, int32_t n, double ts_s,
+                       ident_select_t *sel, ident_order_t *out, char *err, size_t err_len)
+{
+    if (!(ts_s > 0.0 && isfinite(ts_s))) {
+        snprintf(err, err_len, "sample time %g s: must be positive and finite", ts_s);
+        return -1;
+    }
+    if (sel->chosen < 0 || sel->chosen >= sel->count) {
+        snprintf(err, err_len, "no order chosen by validation to start from");
+        return -1;
+    }
+    ident_order_t res;
+    const int32_t chosen = ident_order_judge(sel, ts_s, &res);
     ident_result_t fit = sel->fit;
     if (chosen != sel->chosen) {
         char why[256];

@@ -65,42 +65,88 @@ static int ident_order_ok(int32_t na, int32_t nb)
     return na >= 1 && na <= SIM_ARX_ORDER_MAX && nb >= 1 && nb <= SIM_ARX_ORDER_MAX;
 }
 
-int ident_arx(const double *u, const double *y, int32_t n, int32_t na, int32_t nb,
-              ident_result_t *out, char *err, size_t err_len)
+int ident_arx_segments(const ident_segment_t *seg, int32_t nseg, int32_t na, int32_t nb,
+                       ident_result_t *out, char *err, size_t err_len)
 {
     if (!ident_order_ok(na, nb)) {
         snprintf(err, err_len, "ARX(%ld,%ld): na and nb must be in 1..%d", (long)na, (long)nb,
                  SIM_ARX_ORDER_MAX);
         return -1;
     }
-    const int np = (int)(na + nb);
-    const int32_t k0 = ident_k0(na, nb);
-    /* Rows n - 1 - k0 must exceed the parameters (a residual variance), and 8 samples at least. */
-    int32_t need = k0 + np + 2;
-    need = (need > 8) ? need : 8;
-    if (n < need) {
-        if (need == 8) {
-            snprintf(err, err_len, "%ld samples: need at least 8", (long)n);
-        } else {
-            snprintf(err, err_len, "%ld samples: need at least %ld for ARX(%ld,%ld)", (long)n,
-                     (long)need, (long)na, (long)nb);
-        }
+    if (seg == NULL || nseg < 1) {
+        snprintf(err, err_len, "no data segment");
         return -1;
     }
-    for (int32_t k = 0; k < n; ++k) {
-        if (!isfinite(u[k]) || !isfinite(y[k])) {
-            snprintf(err, err_len, "sample %ld is not finite", (long)k);
+    const int np = (int)(na + nb);
+    const int32_t k0 = ident_k0(na, nb);
+    /* Rows (n - 1 - k0 per segment) must exceed the parameters (a residual variance), and 8
+     * samples at least. */
+    int32_t samples = 0;
+    int32_t rows = 0;
+    for (int32_t s = 0; s < nseg; ++s) {
+        samples += (seg[s].n > 0) ? seg[s].n : 0;
+        if (seg[s].w == NULL) {
+            rows += (seg[s].n - 1 - k0 > 0) ? seg[s].n - 1 - k0 : 0;
+        } else {
+            for (int32_t k = k0 + 1; k < seg[s].n; ++k) {
+                rows += (seg[s].w[k] > 0.0) ? 1 : 0;
+            }
+        }
+    }
+    if (nseg == 1) {
+        int32_t need = k0 + np + 2;
+        need = (need > 8) ? need : 8;
+        if (samples < need) {
+            if (need == 8) {
+                snprintf(err, err_len, "%ld samples: need at least 8", (long)samples);
+            } else {
+                snprintf(err, err_len, "%ld samples: need at least %ld for ARX(%ld,%ld)",
+                         (long)samples, (long)need, (long)na, (long)nb);
+            }
             return -1;
+        }
+    }
+    if (samples < 8 || rows < np + 1) {
+        snprintf(err, err_len, "%ld segments of %ld samples give %ld rows: ARX(%ld,%ld) needs "
+                               "%d and 8 samples at least", (long)nseg, (long)samples, (long)rows,
+                 (long)na, (long)nb, np + 1);
+        return -1;
+    }
+    for (int32_t s = 0; s < nseg; ++s) {
+        for (int32_t k = 0; k < seg[s].n; ++k) {
+            if (!isfinite(seg[s].u[k]) || !isfinite(seg[s].y[k])) {
+                if (nseg == 1) {
+                    snprintf(err, err_len, "sample %ld is not finite", (long)k);
+                } else {
+                    snprintf(err, err_len, "segment %ld sample %ld is not finite", (long)s,
+                             (long)k);
+                }
+                return -1;
+            }
         }
     }
     double r[IDENT_NP_MAX][IDENT_NP_MAX];
     double qt[IDENT_NP_MAX];
     memset(r, 0, sizeof r);
     memset(qt, 0, sizeof qt);
-    for (int32_t k = k0; k + 1 < n; ++k) {
-        double phi[IDENT_NP_MAX];
-        ident_row(u, y, k, (int)na, (int)nb, phi);
-        ident_givens_add(r, qt, phi, y[k + 1], np);
+    /* Rows never span two segments: each one's first row reads only its own samples. */
+    for (int32_t s = 0; s < nseg; ++s) {
+        const double *u = seg[s].u;
+        const double *y = seg[s].y;
+        const double *w = seg[s].w;
+        for (int32_t k = k0; k + 1 < seg[s].n; ++k) {
+            double phi[IDENT_NP_MAX];
+            ident_row(u, y, k, (int)na, (int)nb, phi);
+            if (w == NULL) {
+                ident_givens_add(r, qt, phi, y[k + 1], np);
+            } else if (w[k + 1] > 0.0) {
+                const double sw = sqrt(w[k + 1]);
+                for (int j = 0; j < np; ++j) {
+                    phi[j] *= sw;
+                }
+                ident_givens_add(r, qt, phi, sw * y[k + 1], np);
+            }
+        }
     }
     double rmax = 0.0;
     for (int j = 0; j < np; ++j) {
@@ -120,20 +166,26 @@ int ident_arx(const double *u, const double *y, int32_t n, int32_t na, int32_t n
         th[j] = acc / r[j][j];
     }
     /* Fit quality on the increment, where an integrating plant's R^2 is not trivially 1. */
-    const int32_t rows = n - 1 - k0;
     double se = 0.0, sd = 0.0, sd2 = 0.0;
-    for (int32_t k = k0; k + 1 < n; ++k) {
-        double phi[IDENT_NP_MAX];
-        ident_row(u, y, k, (int)na, (int)nb, phi);
-        double pred = th[0] * phi[0];
-        for (int j = 1; j < np; ++j) {
-            pred += th[j] * phi[j];
+    for (int32_t s = 0; s < nseg; ++s) {
+        const double *u = seg[s].u;
+        const double *y = seg[s].y;
+        for (int32_t k = k0; k + 1 < seg[s].n; ++k) {
+            if (seg[s].w != NULL && !(seg[s].w[k + 1] > 0.0)) {
+                continue;
+            }
+            double phi[IDENT_NP_MAX];
+            ident_row(u, y, k, (int)na, (int)nb, phi);
+            double pred = th[0] * phi[0];
+            for (int j = 1; j < np; ++j) {
+                pred += th[j] * phi[j];
+            }
+            const double e = y[k + 1] - pred;
+            const double d = y[k + 1] - y[k];
+            se += e * e;
+            sd += d;
+            sd2 += d * d;
         }
-        const double e = y[k + 1] - pred;
-        const double d = y[k + 1] - y[k];
-        se += e * e;
-        sd += d;
-        sd2 += d * d;
     }
     const double mean_d = sd / (double)rows;
     const double var_d = sd2 / (double)rows - mean_d * mean_d;
@@ -174,35 +226,60 @@ int ident_arx(const double *u, const double *y, int32_t n, int32_t na, int32_t n
     return 0;
 }
 
+int ident_arx(const double *u, const double *y, int32_t n, int32_t na, int32_t nb,
+              ident_result_t *out, char *err, size_t err_len)
+{
+    const ident_segment_t one = {u, y, n, NULL};
+    return ident_arx_segments(&one, 1, na, nb, out, err, err_len);
+}
+
 int ident_arx22(const double *u, const double *y, int32_t n, ident_result_t *out, char *err,
                 size_t err_len)
 {
     return ident_arx(u, y, n, 2, 2, out, err, err_len);
 }
 
-int ident_arx_integrating(const double *u, const double *y, int32_t n, int32_t na, int32_t nb,
-                          ident_result_t *out, char *err, size_t err_len)
+int ident_arx_integrating_segments(const ident_segment_t *seg, int32_t nseg, int32_t na,
+                                   int32_t nb, ident_result_t *out, char *err, size_t err_len)
 {
     if (na < 2 || na > SIM_ARX_ORDER_MAX || nb < 1 || nb > SIM_ARX_ORDER_MAX) {
         snprintf(err, err_len, "integrating ARX(%ld,%ld): na must be in 2..%d, nb in 1..%d",
                  (long)na, (long)nb, SIM_ARX_ORDER_MAX, SIM_ARX_ORDER_MAX);
         return -1;
     }
-    if (n < 2) {
-        snprintf(err, err_len, "%ld samples: too few for increments", (long)n);
+    if (seg == NULL || nseg < 1 || nseg > IDENT_SEGMENTS_MAX) {
+        snprintf(err, err_len, "%ld segments: need 1..%d", (long)nseg, IDENT_SEGMENTS_MAX);
         return -1;
     }
-    double *dy = malloc((size_t)n * sizeof *dy);
+    int32_t total = 0;
+    for (int32_t s = 0; s < nseg; ++s) {
+        if (seg[s].n < 2) {
+            snprintf(err, err_len, "%ld samples: too few for increments", (long)seg[s].n);
+            return -1;
+        }
+        total += seg[s].n;
+    }
+    double *dy = malloc((size_t)total * sizeof *dy);
     if (dy == NULL) {
-        snprintf(err, err_len, "out of memory for %ld samples", (long)n);
+        snprintf(err, err_len, "out of memory for %ld samples", (long)total);
         return -1;
     }
-    /* dy[k] = y[k] - y[k-1] for k >= 1; the fit runs on samples 1..n-1 (u aligned with them). */
-    for (int32_t k = 1; k < n; ++k) {
-        dy[k] = y[k] - y[k - 1];
+    /* dy[k] = y[k] - y[k-1] for k >= 1 within each segment; each segment's fit runs on its
+     * samples 1..n-1 (u aligned with them): no increment spans a gap. */
+    ident_segment_t inc[IDENT_SEGMENTS_MAX];
+    int32_t at = 0;
+    for (int32_t s = 0; s < nseg; ++s) {
+        for (int32_t k = 1; k < seg[s].n; ++k) {
+            dy[at + k] = seg[s].y[k] - seg[s].y[k - 1];
+        }
+        inc[s].u = seg[s].u + 1;
+        inc[s].y = dy + at + 1;
+        inc[s].n = seg[s].n - 1;
+        inc[s].w = (seg[s].w != NULL) ? seg[s].w + 1 : NULL;
+        at += seg[s].n;
     }
     ident_result_t f;
-    const int rc = ident_arx(u + 1, dy + 1, n - 1, na - 1, nb, &f, err, err_len);
+    const int rc = ident_arx_segments(inc, nseg, na - 1, nb, &f, err, err_len);
     free(dy);
     if (rc != 0) {
         return -1;
@@ -230,6 +307,13 @@ int ident_arx_integrating(const double *u, const double *y, int32_t n, int32_t n
     }
     *out = res;
     return 0;
+}
+
+int ident_arx_integrating(const double *u, const double *y, int32_t n, int32_t na, int32_t nb,
+                          ident_result_t *out, char *err, size_t err_len)
+{
+    const ident_segment_t one = {u, y, n, NULL};
+    return ident_arx_integrating_segments(&one, 1, na, nb, out, err, err_len);
 }
 
 double ident_sim_nrmse(const sim_model_t *m, const double *u, const double *y, int32_t from,

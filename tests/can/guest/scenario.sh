@@ -15,6 +15,8 @@
 #  3 three drives tracking for 6 s: quiet; beside a plain CPU hog (the reference for sharing the
 #    guest's one CPU); under a flood of another node's frames at full rate (cangen -g 0). The
 #    flood's pacing (summary line) and tracking error (--csv) are checked against the quiet one.
+#  5 (after 3) commissioning: servoctl commission of a pmslm drive with a 6 kg carriage from its
+#    defaults, its report and parameter file, and the saved model read back
 # shellcheck disable=SC2086  # $SC is servoctl with its options: split on purpose
 IF=${1:-vcan0}
 T=${TMPDIR:-/tmp}/scenario
@@ -339,6 +341,22 @@ if [ -f "$T/quiet.summary" ] && [ -f "$T/flood.summary" ]; then
   else
     fail "tracking error: no TRACKING samples in the csv (quiet '$qe', flood '$fe')"
   fi
+fi
+
+# 5 commissioning end to end on IFACE (issue 18): a drive on its defaults, the pmslm axis with a
+#   6 kg carriage, commissioned by servoctl commission (excitation in HOLD, block uploads, the fit,
+#   two verification runs of 1 Hz 5 mm, SAVE); the parameter file and the report checked, and the
+#   drive then tracks with what was saved.
+if drive_start C --plant pmslm --axis mass_kg=6; then
+  run C.commission 0 $SC commission --rate-hz 100 --verify-amp 5 --verify-freq 1 --candidates 2 \
+    --report "$T/commission.json" --out "$T/commission.params"
+  has C.report '"result":"ok"' "$T/commission.json"
+  has C.saved '"saved":true' "$T/commission.json"
+  has C.params '^model_na = [1-4]$' "$T/commission.params"
+  run C.status 0 $SC status && has C.status '^state=DISABLED faults=none'
+  run C.restore 0 $SC restore
+  run C.model 0 $SC get model_na && has C.model "^model_na=$(awk '$1 == "model_na" { print $3 }' "$T/commission.params")\$"
+  drive_stop C
 fi
 
 # 4 the socket gtests that skip on a kernel without CAN (test_can_socketcan: the filter and

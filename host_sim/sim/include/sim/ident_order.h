@@ -61,6 +61,20 @@ typedef struct {
 const char *ident_design_verdict_name(int32_t verdict);
 
 /**
+ * The design step's verdict (ident_design_verdict_t) on one candidate at sample time ts_s (the
+ * default spec; *reason: the servo_err_t when REFUSED, else 0). Candidates with ok = 0 are
+ * NOT_FIT.
+ */
+int32_t ident_order_verdict(const ident_candidate_t *c, double ts_s, int32_t *reason);
+
+/**
+ * The rule above without the refit: every candidate's verdict into *out, and the index it chooses
+ * (sel->chosen when no candidate is physical and clean). ident_order_choose is this plus the
+ * refit; a caller with its own fit (closed-loop data: ident_arx_integrating) uses it directly.
+ */
+int32_t ident_order_judge(const ident_select_t *sel, double ts_s, ident_order_t *out);
+
+/**
  * Re-choose the order of sel (from ident_arx_select on the same u, y, n) by the rule above, the
  * design run at sample time ts_s on each candidate's fit-segment model; the chosen order is refit
  * on all n samples into sel->fit, sel->chosen and sel->validation_nrmse follow. Returns 0, or -1

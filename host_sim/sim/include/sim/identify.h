@@ -63,6 +63,40 @@ int ident_arx(const double *u, const double *y, int32_t n, int32_t na, int32_t n
 int ident_arx_integrating(const double *u, const double *y, int32_t n, int32_t na, int32_t nb,
                           ident_result_t *out, char *err, size_t err_len);
 
+/** Most segments ident_arx_integrating_segments takes. */
+#define IDENT_SEGMENTS_MAX 64
+
+/** One contiguous stretch of logged samples (u[0..n-1], y[0..n-1]); stretches are separated by
+ *  gaps of unknown length (a recorder's captures), so no regressor reads across two of them. */
+typedef struct {
+    const double *u;
+    const double *y;
+    int32_t n;
+    /** Optional row weights (NULL: every row weight 1): w[k] >= 0 weighs the row whose target is
+     *  y[k] (k = max(na, nb) .. n - 1; w[0..max(na, nb) - 1] are not read); 0 leaves the row out. */
+    const double *w;
+} ident_segment_t;
+
+/**
+ * ident_arx on several segments: one least-squares problem over the rows of every segment, each
+ * segment's rows k = max(na, nb) - 1 .. n - 2 reading only its own samples (a segment shorter
+ * than max(na, nb) + 1 gives no row). With one segment it is ident_arx, bit for bit (ident_arx
+ * calls it). rows and the fit figures are over all the rows. Returns 0, or -1 with the reason in
+ * err and *out untouched: ident_arx's refusals, no segment, fewer rows than na + nb + 1 or fewer
+ * than 8 samples in all.
+ */
+int ident_arx_segments(const ident_segment_t *seg, int32_t nseg, int32_t na, int32_t nb,
+                       ident_result_t *out, char *err, size_t err_len);
+
+/**
+ * ident_arx_integrating on several segments (1..IDENT_SEGMENTS_MAX): the increments are taken
+ * inside each segment and fitted by ident_arx_segments, so neither an increment nor a regressor
+ * spans a gap. With one segment it is ident_arx_integrating, bit for bit (which calls it). Each
+ * segment needs 2 samples at least.
+ */
+int ident_arx_integrating_segments(const ident_segment_t *seg, int32_t nseg, int32_t na,
+                                   int32_t nb, ident_result_t *out, char *err, size_t err_len);
+
 /** ident_arx(u, y, n, 2, 2, ...): the paper's model structure (results bit-identical). */
 int ident_arx22(const double *u, const double *y, int32_t n, ident_result_t *out, char *err,
                 size_t err_len);

@@ -48,8 +48,16 @@ typedef enum {
     CAN_CMD_TELEM_METER = 0x15,   /**< drive -> host: delta_mm f32, mid_mm f32 */
     CAN_CMD_UPLOAD = 0x16,        /**< host -> drive: block upload (cs u8, object, blksize, ackseq, block, reason) */
     CAN_CMD_UPLOAD_INFO = 0x17,   /**< drive -> host: blksize u7, end u1, words u24, crc u32 */
-    CAN_CMD_UPLOAD_SEG = 0x18     /**< drive -> host: seq u7, last u1, 7 data bytes */
+    CAN_CMD_UPLOAD_SEG = 0x18,    /**< drive -> host: seq u7, last u1, 7 data bytes */
+    CAN_CMD_REC_ARM = 0x19,       /**< trigger u4, sel u4, pre_pct u8, decimation u16, level f32 */
+    CAN_CMD_REC_STOP = 0x1A,      /**< no fields (any length 0..8) */
+    CAN_CMD_CAPTURE_STATUS = 0x1B,/**< no fields (any length 0..8): REPLY detail = recorder | excite << 8 */
+    CAN_CMD_EXCITE_CFG = 0x1C,    /**< window_mm f32, fe_max_mm f32 */
+    CAN_CMD_EXCITE = 0x1D         /**< amp_v f32, bit_ticks u16, bits u16 */
 } can_cmd_id_t;
+
+/** REC_ARM's largest pre-trigger share, percent of the capture's length. */
+#define CAN_REC_PRE_PCT_MAX 99u
 
 /** UPLOAD's client command specifier (byte 0; the names of CiA 301's SDO block upload). */
 typedef enum {
@@ -112,6 +120,22 @@ const can_codec_msg_t *can_codec_messages(int32_t *count);
 /** The table row of cmd, or NULL for an unused command ID. Any context. */
 const can_codec_msg_t *can_codec_find(uint32_t cmd);
 
+/** REC_ARM's fields (byte 0: trigger in bits 0-3, sel in bits 4-7). */
+typedef struct {
+    uint16_t trigger;    /**< recorder_trigger_t, 0..4 */
+    uint16_t sel;        /**< level triggers: recorder_channel_t; STATE: servo_state_t; else 0 */
+    uint16_t pre_pct;    /**< pre-trigger records in percent of the length, 0..99 */
+    uint16_t decimation; /**< 1..65535 */
+    float level;         /**< level triggers' threshold (finite whatever the trigger) */
+} can_rec_arm_t;
+
+/** EXCITE's fields. */
+typedef struct {
+    float amp_v;         /**< dither amplitude (finite; the range is the interrupt's check) */
+    uint16_t bit_ticks;  /**< ticks per PRBS bit (>= 1: the interrupt's check) */
+    uint16_t bits;       /**< run length in bits (1..EXCITE_BITS_MAX: the interrupt's check) */
+} can_excite_t;
+
 /** A decoded host -> drive command. Fields not used by cmd are zero. */
 typedef struct {
     uint16_t cmd;
@@ -119,10 +143,13 @@ typedef struct {
     uint16_t index;         /**< GET_PARAM, SET_PARAM */
     uint16_t source;        /**< RESTORE */
     params_value_t value;   /**< SET_PARAM */
-    float f0;               /**< MOVE_TO target_mm, SET_TRACKING amp_mm, SET_TRACKING_OFFSET offset_mm */
-    float f1;               /**< SET_TRACKING freq_hz */
+    float f0;               /**< MOVE_TO target_mm, SET_TRACKING amp_mm, SET_TRACKING_OFFSET offset_mm,
+                                 EXCITE_CFG window_mm */
+    float f1;               /**< SET_TRACKING freq_hz, EXCITE_CFG fe_max_mm */
     float rho, eps_mm, delta_mm; /**< SET_GAINS */
     can_upload_t up;        /**< UPLOAD */
+    can_rec_arm_t rec;      /**< REC_ARM */
+    can_excite_t ex;        /**< EXCITE */
 } can_cmd_t;
 
 /** CAN ID of cmd for node. Any context. */
@@ -130,9 +157,10 @@ uint32_t can_codec_id(uint16_t node, uint16_t cmd);
 
 /**
  * Decode a host -> drive frame (its ID's node bits are not checked here). out->cmd is set
- * even when refused, for the reply. SERVO_E_LENGTH (dlc != 8; ESTOP and DISABLE: dlc > 8, any
- * shorter length is taken), SERVO_E_UNKNOWN (unused ID or
- * a drive -> host message), SERVO_E_NOT_FINITE, SERVO_E_RANGE (mode, source, UPLOAD's cs), SERVO_E_TYPE.
+ * even when refused, for the reply. SERVO_E_LENGTH (dlc != 8; ESTOP, DISABLE, REC_STOP and
+ * CAPTURE_STATUS: dlc > 8, any shorter length is taken), SERVO_E_UNKNOWN (unused ID or
+ * a drive -> host message), SERVO_E_NOT_FINITE, SERVO_E_RANGE (mode, source, UPLOAD's cs; REC_ARM's
+ * trigger > 4, sel != 0 for the NOW and FAULT triggers, pre_pct > 99, decimation 0), SERVO_E_TYPE.
  * Background context.
  */
 servo_err_t can_codec_decode(const hal_can_frame_t *frame, can_cmd_t *out);

@@ -27,6 +27,8 @@ typedef struct {
     uint16_t arg;       /**< small integer argument (mode, index) */
     float value;        /**< float argument */
     servo_err_t result; /**< result, for the interrupt-to-background ring */
+    uint16_t arg2;      /**< second small integer argument (EXCITE: bit_ticks; arg: bits): a mode
+                             command carries all it starts with in its one slot, taken whole */
 } mailbox_msg_t;
 
 /** A ring. Zero-initialise or mailbox_init before use. */

@@ -71,6 +71,7 @@ typedef struct {
     uint16_t ref_rest;    /**< 1: the reference rests and stays until a command moves it (HOLD,
                                POSITIONING or STOPPING with the profile done) */
     uint16_t on_path;     /**< 1: TRACKING on the periodic path (0 during its approach) */
+    uint16_t excite_state;/**< excite_end_t of the excitation (issue 18): idle, running, how it ended */
 } servo_status_t;
 
 /** Boot: board, parameters from NVM (defaults + PARAM_CRC fault if corrupt), timer, CAN filter. */

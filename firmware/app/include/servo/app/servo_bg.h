@@ -12,6 +12,7 @@
 #include <stdint.h>
 
 #include "hal/hal_can.h"
+#include "servo/app/block_xfer.h"
 #include "servo/app/can_codec.h"
 #include "servo/app/params.h"
 #include "servo/app/servo.h"
@@ -58,9 +59,25 @@ typedef struct {
     float meter_band_mm;
     float move_target_mm;      /**< target of the last MOVE_TO the interrupt accepted */
     int32_t move_target_valid; /**< a MOVE_TO was accepted since boot */
+    float excite_window_mm;    /**< EXCITE_CFG's window for the next EXCITE (boot: excite_cfg_default's) */
+    float excite_fe_max_mm;    /**< ... and its following-error limit; both reach the interrupt in rt */
+    block_xfer_t xfer;         /**< the block upload server (object 0: the recorder's capture) */
 } servo_bg_t;
 
+/** Block upload: host silence that aborts a transfer (block_xfer's timeout). */
+#define SERVO_BG_XFER_TIMEOUT_S 3.0f
+/** Block upload: segments one servo_poll sends at most (bounds the background slice). */
+#define SERVO_BG_XFER_FRAMES 8
+
 extern servo_bg_t g_servo_bg;
+
+/** Boot, after servo_isr_init (the recorder exists): the block upload server with its timeout and
+ *  the recorder's capture as object 0. Background context before the control timer starts. */
+void servo_bg_boot(void);
+
+/** Derive rt from master and trk at rate_hz and put the background's excitation limits in
+ *  (every derivation goes through here). Background context. */
+void servo_cfg_derive(int32_t rate_hz);
 
 /** Boot: parameters from NVM (defaults when blank or unusable), derived configuration, node.
  *  Returns the boot faults. Background context, before the control timer starts. */

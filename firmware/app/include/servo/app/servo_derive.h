@@ -12,6 +12,7 @@
 
 #include <stdint.h>
 
+#include "servo/app/excite.h"
 #include "servo/app/move_profile.h"
 #include "servo/app/params.h"
 #include "servo/servo_err.h"
@@ -72,6 +73,9 @@ typedef struct {
     servo_trk_req_t trk_req;  /**< the tracking path */
     float stall_travel_mm;    /**< reference travel with a standing count that trips STALL (0: off) */
     int32_t brake_ticks;      /**< length of the feedback-loss stop (zero command, amplifier on) */
+    excite_cfg_t excite;      /**< the excitation's limits for the next EXCITE: window_mm and
+                                   fe_max_mm (EXCITE_CFG, stored by the background, not saved),
+                                   sat_ticks_max; amp_v, bit_ticks and bits come with EXCITE */
 } servo_rt_t;
 
 /** The control rate the parameters select on a board whose nominal rate is nominal_hz (> 0). */

@@ -13,6 +13,7 @@
 
 #include "servo/app/band_monitor.h"
 #include "servo/app/dist_meter.h"
+#include "servo/app/excite.h"
 #include "servo/app/mailbox.h"
 #include "servo/app/move_profile.h"
 #include "servo/app/recorder.h"
@@ -51,6 +52,9 @@ typedef struct {
     uint32_t feed_seen;
     uint32_t post_seen;      /**< servo_link_post_seq at the last tick's look at the hand-overs */
     int32_t host_silent;
+    excite_t ex;             /**< the identification excitation (HOLD only); ex.state is the one
+                                  word the tick reads when none runs */
+    int32_t ex_sat;          /**< the last excited tick's command was clamped (excite_step's input) */
     band_monitor_t band;
     dist_meter_t meter;
     uint16_t meter_law;      /**< law that produced the meter's last result */
