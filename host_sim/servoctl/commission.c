@@ -420,6 +420,7 @@ static bool cm_diagnose(cm_t *c, cm_capture_t *cap, char *why, size_t why_len)
     char fwhy[256] = "";
     int code = cm_direction(c, cap, fwhy, sizeof fwhy);
     if (code == 0) {
+        (void)cm_disable(c); /* the fit takes long on a slow host: not in HOLD behind a watchdog */
         commission_data_t data;
         cm_data(c, cap, &data);
         commission_fit_opts_t fo;
@@ -757,7 +758,13 @@ int servoctl_commission(servoctl_session_t *s, const servoctl_cmd_t *cmd)
         goto out;
     }
 
-    /* 4. the fit */
+    /* 4. the fit: seconds of computation on a slow host with nothing on the bus, so the drive is
+     *    disabled first (HOLD would trip its host watchdog: measured in the guest kernel's emulated
+     *    CPU, host_lost 4 s into the fit) */
+    if ((rc = cm_disable(c)) != SERVOCTL_EXIT_OK) {
+        rc = cm_fail(c, rep, "fit", "the drive refused DISABLE before the fit", rc);
+        goto out;
+    }
     commission_data_t data;
     cm_data(c, cap, &data);
     commission_fit_opts_t fo;
