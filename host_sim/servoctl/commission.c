@@ -653,9 +653,12 @@ int servoctl_commission(servoctl_session_t *s, const servoctl_cmd_t *cmd)
     c->mm_per_count = cm_value(&c->backup[i_enc]);
     c->cmd_limit_v = cm_value(&c->backup[i_lim]);
     if (!(c->rate_hz > 0.0)) {
-        rc = cm_fail(c, rep, "rate", "the drive runs at its board's nominal rate (ctrl_rate_hz 0): give --rate-hz",
-                     SERVOCTL_EXIT_USAGE);
-        goto out;
+        /* ctrl_rate_hz 0: the board's nominal rate, which no frame carries; measured */
+        if ((rc = servoctl_rate_measure(s, &c->rate_hz)) != SERVOCTL_EXIT_OK) {
+            rc = cm_fail(c, rep, "rate", "the drive's rate could not be measured: give --rate-hz", rc);
+            goto out;
+        }
+        cm_say(c, "the drive runs at %.0f Hz (measured from its heartbeats)", c->rate_hz);
     }
     if (o->amp_v > c->cmd_limit_v) {
         snprintf(why, sizeof why, "--amp %.6g V above the drive's cmd_limit_v %.6g V", o->amp_v, c->cmd_limit_v);
@@ -772,6 +775,17 @@ int servoctl_commission(servoctl_session_t *s, const servoctl_cmd_t *cmd)
     if (commission_fit(&data, &fo, fit, why, sizeof why) != 0) {
         rc = cm_fail(c, rep, "fit", why, SERVOCTL_EXIT_REFUSED);
         goto out;
+    }
+    /* A drive at its board's nominal rate (ctrl_rate_hz 0) stays there: the rate the fit was told
+     * (given or measured) is that rate, and writing it as a number would only pin it. */
+    if (cm_value(&c->backup[i_rate]) == 0.0) {
+        for (int32_t i = 0; i < fit->nadmissible; ++i) {
+            for (int32_t j = 0; j < fit->admissible[i].nparams; ++j) {
+                if (strcmp(fit->admissible[i].params[j].name, "ctrl_rate_hz") == 0) {
+                    fit->admissible[i].params[j].value = 0.0;
+                }
+            }
+        }
     }
     fputs("\"fit\":", rep);
     commission_fit_json(rep, fit);

@@ -184,3 +184,60 @@ void servoctl_records_free(servoctl_records_t *r)
     r->r = NULL;
     r->n = 0;
 }
+
+/* The drive's control rate, from its own heartbeats: with hb_period_s = 1 s the cyclic heartbeat
+ * is due every round(1 s x rate) = rate ticks (servo_derive_timeout_ticks), and the background
+ * sends it at the first pass that sees the count due, so consecutive heartbeats are at least rate
+ * ticks apart and exactly that when a pass sees it on time: the smallest gap of
+ * SERVOCTL_RATE_BEATS is the rate. hb_period_s is put back whatever happens. For a drive whose
+ * ctrl_rate_hz is 0 (the board's nominal rate, which no frame carries). */
+#define SERVOCTL_RATE_BEATS 5
+int servoctl_rate_measure(servoctl_session_t *s, double *rate_hz)
+{
+    int32_t idx = -1;
+    for (int32_t i = 0; i < params_count(); ++i) {
+        if (strcmp(params_desc(i)->name, "hb_period_s") == 0) {
+            idx = i;
+        }
+    }
+    params_value_t old;
+    int rc = (idx < 0) ? SERVOCTL_EXIT_USAGE : servoctl_param_read(s, idx, &old);
+    if (rc != SERVOCTL_EXIT_OK) {
+        return rc;
+    }
+    const params_value_t one = {PARAMS_FLOAT, 1.0f, 0};
+    if ((rc = servoctl_param_write(s, idx, &one)) != SERVOCTL_EXIT_OK) {
+        return rc;
+    }
+    /* A heartbeat right after the change restarts the count; the next ones are a second apart. */
+    const int64_t deadline = servoctl_now(s) + (int64_t)(SERVOCTL_RATE_BEATS + 1.5) * 1000000;
+    uint32_t last = 0u, best = 0u;
+    int32_t beats = 0;
+    hal_can_frame_t f;
+    int got;
+    while (beats <= SERVOCTL_RATE_BEATS && (got = servoctl_recv(s, deadline, &f)) > 0) {
+        if ((f.id & CAN_CODEC_CMD_MASK) != CAN_CMD_HEARTBEAT) {
+            continue;
+        }
+        can_heartbeat_t hb;
+        can_codec_decode_heartbeat(&f, &hb);
+        const uint32_t gap = hb.tick - last;
+        if (beats > 0 && gap > 0u && (best == 0u || gap < best)) {
+            best = gap;
+        }
+        last = hb.tick;
+        beats += 1;
+    }
+    const int rc_back = servoctl_param_write(s, idx, &old);
+    if (rc_back != SERVOCTL_EXIT_OK) {
+        return rc_back;
+    }
+    if (beats < 3 || best == 0u) {
+        servoctl_where(s->env->err, s->line);
+        fprintf(s->env->err, "the drive's rate could not be measured (%ld heartbeats in %d s): give --rate-hz\n",
+                (long)beats, SERVOCTL_RATE_BEATS + 1);
+        return SERVOCTL_EXIT_NO_ANSWER;
+    }
+    *rate_hz = (double)best;
+    return SERVOCTL_EXIT_OK;
+}

@@ -191,9 +191,8 @@ int servoctl_scope(servoctl_session_t *s, const servoctl_cmd_t *cmd)
             mm = (double)v.f;
         }
     }
-    if (!(rate > 0.0)) {
-        fprintf(s->env->err, "the drive runs at its board's nominal rate (ctrl_rate_hz 0): give --rate-hz\n");
-        return SERVOCTL_EXIT_USAGE;
+    if (!(rate > 0.0) && (rc = servoctl_rate_measure(s, &rate)) != SERVOCTL_EXIT_OK) {
+        return rc; /* ctrl_rate_hz 0 and no heartbeats to measure it by: the message says --rate-hz */
     }
     can_reply_t r;
     if ((rc = servoctl_rec_arm(s, &o->arm, &r)) != SERVOCTL_EXIT_OK) {

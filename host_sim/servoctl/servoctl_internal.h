@@ -43,7 +43,7 @@ typedef struct {
 typedef struct {
     servoctl_rec_arm_t arm;
     double wait_s;   /* a capture not complete by then is stopped */
-    double rate_hz;  /* 0: the drive's ctrl_rate_hz */
+    double rate_hz;  /* 0: the drive's ctrl_rate_hz, or measured when that is 0 */
     char csv[SERVOCTL_FILE_MAX];
     char png[SERVOCTL_FILE_MAX];
 } servoctl_scope_opts_t;
@@ -53,7 +53,7 @@ typedef struct {
     double window_mm, fe_mm;   /* the excitation's travel window (half-width) and following bound */
     double amp_v, bit_s;       /* PRBS amplitude and bit time */
     int32_t bits;              /* PRBS bits */
-    double rate_hz;            /* 0: the drive's ctrl_rate_hz */
+    double rate_hz;            /* 0: the drive's ctrl_rate_hz, or measured when that is 0 */
     double verify_amp_mm, verify_freq_hz; /* the verification run's sine */
     int32_t settle_periods, verify_periods, candidates;
     double accept_max_mm;      /* a verification run with a larger steady |e| fails */
@@ -203,6 +203,8 @@ int servoctl_rec_arm(servoctl_session_t *s, const servoctl_rec_arm_t *a, can_rep
 int servoctl_rec_stop(servoctl_session_t *s, can_reply_t *r);
 /* CAPTURE_STATUS: the recorder's state (recorder_state_t) and the excitation's (excite_end_t). */
 int servoctl_capture_status(servoctl_session_t *s, uint16_t *recorder, uint16_t *excite);
+/* The drive's control rate in Hz from its heartbeats (about 6 s; hb_period_s put back). */
+int servoctl_rate_measure(servoctl_session_t *s, double *rate_hz);
 /* Upload the capture and split it into records. */
 int servoctl_capture_records(servoctl_session_t *s, servoctl_records_t *out);
 void servoctl_records_free(servoctl_records_t *r);

@@ -160,7 +160,7 @@ protected:
     // scope and commission get the rate (the drive's ctrl_rate_hz is 0: the board's nominal).
     Result run(std::vector<std::string> args)
     {
-        if (!args.empty() && (args[0] == "scope" || args[0] == "commission")) {
+        if (add_rate_ && !args.empty() && (args[0] == "scope" || args[0] == "commission")) {
             args.insert(args.begin() + 1, {"--rate-hz", std::to_string(kRateHz)});
         }
         args.insert(args.begin(), "servoctl");
@@ -226,6 +226,7 @@ protected:
 
     plant_t plant_{};
     Bus bus_;
+    bool add_rate_ = true;
     std::string report_ = temp_path("report.json");
     std::string out_ = temp_path("params.txt");
 };
@@ -288,6 +289,20 @@ TEST_F(Commission, CommissionsThePaperAxisFromTheDefaults)
     const auto after = params();
     ASSERT_EQ(run({"restore"}).rc, 0);
     EXPECT_EQ(params(), after) << "what the drive runs is what it saved";
+}
+
+// ctrl_rate_hz 0 (the board's nominal rate, which no frame carries) and no --rate-hz: the rate is
+// measured from the heartbeats (hb_period_s 1 s: consecutive heartbeats are rate ticks apart) and
+// hb_period_s put back; the report says 100 Hz, the host board's rate here.
+TEST_F(Commission, TheRateIsMeasuredWhenNoneIsGiven)
+{
+    add_rate_ = false;
+    const auto before = params();
+    const Result r = run({"commission", "--dry-run", "--report", report_, "--out", out_});
+    ASSERT_EQ(r.rc, 0) << r.err;
+    EXPECT_NE(r.err.find("the drive runs at 100 Hz (measured"), std::string::npos) << r.err;
+    EXPECT_NE(read_file(report_).find("\"rate_hz\":100,"), std::string::npos);
+    EXPECT_EQ(params(), before) << "hb_period_s is put back";
 }
 
 TEST_F(Commission, DryRunWritesNothingToTheDrive)

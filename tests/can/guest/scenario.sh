@@ -348,10 +348,11 @@ fi
 #   two verification runs of 1 Hz 5 mm, SAVE); the parameter file and the report checked, and the
 #   drive then tracks with what was saved.
 if drive_start C --plant pmslm --axis mass_kg=6; then
-  run C.commission 0 $SC commission --rate-hz 100 --verify-amp 5 --verify-freq 1 --candidates 2 \
+  run C.commission 0 $SC commission --verify-amp 5 --verify-freq 1 --candidates 2 \
     --report "$T/commission.json" --out "$T/commission.params"
   has C.report '"result":"ok"' "$T/commission.json"
   has C.saved '"saved":true' "$T/commission.json"
+  has C.rate '"rate_hz":100,' "$T/commission.json"   # measured from the heartbeats (ctrl_rate_hz 0)
   has C.params '^model_na = [1-4]$' "$T/commission.params"
   run C.status 0 $SC status && has C.status '^state=DISABLED faults=none'
   run C.restore 0 $SC restore
