@@ -34,6 +34,7 @@
 #define CM_SETTLE_US 500000       /* HOLD settles this long before the excitation */
 #define CM_END_MARGIN_S 30.0      /* the excitation ends within its own length plus this */
 #define CM_PARAMS_MAX 64          /* the drive's table has 39: checked at the start */
+#define CM_STILL_US 300000        /* DISABLED: the axis at rest this long before a new HOLD */
 #define CM_RETURN_S 10.0          /* HOLD returns the axis to its held point within this */
 #define CM_DIRECTION_CORR 0.3     /* cm_direction: a correlation below -0.3 names a reversed axis */
 #define CM_AMP_TRIES 5            /* the excitation at amp, amp/2, ..., amp/16 */
@@ -316,6 +317,38 @@ static int cm_excite(cm_t *c, cm_capture_t *cap, double amp_v, uint16_t *end, ch
         }
     }
     cm_say(c, "excitation done: %ld segments, %ld records", (long)cap->count, (long)cap->records);
+    return SERVOCTL_EXIT_OK;
+}
+
+/* DISABLED after an excitation that ended early: the axis coasts to rest before HOLD takes it
+ * again (HOLD from rest is how the first try started; enabled while still moving, a law that does
+ * not fit the axis may limit-cycle: measured on the x2 axis with the paper's model). Still: the
+ * position within one count over CM_STILL_US; at most CM_RETURN_S; without telemetry a fixed
+ * CM_STILL_US. 0, or the transport's status. */
+static int cm_wait_still(cm_t *c)
+{
+    const int64_t give_up = servoctl_now(c->s) + (int64_t)(CM_RETURN_S * 1e6);
+    int64_t still_since = -1;
+    double last = NAN;
+    while (servoctl_now(c->s) < give_up) {
+        int rc = servoctl_wait_us(c->s, CM_POLL_US);
+        servoctl_status_t st;
+        if (rc != SERVOCTL_EXIT_OK || (rc = servoctl_status_read(c->s, &st)) != SERVOCTL_EXIT_OK) {
+            return rc;
+        }
+        if (!st.have_pos) {
+            return servoctl_wait_us(c->s, CM_STILL_US);
+        }
+        const bool still = fabs((double)st.pos_mm - last) <= 1.5 * c->mm_per_count;
+        last = (double)st.pos_mm;
+        if (!still) {
+            still_since = -1;
+        } else if (still_since < 0) {
+            still_since = servoctl_now(c->s);
+        } else if (servoctl_now(c->s) - still_since >= CM_STILL_US) {
+            return SERVOCTL_EXIT_OK;
+        }
+    }
     return SERVOCTL_EXIT_OK;
 }
 
@@ -728,7 +761,7 @@ int servoctl_commission(servoctl_session_t *s, const servoctl_cmd_t *cmd)
         /* HOLD anew where the axis is (a law that held the start through a large excursion may
          * not bring it back: measured on the x2 axis with the paper's model, a limit cycle) */
         if ((rc = servoctl_rec_stop(s, &r)) != SERVOCTL_EXIT_OK || (rc = cm_disable(c)) != SERVOCTL_EXIT_OK ||
-            (rc = servoctl_wait_us(s, CM_POLL_US)) != SERVOCTL_EXIT_OK || (rc = cm_enable(c)) != SERVOCTL_EXIT_OK) {
+            (rc = cm_wait_still(c)) != SERVOCTL_EXIT_OK || (rc = cm_enable(c)) != SERVOCTL_EXIT_OK) {
             break;
         }
         c->enabled_by_us = true;
@@ -820,7 +853,10 @@ int servoctl_commission(servoctl_session_t *s, const servoctl_cmd_t *cmd)
         fprintf(rep, "%s{\"na\":%ld,\"nb\":%ld,\"run\":", i > 0 ? "," : "", (long)cd->na, (long)cd->nb);
         cm_json_verify(rep, &ver[i]);
         fputc('}', rep);
-        if (ver[i].passed && (best < 0 || ver[i].max_um < ver[best].max_um)) {
+        /* the steady RMS decides: the max at a few um is one or two 5 um counts of the encoder,
+         * and ranked the x2 axis's candidates differently from the run that follows (measured:
+         * verification max 5.87 um, the same model's 9-period run 9.58 um; RMS 2.03 / 2.02) */
+        if (ver[i].passed && (best < 0 || ver[i].rms_um < ver[best].rms_um)) {
             best = i;
         }
     }

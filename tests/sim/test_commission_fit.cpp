@@ -2,7 +2,9 @@
 // The commissioning fit (host_sim/sim/src/commission_fit.c): closed-loop captures of the pmslm
 // axis under a P hold loop plus the PRBS dither, split into recorder-sized segments with gaps;
 // the order it recovers tracks like the offline-identified model; each refusal with its reason;
-// several segments fit as one when nothing lies between them.
+// several segments fit as one when nothing lies between them; under a stiff hold whose command
+// steps drive the amplifier into its limit, the trimmed fit recovers the plant where least
+// squares over every row is biased, and the bounds are the linear rows'.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -393,8 +395,8 @@ TEST(CommissionFit, ContiguousSegmentsFitAsTheSingleRun)
             for (int s = 0; s < 4; ++s) {
                 const int from = s * kRecords;
                 const int to = (s == 3) ? n : (s + 1) * kRecords + ov;
-                seg_ov.push_back({u.data() + from, y.data() + from, to - from});
-                seg_0.push_back({u.data() + from, y.data() + from, kRecords});
+                seg_ov.push_back({u.data() + from, y.data() + from, to - from, nullptr});
+                seg_0.push_back({u.data() + from, y.data() + from, kRecords, nullptr});
             }
             ASSERT_EQ(0, ident_arx_integrating_segments(seg_ov.data(), 4, na, nb, &joined, err,
                                                         sizeof err))
@@ -422,7 +424,7 @@ TEST(CommissionFit, ContiguousSegmentsFitAsTheSingleRun)
     }
     // one segment is ident_arx_integrating itself
     ident_result_t a{}, b{};
-    const ident_segment_t s1 = {u.data(), y.data(), n};
+    const ident_segment_t s1 = {u.data(), y.data(), n, nullptr};
     ASSERT_EQ(0, ident_arx_integrating(u.data(), y.data(), n, 3, 2, &a, err, sizeof err));
     ASSERT_EQ(0, ident_arx_integrating_segments(&s1, 1, 3, 2, &b, err, sizeof err));
     EXPECT_EQ(0, std::memcmp(&a, &b, sizeof a));
@@ -457,4 +459,159 @@ TEST(CommissionFit, JsonReportHoldsEveryCandidateAndTheParameterSet)
     free(buf);
     EXPECT_NE(std::string::npos, k.find("\"status\": \"short\", \"reason\": \"capture too short"));
     EXPECT_NE(std::string::npos, k.find("\"chosen\": null"));
+}
+
+namespace {
+
+// A velocity-mode axis whose amplifier limits the velocity change per tick (its current limit):
+// dv = 0.5 (0.6 u - v) per tick, clamped to +-lim_mm, y += v, the encoder quantising y to 5 um.
+// Below the limit it is exactly the integrating ARX(2,1) y[k+1] - 1.5 y[k] + 0.5 y[k-1] =
+// 0.3 u[k] (A' = 1 - 0.5 q^-1, b1 = 0.3 mm/V); held by u = -kp y + the PRBS dither (1 V, 2-tick
+// bits, seed 7), clamped at 10 V.
+struct LimitedAxis {
+    std::vector<double> u, y;
+    int32_t saturated = 0;
+};
+
+LimitedAxis limited_axis_capture(int n, double kp_v_per_mm, double lim_mm)
+{
+    ident_excitation_t x;
+    ident_excitation_init(&x, IDENT_PRBS, 1.0, 2, 7u, n, 0.01);
+    LimitedAxis c;
+    double pos = 0.0, v = 0.0;
+    for (int k = 0; k < n; ++k) {
+        const double y = 0.005 * std::round(pos / 0.005);
+        double u = -kp_v_per_mm * y + ident_excitation_next(&x, k);
+        u = std::fmax(-10.0, std::fmin(10.0, u));
+        c.u.push_back(u);
+        c.y.push_back(y);
+        const double dv = 0.5 * (0.6 * u - v);
+        const double dvl = std::fmax(-lim_mm, std::fmin(lim_mm, dv));
+        c.saturated += (dvl != dv) ? 1 : 0;
+        v += dvl;
+        pos += v;
+    }
+    return c;
+}
+
+} // namespace
+
+// The stiff hold (kp 1.2 V/mm: closed-loop poles at |z| = 0.93, a lightly damped loop that
+// amplifies the dither as the drive's own HOLD does) drives the limit on 981 of the 5460 rows
+// (18 %, as the trimmed share of the 6 kg pmslm capture). Least squares over every row fits the
+// limited steps as if they were the plant's: measured a'1 -0.570, b1 0.266 mm/V (11 % low), 44
+// and 57 standard errors away. The trimmed fit keeps the rows the linear model explains and finds
+// the plant: measured a'1 -0.5003, b1 0.2997. Its only error on those rows is the 5 um
+// quantisation in the regressors (standard errors 1e-4) plus the mildly limited rows within
+// 2.5 sigma; 0.005 and 0.003 mm/V (1 % of b1) are 10x what was measured, and the direct fit
+// misses by 14x and 11x those.
+TEST(CommissionFit, TrimmedFitRecoversTheModelUnderAStiffLoopWhereTheDirectFitIsBiased)
+{
+    const int n = 4 * kRecords;
+    const LimitedAxis c = limited_axis_capture(n, 1.2, 0.6);
+    const ident_segment_t seg = {c.u.data(), c.y.data(), n, nullptr};
+    ident_result_t direct{}, trimmed{};
+    char err[256];
+    ASSERT_EQ(0, ident_arx_integrating_segments(&seg, 1, 2, 1, &direct, err, sizeof err))
+        << err;
+    std::vector<double> keep((size_t)n);
+    double sigma = 0.0;
+    ASSERT_EQ(0, ident_arx_integrating_trimmed(&seg, 1, 2, 1, IDENT_TRIM_CUT_DEFAULT, nullptr,
+                                               keep.data(), &sigma, &trimmed, err, sizeof err))
+        << err;
+    const double ap1_true = -0.5, b1_true = 0.3;
+    EXPECT_GT(c.saturated, n / 8);
+    EXPECT_LT(c.saturated, n / 4);
+    EXPECT_NEAR(ap1_true, 1.0 + trimmed.model.a[0], 0.005);
+    EXPECT_NEAR(b1_true, trimmed.model.b[0], 0.003);
+    EXPECT_GT(std::fabs(1.0 + direct.model.a[0] - ap1_true), 10 * 0.005);
+    EXPECT_GT(std::fabs(direct.model.b[0] - b1_true), 10 * 0.003);
+    // the rows left out are about the limited ones (measured 902 of 981), and the integrator
+    // stays imposed (A(1) = 0)
+    int left_out = 0;
+    for (double w : keep) {
+        left_out += (w > 0.0) ? 0 : 1;
+    }
+    EXPECT_GT(left_out, 0.8 * c.saturated);
+    EXPECT_LT(left_out, 1.2 * c.saturated);
+    EXPECT_NEAR(0.0, 1.0 + trimmed.model.a[0] + trimmed.model.a[1], 1e-12);
+    // sigma: the quantisation's (uniform over one count in y, so about 2 to 4 um on a row)
+    EXPECT_GT(sigma, 0.001);
+    EXPECT_LT(sigma, 0.006);
+    // the kept rows as weights refit the same model, bit for bit
+    const ident_segment_t again = {c.u.data(), c.y.data(), n, keep.data()};
+    ident_result_t refit{};
+    ASSERT_EQ(0, ident_arx_integrating_segments(&again, 1, 2, 1, &refit, err, sizeof err)) << err;
+    EXPECT_EQ(0, std::memcmp(&refit.model, &trimmed.model, sizeof refit.model));
+    // no limit: nothing is an outlier (the quantisation's residual is bounded well inside
+    // 2.5 sigma) and the trimmed fit is the plain one, bit for bit
+    const LimitedAxis lin = limited_axis_capture(n, 1.2, 1e9);
+    EXPECT_EQ(0, lin.saturated);
+    const ident_segment_t ls = {lin.u.data(), lin.y.data(), n, nullptr};
+    ident_result_t p{}, t{};
+    ASSERT_EQ(0, ident_arx_integrating_segments(&ls, 1, 2, 1, &p, err, sizeof err)) << err;
+    ASSERT_EQ(0, ident_arx_integrating_trimmed(&ls, 1, 2, 1, IDENT_TRIM_CUT_DEFAULT, nullptr,
+                                               keep.data(), nullptr, &t, err, sizeof err))
+        << err;
+    EXPECT_EQ(0, std::memcmp(&p, &t, sizeof p));
+    EXPECT_EQ((size_t)n, (size_t)std::count(keep.begin(), keep.end(), 1.0));
+    // a cut below 1 would leave the typical row out: refused
+    EXPECT_EQ(-1, ident_arx_integrating_trimmed(&ls, 1, 2, 1, 0.5, nullptr, nullptr, nullptr, &t,
+                                                err, sizeof err));
+}
+
+// The same axis commissioned, the capture in four recorder-sized segments. The rows a linear
+// model explains are classified once (every order's trimmed fit, from every row and from the best
+// rows so far: from every row alone the nb >= 2 orders settle on a spurious fixed point, measured
+// b = 0.2676 + 0.0325 q^-1, gain 55.7 mm/s per V on 4168 rows, against the plant's 4558 rows at
+// a smaller scale), then every candidate is fitted, validated and bounded on them. Measured:
+// every order's velocity gain 59.95..59.99 (the plant's 0.3 / (1 - 0.5) / 0.01 s = 60 mm/s per
+// V), Delta 16.6..16.8 um (the quantisation of three samples, +-7.5 um, plus the mildly limited
+// rows inside 2.5 sigma = 9 um), where the direct fit's residual alone has an RMS of 49 um.
+TEST(CommissionFit, CommissioningFitsAndBoundsTheRowsALinearModelExplains)
+{
+    const int n = 4 * kRecords;
+    const LimitedAxis c = limited_axis_capture(n, 1.2, 0.6);
+    Capture cap;
+    for (int s = 0; s < 4; ++s) {
+        cap.u.emplace_back(c.u.begin() + s * kRecords, c.u.begin() + (s + 1) * kRecords);
+        cap.y.emplace_back(c.y.begin() + s * kRecords, c.y.begin() + (s + 1) * kRecords);
+    }
+    cap.finish();
+    const commission_fit_t &f = fit_of(cap, cfg_default());
+    print_fit("limited axis, stiff hold", f);
+    ASSERT_EQ(COMMISSION_FIT_OK, f.status) << f.reason;
+    ASSERT_EQ(2, f.cand[0].na);
+    ASSERT_EQ(1, f.cand[0].nb);
+    // the true model within the identify-level tolerances (the test above), the direct fit not
+    const commission_candidate_t &c21 = f.cand[0];
+    std::vector<ident_segment_t> sg;
+    for (int s = 0; s < 4; ++s) {
+        sg.push_back({cap.u[(size_t)s].data(), cap.y[(size_t)s].data(), kRecords, nullptr});
+    }
+    ident_result_t direct{};
+    char err[256];
+    ASSERT_EQ(0, ident_arx_integrating_segments(sg.data(), 4, 2, 1, &direct, err, sizeof err))
+        << err;
+    EXPECT_NEAR(-0.5, 1.0 + c21.model.a[0], 0.005);
+    EXPECT_NEAR(0.3, c21.model.b[0], 0.003);
+    EXPECT_GT(std::fabs(direct.model.b[0] - 0.3), 10 * 0.003);
+    // the rows kept: about those below the limit (18 % of them limited)
+    EXPECT_GT(f.linear_samples, n - 1.2 * c.saturated);
+    EXPECT_LT(f.linear_samples, n - 0.8 * c.saturated);
+    EXPECT_GT(f.trim_sigma_mm, 0.001);
+    EXPECT_LT(f.trim_sigma_mm, 0.006);
+    // every order finds the plant's gain (within 0.5 %: 6x the largest measured deviation) and
+    // the linear rows' disturbance (below 25 um: the 18 um the quantisation and the cut allow,
+    // with a margin), not the limited steps' (the direct fit's residual RMS alone is above 30 um)
+    EXPECT_GT(direct.residual_rms_mm, 0.03);
+    for (int i = 0; i < f.count; ++i) {
+        const commission_candidate_t &ci = f.cand[i];
+        ASSERT_EQ(1, ci.ok) << "ARX(" << ci.na << "," << ci.nb << ")";
+        EXPECT_NEAR(60.0, ci.gain_mm_per_v_s, 0.3) << "ARX(" << ci.na << "," << ci.nb << ")";
+        EXPECT_LT(ci.big_delta_mm, 0.025) << "ARX(" << ci.na << "," << ci.nb << ")";
+    }
+    // the chosen one tells the drive that bound (its eps from it, not from the 49 um steps)
+    ASSERT_GE(f.chosen, 0);
+    EXPECT_LT(f.cand[f.chosen].eps_mm, 0.01);
 }

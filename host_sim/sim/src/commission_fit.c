@@ -117,36 +117,100 @@ static sim_model_t cf_velocity_model(const sim_model_t *m)
     return v;
 }
 
-/* Free-run NRMSE pooled over segments: sqrt(sum e^2 / sum (y - mean)^2), from each segment's
- * ident_sim_nrmse and its own variance sum. */
+/* Free run of m over [from, to) (ident_sim_nrmse's, started from the measured data) restarted
+ * from the measured data after every sample of weight 0 in w (NULL: none), the error and the
+ * variance about the mean summed over the samples of weight > 0 into *se, *sv. Returns the
+ * number of samples scored, or -1 when the simulation diverges. */
+static int32_t cf_free_run(const sim_model_t *m, const double *u, const double *y,
+                           const double *w, int32_t from, int32_t to, double *se, double *sv)
+{
+    const int32_t na = m->na;
+    double hist[SIM_ARX_ORDER_MAX];
+    for (int32_t i = 0; i < na; ++i) {
+        hist[i] = y[from - i];
+    }
+    double mean = 0.0;
+    int32_t cnt = 0;
+    for (int32_t k = from; k < to; ++k) {
+        if (w == NULL || w[k] > 0.0) {
+            mean += y[k];
+            cnt++;
+        }
+    }
+    mean = (cnt > 0) ? mean / (double)cnt : 0.0;
+    *se = 0.0;
+    *sv = 0.0;
+    for (int32_t k = from; k < to; ++k) {
+        if (w == NULL || w[k] > 0.0) {
+            const double e = y[k] - hist[0];
+            *se += e * e;
+            *sv += (y[k] - mean) * (y[k] - mean);
+        }
+        if (k + 1 == to) {
+            break;
+        }
+        double next = 0.0;
+        for (int32_t i = 0; i < na; ++i) {
+            next -= m->a[i] * hist[i];
+        }
+        for (int32_t j = 0; j < m->nb; ++j) {
+            next += m->b[j] * u[k - j];
+        }
+        if (!isfinite(next) || fabs(next) > 1e150) {
+            return -1;
+        }
+        for (int32_t i = na - 1; i > 0; --i) {
+            hist[i] = hist[i - 1];
+        }
+        hist[0] = next;
+        if (w != NULL && !(w[k + 1] > 0.0)) {
+            /* a row no linear model explains: start again from what was measured */
+            for (int32_t i = 0; i < na; ++i) {
+                hist[i] = y[k + 1 - i];
+            }
+        }
+    }
+    return cnt;
+}
+
+/* Validation NRMSE of m on [from, to) of one segment: cf_free_run's, NAN when fewer than 2
+ * samples are scored or they have no variance, +INFINITY when the simulation diverges. */
+static double cf_nrmse(const sim_model_t *m, const ident_segment_t *sg, int32_t from, int32_t to)
+{
+    if (from < ((m->na > m->nb) ? m->na : m->nb) - 1 || to - from < 2) {
+        return NAN;
+    }
+    double se, sv;
+    const int32_t cnt = cf_free_run(m, sg->u, sg->y, sg->w, from, to, &se, &sv);
+    if (cnt < 0) {
+        return INFINITY;
+    }
+    return (cnt >= 2 && sv > 0.0) ? sqrt(se / sv) : NAN;
+}
+
+/* Free-run NRMSE pooled over segments: sqrt(sum e^2 / sum (y - mean)^2), each segment's sums
+ * about its own mean (cf_free_run). */
 static double cf_pooled_nrmse(const sim_model_t *m, const ident_segment_t *seg, int32_t nseg)
 {
     double se = 0.0, sv = 0.0;
     for (int32_t s = 0; s < nseg; ++s) {
-        const int32_t end = seg[s].n;
-        if (end - CF_FROM < 2) {
+        if (seg[s].n - CF_FROM < 2) {
             continue;
         }
-        const double e = ident_sim_nrmse(m, seg[s].u, seg[s].y, CF_FROM, end);
-        if (isnan(e)) {
-            continue; /* y constant over this segment: no variance to explain */
+        double e, v;
+        const int32_t cnt = cf_free_run(m, seg[s].u, seg[s].y, seg[s].w, CF_FROM, seg[s].n, &e, &v);
+        if (cnt < 0) {
+            return INFINITY;
         }
-        double mean = 0.0;
-        for (int32_t k = CF_FROM; k < end; ++k) {
-            mean += seg[s].y[k];
+        if (cnt >= 2 && v > 0.0) { /* else y constant over this segment: nothing to explain */
+            se += e;
+            sv += v;
         }
-        mean /= (double)(end - CF_FROM);
-        double v = 0.0;
-        for (int32_t k = CF_FROM; k < end; ++k) {
-            v += (seg[s].y[k] - mean) * (seg[s].y[k] - mean);
-        }
-        se += e * e * v;
-        sv += v;
     }
     return (sv > 0.0) ? sqrt(se / sv) : NAN;
 }
 
-/* One-step residual statistics of m over every segment's rows. */
+/* One-step residual statistics of m over every segment's rows of weight > 0. */
 static void cf_residual(const sim_model_t *m, const ident_segment_t *seg, int32_t nseg,
                         commission_candidate_t *c)
 {
@@ -166,8 +230,8 @@ static void cf_residual(const sim_model_t *m, const ident_segment_t *seg, int32_
                 pred += m->b[j] * u[k - j];
             }
             const double w = y[k + 1] - pred;
-            if (seg[s].w != NULL && getenv("CF_RES") != NULL && !(seg[s].w[k + 1] > 0.0)) {
-                prev = NAN;
+            if (seg[s].w != NULL && !(seg[s].w[k + 1] > 0.0)) {
+                prev = NAN; /* a row left out: no lag-1 difference across it */
                 continue;
             }
             s2 += w * w;
@@ -306,100 +370,42 @@ static int cf_before(const commission_fit_t *f, const int32_t *tier, int32_t i, 
     return i < j;
 }
 
-static int cf_cmp_d(const void *a, const void *b)
+/* The rows a linear model explains: the trimmed fit (ident_arx_integrating_trimmed) of every
+ * candidate order, each started from every row and from the best rows found so far (the
+ * iteration finds the nearest fixed point: from every row, a richer order can settle on rows
+ * that a limited step and its sequel fit together), the one of the smallest robust scale
+ * winning. keep[] receives its rows (weights), *sigma_mm its scale, *m its model; tmp[] is
+ * scratch of the same size. Returns 0, or -1 when no order could be fitted. */
+static int cf_linear_rows(const ident_segment_t *seg, int32_t nseg, const cf_cfg_t *cfg,
+                          double *keep, double *tmp, double *sigma_mm, sim_model_t *m)
 {
-    const double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
-static int cf_plain = 0;
-/* PROTOTYPE: integrating fit with rows trimmed by their residual (|w| > c sigma_MAD). */
-static int cf_fit(const ident_segment_t *seg, int32_t nseg, int32_t na, int32_t nb,
-                  ident_result_t *res, char *why, size_t why_len, double *wbuf)
-{
-    const char *ce = getenv("CF_IRLS");
-    if (ce == NULL || cf_plain) {
-        return ident_arx_integrating_segments(seg, nseg, na, nb, res, why, why_len);
-    }
-    const double cut = atof(ce);
-    const int iters = getenv("CF_IT") ? atoi(getenv("CF_IT")) : 10;
-    ident_segment_t ws[COMMISSION_SEGMENTS_MAX];
+    double best = INFINITY;
     int32_t total = 0;
     for (int32_t s = 0; s < nseg; ++s) {
-        ws[s] = seg[s];
-        ws[s].w = wbuf + total;
-        for (int32_t k = 0; k < seg[s].n; ++k) {
-            wbuf[total + k] = (seg[s].w != NULL) ? seg[s].w[k] : 1.0;
-        }
         total += seg[s].n;
     }
-    double *r = malloc((size_t)total * sizeof *r);
-    int rc = ident_arx_integrating_segments(ws, nseg, na, nb, res, why, why_len);
-    for (int it = 0; rc == 0 && it < iters; ++it) {
-        const sim_model_t *m = &res->model;
-        const int32_t k0 = ((m->na > m->nb) ? m->na : m->nb) - 1;
-        int32_t nr = 0;
-        for (int32_t s = 0; s < nseg; ++s) {
-            for (int32_t k = k0; k + 1 < seg[s].n; ++k) {
-                double pred = 0.0;
-                for (int32_t i = 0; i < m->na; ++i) pred -= m->a[i] * seg[s].y[k - i];
-                for (int32_t j = 0; j < m->nb; ++j) pred += m->b[j] * seg[s].u[k - j];
-                r[nr++] = fabs(seg[s].y[k + 1] - pred);
+    for (int32_t na = 2; na <= cfg->na_max; ++na) {
+        for (int32_t nb = 1; nb <= cfg->nb_max; ++nb) {
+            for (int from_best = 0; from_best < 2; ++from_best) {
+                if (from_best && !isfinite(best)) {
+                    continue;
+                }
+                ident_result_t r;
+                double sig = NAN;
+                char why[256];
+                if (ident_arx_integrating_trimmed(seg, nseg, na, nb, IDENT_TRIM_CUT_DEFAULT,
+                                                  from_best ? keep : NULL, tmp, &sig, &r, why,
+                                                  sizeof why) == 0 &&
+                    sig < best) {
+                    best = sig;
+                    memcpy(keep, tmp, (size_t)total * sizeof *keep);
+                    *m = r.model;
+                }
             }
         }
-        double *sr = malloc((size_t)nr * sizeof *sr);
-        memcpy(sr, r, (size_t)nr * sizeof *sr);
-        qsort(sr, (size_t)nr, sizeof *sr, cf_cmp_d);
-        const double sigma = 1.4826 * sr[nr / 2];
-        free(sr);
-        int32_t i2 = 0, at2 = 0;
-        for (int32_t s = 0; s < nseg; ++s) {
-            for (int32_t k = k0; k + 1 < seg[s].n; ++k) {
-                const double base = (seg[s].w != NULL) ? seg[s].w[k + 1] : 1.0;
-                wbuf[at2 + k + 1] = (r[i2++] <= cut * sigma) ? base : 0.0;
-            }
-            at2 += seg[s].n;
-        }
-        rc = ident_arx_integrating_segments(ws, nseg, na, nb, res, why, why_len);
     }
-    free(r);
-    return rc;
-}
-
-/* PROTOTYPE: free run restarted from the measured data after every row left out (w = 0), scored
- * on the rows kept. */
-static double cf_sim_nrmse_w(const sim_model_t *m, const double *u, const double *y,
-                             const double *w, int32_t from, int32_t to)
-{
-    if (w == NULL) {
-        return ident_sim_nrmse(m, u, y, from, to);
-    }
-    const int32_t na = m->na, nb = m->nb;
-    double hist[SIM_ARX_ORDER_MAX];
-    for (int32_t i = 0; i < na; ++i) hist[i] = y[from - i];
-    double mean = 0.0; int32_t cnt = 0;
-    for (int32_t k = from; k < to; ++k) if (w[k] > 0.0) { mean += y[k]; cnt++; }
-    if (cnt < 2) return NAN;
-    mean /= cnt;
-    double se = 0.0, sv = 0.0;
-    for (int32_t k = from; k < to; ++k) {
-        if (w[k] > 0.0) {
-            const double e = y[k] - hist[0];
-            se += e * e;
-            sv += (y[k] - mean) * (y[k] - mean);
-        }
-        if (k + 1 == to) break;
-        double next = 0.0;
-        for (int32_t i = 0; i < na; ++i) next -= m->a[i] * hist[i];
-        for (int32_t j = 0; j < nb; ++j) next += m->b[j] * u[k - j];
-        if (!isfinite(next) || fabs(next) > 1e150) return INFINITY;
-        for (int32_t i = na - 1; i > 0; --i) hist[i] = hist[i - 1];
-        hist[0] = next;
-        if (!(w[k + 1] > 0.0) && k + 1 - na + 1 >= 0) {
-            for (int32_t i = 0; i < na; ++i) hist[i] = y[k + 1 - i];
-        }
-    }
-    return (sv > 0.0) ? sqrt(se / sv) : NAN;
+    *sigma_mm = best;
+    return isfinite(best) ? 0 : -1;
 }
 
 static int32_t cf_run(const commission_data_t *data, const commission_fit_opts_t *opts,
@@ -467,32 +473,6 @@ static int32_t cf_run(const commission_data_t *data, const commission_fit_opts_t
         all[s].w = NULL;
         out->samples += seg[s].n;
     }
-    double *wmask = NULL;
-    {
-        const char *te = getenv("CF_T");
-        const char *le = getenv("CF_L");
-        if (te != NULL) {
-            const double T = atof(te);
-            const int32_t L = (le != NULL) ? atoi(le) : 3;
-            wmask = malloc((size_t)out->samples * sizeof *wmask);
-            int32_t at0 = 0, kept = 0;
-            for (int32_t s = 0; s < nseg; ++s) {
-                for (int32_t k = 0; k < seg[s].n; ++k) {
-                    double w = 1.0;
-                    for (int32_t j = k - L; j < k; ++j) {
-                        if (j >= 1 && fabs(seg[s].u_v[j] - seg[s].u_v[j - 1]) > T) {
-                            w = 0.0;
-                        }
-                    }
-                    wmask[at0 + k] = w;
-                    kept += (w > 0.0);
-                }
-                all[s].w = wmask + at0;
-                at0 += seg[s].n;
-            }
-            fprintf(stderr, "CF_T %g L %d: kept %d of %d\n", T, (int)L, (int)kept, (int)out->samples);
-        }
-    }
     /* Held out: the last segment, or the last quarter of a single one. */
     const int32_t nfit_seg = (nseg > 1) ? nseg - 1 : 1;
     ident_segment_t fitseg[COMMISSION_SEGMENTS_MAX];
@@ -540,24 +520,48 @@ static int32_t cf_run(const commission_data_t *data, const commission_fit_opts_t
     if (nseg == 1) {
         incfit[0].n = fitseg[0].n - 1;
     }
-    double *cmask = NULL;
-    cf_plain = 0;
-    if (getenv("CF_COMMON") != NULL) {
-        cmask = malloc((size_t)out->samples * sizeof *cmask);
-        ident_result_t big;
-        char w2[256];
-        if (cf_fit(all, nseg, cfg->na_max, cfg->nb_max, &big, w2, sizeof w2, cmask) == 0) {
-            int32_t a2 = 0, kept = 0;
-            for (int32_t s = 0; s < nseg; ++s) {
-                all[s].w = cmask + a2;
-                if (s < nfit_seg) fitseg[s].w = cmask + a2;
-                inc[s].w = cmask + a2 + 1;
-                if (s < nfit_seg) incfit[s].w = cmask + a2 + 1;
-                for (int32_t k = 0; k < seg[s].n; ++k) kept += cmask[a2 + k] > 0.0;
-                a2 += seg[s].n;
+    /* The rows a linear model explains (the file comment, "Rows"): cf_linear_rows on the fitted
+     * data, the held-out rows classified by its model's residual at the same limit (they never
+     * enter a fit); the same on all the data for the refit and the bounds. Every candidate is
+     * then fitted, validated and bounded on those rows; without them (no order could be
+     * trimmed) on every row, as least squares does. */
+    double *keep = malloc((size_t)out->samples * 3u * sizeof *keep);
+    if (keep == NULL) {
+        free(dy);
+        return cf_refuse(out, COMMISSION_FIT_E_ARGS, "out of memory for %ld samples",
+                         (long)out->samples);
+    }
+    double *keep_fit = keep;
+    double *keep_all = keep + out->samples;
+    double *scratch = keep + 2 * out->samples;
+    out->trim_sigma_mm = NAN;
+    out->linear_samples = out->samples;
+    {
+        sim_model_t lin;
+        double sig = NAN;
+        if (cf_linear_rows(fitseg, nfit_seg, cfg, keep_fit, scratch, &sig, &lin) == 0) {
+            (void)ident_rows_within(&lin, all, nseg, IDENT_TRIM_CUT_DEFAULT * sig, keep_all);
+            const int32_t held_from = out->fit_samples; /* the held-out samples come last */
+            memcpy(keep_fit + held_from, keep_all + held_from,
+                   (size_t)(out->samples - held_from) * sizeof *keep);
+            if (cf_linear_rows(all, nseg, cfg, keep_all, scratch, &out->trim_sigma_mm, &lin) == 0) {
+                int32_t off = 0, kept = 0;
+                for (int32_t s = 0; s < nseg; ++s) {
+                    if (s < nfit_seg) {
+                        fitseg[s].w = keep_fit + off;
+                        incfit[s].w = keep_fit + off + 1;
+                    }
+                    inc[s].w = keep_fit + off + 1;
+                    all[s].w = keep_all + off;
+                    off += seg[s].n;
+                }
+                for (int32_t k = 0; k < out->samples; ++k) {
+                    kept += (keep_all[k] > 0.0) ? 1 : 0;
+                }
+                out->linear_samples = kept;
+            } else {
+                out->trim_sigma_mm = NAN;
             }
-            fprintf(stderr, "common mask kept %d of %d\n", (int)kept, (int)out->samples);
-            cf_plain = 1;
         }
     }
     /* Every candidate: fit without the held-out data, validate on it, refit on all of it. */
@@ -577,33 +581,21 @@ static int32_t cf_run(const commission_data_t *data, const commission_fit_opts_t
             c->verdict = IDENT_DESIGN_NOT_FIT;
             char why[256];
             ident_result_t fh, fa;
-            double *wb = malloc((size_t)out->samples * sizeof *wb);
-            if (cf_fit(fitseg, nfit_seg, na, nb, &fh, why, sizeof why, wb) == 0 &&
-                cf_fit(all, nseg, na, nb, &fa, why, sizeof why, wb) == 0) {
-                ident_segment_t rs[COMMISSION_SEGMENTS_MAX];
-                int32_t at3 = 0;
-                for (int32_t s = 0; s < nseg; ++s) {
-                    rs[s] = all[s];
-                    if (getenv("CF_IRLS") != NULL && !cf_plain) {
-                        rs[s].w = wb + at3;
-                    }
-                    at3 += seg[s].n;
-                }
+            if (ident_arx_integrating_segments(fitseg, nfit_seg, na, nb, &fh, why, sizeof why) == 0 &&
+                ident_arx_integrating_segments(all, nseg, na, nb, &fa, why, sizeof why) == 0) {
                 /* Validated on the velocity (see the header: the position's free run integrates
                  * the unmodelled friction of a held axis whatever the order). */
                 const sim_model_t vm = cf_velocity_model(&fh.model);
                 const ident_segment_t *hv = &inc[nseg - 1];
-                c->val_nrmse = (nseg > 1) ? cf_sim_nrmse_w(&vm, hv->u, hv->y, hv->w, CF_FROM, hv->n)
-                                          : cf_sim_nrmse_w(&vm, inc[0].u, inc[0].y, inc[0].w, incfit[0].n,
-                                                            inc[0].n);
+                c->val_nrmse = (nseg > 1) ? cf_nrmse(&vm, hv, CF_FROM, hv->n)
+                                          : cf_nrmse(&vm, &inc[0], incfit[0].n, inc[0].n);
                 c->fit_nrmse = cf_pooled_nrmse(&vm, incfit, nfit_seg);
                 c->model = fa.model;
                 c->ok = !isnan(c->val_nrmse);
                 c->gain_mm_per_v_s = cf_gain(&fa.model, cfg->ts_s);
-                cf_residual(&fa.model, rs, nseg, c);
+                cf_residual(&fa.model, all, nseg, c);
                 cf_bounds(cfg, c);
             }
-            free(wb);
             ident_candidate_t *ic = &sel.cand[sel.count];
             ic->na = na;
             ic->nb = nb;
@@ -619,8 +611,7 @@ static int32_t cf_run(const commission_data_t *data, const commission_fit_opts_t
         }
     }
     free(dy);
-    free(wmask);
-    free(cmask);
+    free(keep);
     /* The design step's verdict on each (the model that goes to the drive), then the drive's own
      * checks of the parameter set. */
     ident_order_t ord;
@@ -809,6 +800,8 @@ void commission_fit_json(FILE *f, const commission_fit_t *fit)
     cf_kv(f, &first, "fit_samples", (double)fit->fit_samples);
     cf_kv(f, &first, "validation_samples", (double)fit->val_samples);
     cf_kv(f, &first, "range_counts", fit->range_counts);
+    cf_kv(f, &first, "linear_samples", (double)fit->linear_samples);
+    cf_kv(f, &first, "trim_sigma_mm", fit->trim_sigma_mm);
     cf_kv(f, &first, "ts_s", fit->ts_s);
     cf_kv(f, &first, "nrmse_max", fit->nrmse_max);
     cf_kv(f, &first, "rho", fit->rho);

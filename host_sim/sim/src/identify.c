@@ -309,6 +309,148 @@ int ident_arx_integrating_segments(const ident_segment_t *seg, int32_t nseg, int
     return 0;
 }
 
+int32_t ident_rows_within(const sim_model_t *m, const ident_segment_t *seg, int32_t nseg,
+                          double limit_mm, double *keep)
+{
+    const int32_t k0 = ident_k0(m->na, m->nb);
+    int32_t kept = 0, at = 0;
+    for (int32_t s = 0; s < nseg; ++s) {
+        const double *u = seg[s].u;
+        const double *y = seg[s].y;
+        for (int32_t k = 0; k < seg[s].n; ++k) {
+            const double w = (seg[s].w != NULL) ? seg[s].w[k] : 1.0;
+            keep[at + k] = w;
+            if (k <= k0) {
+                continue; /* no row's target */
+            }
+            double pred = 0.0;
+            for (int32_t i = 0; i < m->na; ++i) {
+                pred -= m->a[i] * y[k - 1 - i];
+            }
+            for (int32_t j = 0; j < m->nb; ++j) {
+                pred += m->b[j] * u[k - 1 - j];
+            }
+            if (!(fabs(y[k] - pred) <= limit_mm)) {
+                keep[at + k] = 0.0;
+            }
+            kept += (keep[at + k] > 0.0) ? 1 : 0;
+        }
+        at += seg[s].n;
+    }
+    return kept;
+}
+
+static int ident_cmp_double(const void *pa, const void *pb)
+{
+    const double a = *(const double *)pa;
+    const double b = *(const double *)pb;
+    return (a > b) - (a < b);
+}
+
+/* 1.4826 x the median |one-step residual| of m over the rows of weight > 0 in seg (the rows the
+ * caller's own weights allow), or NAN when there is none. */
+static double ident_mad_sigma(const sim_model_t *m, const ident_segment_t *seg, int32_t nseg,
+                              double *scratch)
+{
+    const int32_t k0 = ident_k0(m->na, m->nb);
+    int32_t n = 0;
+    for (int32_t s = 0; s < nseg; ++s) {
+        const double *u = seg[s].u;
+        const double *y = seg[s].y;
+        for (int32_t k = k0 + 1; k < seg[s].n; ++k) {
+            if (seg[s].w != NULL && !(seg[s].w[k] > 0.0)) {
+                continue;
+            }
+            double pred = 0.0;
+            for (int32_t i = 0; i < m->na; ++i) {
+                pred -= m->a[i] * y[k - 1 - i];
+            }
+            for (int32_t j = 0; j < m->nb; ++j) {
+                pred += m->b[j] * u[k - 1 - j];
+            }
+            scratch[n++] = fabs(y[k] - pred);
+        }
+    }
+    if (n == 0) {
+        return NAN;
+    }
+    qsort(scratch, (size_t)n, sizeof *scratch, ident_cmp_double);
+    const double med = (n % 2 != 0) ? scratch[n / 2] : 0.5 * (scratch[n / 2 - 1] + scratch[n / 2]);
+    return 1.4826 * med;
+}
+
+int ident_arx_integrating_trimmed(const ident_segment_t *seg, int32_t nseg, int32_t na,
+                                  int32_t nb, double cut, const double *start, double *keep,
+                                  double *sigma_mm, ident_result_t *out, char *err,
+                                  size_t err_len)
+{
+    if (!(cut >= 1.0)) {
+        snprintf(err, err_len, "trimmed fit: cut %g below 1 (it would leave out the typical row)",
+                 cut);
+        return -1;
+    }
+    if (seg == NULL || nseg < 1 || nseg > IDENT_SEGMENTS_MAX) {
+        snprintf(err, err_len, "%ld segments: need 1..%d", (long)nseg, IDENT_SEGMENTS_MAX);
+        return -1;
+    }
+    int32_t total = 0;
+    for (int32_t s = 0; s < nseg; ++s) {
+        total += (seg[s].n > 0) ? seg[s].n : 0;
+    }
+    /* w: the kept rows (the weights of the next fit), prev: those of the last one, scratch: the
+     * residuals for the median. */
+    double *buf = malloc((size_t)total * 3u * sizeof *buf);
+    if (buf == NULL) {
+        snprintf(err, err_len, "out of memory for %ld samples", (long)total);
+        return -1;
+    }
+    double *w = buf;
+    double *prev = buf + total;
+    double *scratch = buf + 2 * total;
+    ident_segment_t ws[IDENT_SEGMENTS_MAX];
+    int32_t at = 0;
+    for (int32_t s = 0; s < nseg; ++s) {
+        ws[s] = seg[s];
+        ws[s].w = w + at;
+        for (int32_t k = 0; k < seg[s].n; ++k) {
+            const double base = (seg[s].w != NULL) ? seg[s].w[k] : 1.0;
+            prev[at + k] = (start != NULL && !(start[at + k] > 0.0)) ? 0.0 : base;
+        }
+        at += seg[s].n;
+    }
+    /* The first fit: on every row (the segments' own weights), or on the start's rows. */
+    ident_result_t f;
+    memcpy(w, prev, (size_t)total * sizeof *w);
+    if (ident_arx_integrating_segments((start != NULL) ? ws : seg, nseg, na, nb, &f, err,
+                                       err_len) != 0) {
+        free(buf);
+        return -1;
+    }
+    double sigma = ident_mad_sigma(&f.model, seg, nseg, scratch);
+    for (int32_t it = 0; it < IDENT_TRIM_ITER_MAX && isfinite(sigma); ++it) {
+        (void)ident_rows_within(&f.model, seg, nseg, cut * sigma, w);
+        if (memcmp(w, prev, (size_t)total * sizeof *w) == 0) {
+            break; /* the same rows: f is their fit */
+        }
+        ident_result_t g;
+        if (ident_arx_integrating_segments(ws, nseg, na, nb, &g, err, err_len) != 0) {
+            break; /* too few rows left to refit: keep the last fit and its rows */
+        }
+        f = g;
+        memcpy(prev, w, (size_t)total * sizeof *w);
+        sigma = ident_mad_sigma(&f.model, seg, nseg, scratch);
+    }
+    if (keep != NULL) {
+        memcpy(keep, prev, (size_t)total * sizeof *keep);
+    }
+    if (sigma_mm != NULL) {
+        *sigma_mm = sigma;
+    }
+    free(buf);
+    *out = f;
+    return 0;
+}
+
 int ident_arx_integrating(const double *u, const double *y, int32_t n, int32_t na, int32_t nb,
                           ident_result_t *out, char *err, size_t err_len)
 {

@@ -17,11 +17,36 @@
  * ident_arx_integrating's note). na = 1 would be the bare integrator with no dynamics: not a
  * candidate.
  *
+ * Rows. A stiff hold (the drive's own sliding-mode HOLD, built from its default model, not the
+ * axis's) amplifies the dither into command steps of 3..5 V, and a step that large drives the
+ * amplifier's velocity loop into its current limit for a tick or two: rows no linear model
+ * explains. Measured on the 6 kg carriage (its capture of 2 x 1365 samples): the offline model's
+ * one-step residual there has an RMS of 111 um against a median of 16 um, its RMS grows from 36
+ * um on the rows after a step below 1 V to 400 um after one above 4 V; least squares over every
+ * row fits those steps as plant (ARX(2,2) gain 66 mm/s per V, Delta 0.60 mm, eps 0.077 mm:
+ * tracking 16 / 3.1 um max / RMS against the offline model's 7.7 / 1.8). The same capture with
+ * the current limit raised to 1000 A fits well (ARX(2,3) 6.9 / 1.8 um) and one with the
+ * friction and cogging removed does not (13 / 3.7 um): the bias is the limit, not the
+ * disturbance fed back through the loop, and a longer capture (--bits 4088) keeps it. So the rows
+ * are classified first: the trimmed fit (ident_arx_integrating_trimmed: least squares, then
+ * again on the rows within IDENT_TRIM_CUT_DEFAULT x the MAD scale of the residual, until the rows
+ * repeat) of every candidate order, each started from every row and from the best rows found so
+ * far, the one of the smallest scale winning (a fixed point of the iteration is not always the
+ * best: ident_arx_integrating_trimmed's note); on the fitted data for the validation (the
+ * held-out rows classified by that model at the same limit: they enter no fit), on all of it for
+ * the refit and the bounds. Every candidate is then fitted (weighted rows, w = 0 left out),
+ * validated and bounded on those rows alone: the law the model is for tracks smooth references,
+ * where the limit is not reached. A capture with no such row (every residual within the limit)
+ * keeps every row: the least-squares fits over all of it, as before. linear_samples and
+ * trim_sigma_mm report it: 75 % of the 6 kg capture's rows are kept, 97 % of the default axis's.
+ *
  * Validation. The fit runs without the held-out data: the last segment when there are several,
  * the last 25 % of a single one. The held-out data's simulated-output NRMSE is the candidate's
  * validation figure, in velocity form: the velocity model A'(q) dy = B(q) u (dy[k] = y[k] -
- * y[k-1] inside a segment) in free run on the measured command (ident_sim_nrmse, every order
- * started at the same sample). Not the position form ident_arx_select uses on open-loop runs:
+ * y[k-1] inside a segment) in free run on the measured command (ident_sim_nrmse's, every order
+ * started at the same sample), restarted from the measured data after every row left out and
+ * scored on the rows kept (a linear model cannot follow the limited steps, and through them every
+ * order drifts alike). Not the position form ident_arx_select uses on open-loop runs:
  * on a held axis the position's free run integrates the unmodelled friction (stick-slip at low
  * speed) over the whole held-out segment, so it scores every order alike (measured on the
  * default pmslm axis, 4 x 1365 samples under a 0.5 V/mm hold: 0.546..0.582 for all twelve
@@ -49,7 +74,9 @@
  * NRMSE, then the widened / slow ones by NRMSE. The first is the chosen one.
  *
  * Bounds. The one-step residual w[k] = y[k+1] - yhat[k+1] of a candidate's model on all the data
- * is the disturbance the law sees: the lag-L law's disturbance is w[k] - w[k-L]
+ * (the rows kept: the limited steps are the excitation's, not the tracking's; on the 6 kg
+ * carriage they made Delta 0.60 mm and eps 0.077 mm, which alone costs the offline model 30 %
+ * of its max error) is the disturbance the law sees: the lag-L law's disturbance is w[k] - w[k-L]
  * (docs/control-law.md, "The bounds with a Q filter", the same for smrc_pp). So
  * Delta1 = max |w[k] - w[k-1]| (the SMC, lag 1) and Delta = max w - min w (the SMRC at a lag N
  * the tracking request fixes later: the range bounds every lag). eps = smc_bounds_tune_eps(rho,
@@ -59,7 +86,8 @@
  * Delta would be 0.0288, band 0.216). rho and delta stay at those defaults: nothing in the capture
  * measures them (rho is the reaching speed the experiments ran, delta the law's power term), and
  * smc_bounds_tune_eps takes them as given. eps and both Deltas follow the measurement (the
- * default pmslm axis: Delta 0.052 mm, Delta1 0.030 mm, eps 0.0096 mm, band 0.055 mm).
+ * default pmslm axis under the drive's HOLD, its chosen ARX(2,3): Delta 0.016 mm, Delta1 0.013
+ * mm, eps 0.0046 mm, band 0.017 mm).
  */
 #ifndef SIM_COMMISSION_FIT_H
 #define SIM_COMMISSION_FIT_H
@@ -183,6 +211,10 @@ typedef struct {
     int32_t fit_samples;          /**< samples fitted for validation */
     int32_t val_samples;          /**< samples held out */
     double range_counts;          /**< position range over the capture, counts */
+    int32_t linear_samples;       /**< samples whose row the linear model explains (the rows
+                                       fitted and bounded: the file comment, "Rows") */
+    double trim_sigma_mm;         /**< the robust scale of the largest candidate's residual
+                                       (NAN: no trimming, every row used) */
     int32_t count;                /**< candidates, na-major: (2,1), (2,2), ... */
     commission_candidate_t cand[COMMISSION_CANDIDATES_MAX];
     int32_t chosen;               /**< index into cand, -1 when refused */

@@ -72,8 +72,9 @@ typedef struct {
     const double *u;
     const double *y;
     int32_t n;
-    /** Optional row weights (NULL: every row weight 1): w[k] >= 0 weighs the row whose target is
-     *  y[k] (k = max(na, nb) .. n - 1; w[0..max(na, nb) - 1] are not read); 0 leaves the row out. */
+    /** Optional row weights (NULL: every row weight 1): w[k] >= 0 weighs the row whose target
+     *  is y[k] (k = max(na, nb) .. n - 1; w[0..max(na, nb) - 1] are not read); 0 leaves the row
+     *  out. */
     const double *w;
 } ident_segment_t;
 
@@ -81,9 +82,12 @@ typedef struct {
  * ident_arx on several segments: one least-squares problem over the rows of every segment, each
  * segment's rows k = max(na, nb) - 1 .. n - 2 reading only its own samples (a segment shorter
  * than max(na, nb) + 1 gives no row). With one segment it is ident_arx, bit for bit (ident_arx
- * calls it). rows and the fit figures are over all the rows. Returns 0, or -1 with the reason in
- * err and *out untouched: ident_arx's refusals, no segment, fewer rows than na + nb + 1 or fewer
- * than 8 samples in all.
+ * calls it). A segment's weights w (NULL: 1) scale its rows (the row and its target times
+ * sqrt(w[k])); a row of weight 0 is left out, and the fit figures (rows, residual, the increment
+ * figures, std_err) count the rows of weight > 0, unweighted: exact for 0 / 1 weights, which is
+ * what ident_arx_integrating_trimmed gives. Returns 0, or -1 with the reason in err and *out
+ * untouched: ident_arx's refusals, no segment, fewer rows than na + nb + 1 or fewer than 8
+ * samples in all.
  */
 int ident_arx_segments(const ident_segment_t *seg, int32_t nseg, int32_t na, int32_t nb,
                        ident_result_t *out, char *err, size_t err_len);
@@ -92,10 +96,49 @@ int ident_arx_segments(const ident_segment_t *seg, int32_t nseg, int32_t na, int
  * ident_arx_integrating on several segments (1..IDENT_SEGMENTS_MAX): the increments are taken
  * inside each segment and fitted by ident_arx_segments, so neither an increment nor a regressor
  * spans a gap. With one segment it is ident_arx_integrating, bit for bit (which calls it). Each
- * segment needs 2 samples at least.
+ * segment needs 2 samples at least. Weights as ident_arx_segments: w[k] weighs the row whose
+ * target is y[k] (the increment y[k] - y[k-1]).
  */
 int ident_arx_integrating_segments(const ident_segment_t *seg, int32_t nseg, int32_t na,
                                    int32_t nb, ident_result_t *out, char *err, size_t err_len);
+
+/** Residual multiple of the robust scale past which ident_arx_integrating_trimmed leaves a row out
+ *  (Rousseeuw and Leroy's reweighted least squares: 2.5 sigma keeps 98.8 % of Gaussian rows). */
+#define IDENT_TRIM_CUT_DEFAULT 2.5
+/** Most refits of ident_arx_integrating_trimmed (it stops as soon as the kept rows repeat). */
+#define IDENT_TRIM_ITER_MAX 30
+
+/**
+ * The rows of an integrating (or any) ARX model m whose one-step residual w[k] = y[k] - yhat[k]
+ * (the row whose target is y[k], k = max(na, nb) .. n - 1 of each segment) is within limit_mm:
+ * keep[] (one entry per sample, segment after segment, sum of seg[s].n) receives the segment's
+ * own weight (seg[s].w[k], or 1) for those rows and 0 for the others; samples that are no row's
+ * target keep their weight. Returns the number of rows kept (a row of weight 0 is not kept).
+ */
+int32_t ident_rows_within(const sim_model_t *m, const ident_segment_t *seg, int32_t nseg,
+                          double limit_mm, double *keep);
+
+/**
+ * ident_arx_integrating_segments made robust to rows no linear model explains (an amplifier's
+ * current limit under a large command step, a glitch): least squares, then again on the rows
+ * whose residual is within cut x sigma, sigma = 1.4826 x the median |residual| of the last fit
+ * over every row (the normal-consistent MAD scale, which the outliers barely move), until the
+ * kept rows repeat (at most IDENT_TRIM_ITER_MAX fits). The segments' own weights stay (a row of
+ * weight 0 is never taken back). More than half the rows are kept (cut >= 1 puts the median
+ * inside). The first fit is over every row, or over the rows of weight > 0 in start[] (one entry
+ * per sample, as keep: another order's keep, say) when start is not NULL: the iteration settles
+ * on the fixed point nearest its start, not always the best, so a caller compares sigma over
+ * starts. keep[] (sum of seg[s].n entries, may be NULL) receives the weights of the rows the
+ * final fit was fitted on (so the segments with keep as their w refit the same model bit for
+ * bit), *sigma_mm (may be NULL) the scale of its residual. With no outlier (every residual
+ * within cut sigma) and no start it is the plain fit, bit for bit. Returns 0, or -1 with the
+ * reason in err and *out untouched (ident_arx_integrating_segments's refusals, cut < 1, no
+ * memory).
+ */
+int ident_arx_integrating_trimmed(const ident_segment_t *seg, int32_t nseg, int32_t na,
+                                  int32_t nb, double cut, const double *start, double *keep,
+                                  double *sigma_mm, ident_result_t *out, char *err,
+                                  size_t err_len);
 
 /** ident_arx(u, y, n, 2, 2, ...): the paper's model structure (results bit-identical). */
 int ident_arx22(const double *u, const double *y, int32_t n, ident_result_t *out, char *err,
