@@ -277,10 +277,7 @@ servo_err_t smrc_arx_compute(smrc_arx_t *st, float y, float r, float r_next, flo
 
 void smrc_arx_record(smrc_arx_t *st, float y, float r, float u_applied)
 {
-    delay_line_push2(&st->hist, y, u_applied);
-    st->fresh = (st->fresh < st->hist.length) ? (st->fresh + 1) : st->hist.length;
-    st->r_prev = r;
-    smrc_tick_recorded(&st->tick, u_applied);
+    smrc_arx_record_inline(st, y, r, u_applied);
 }
 
 int32_t smrc_arx_history(const smrc_arx_t *st)

@@ -462,11 +462,35 @@ TEST(MoveProfileMean, StartWhileMovingIsBumplessWithTheLongestWindow)
     EXPECT_GT(a_peak, a_max * 0.99);
 }
 
-// Issue 19: at rest the step is the ring write only (inline, rest set) and a start at rest takes
-// the at-rest path while its window fills; either leaves the state the full step leaves, bit for
-// bit: a copy stepped by move_profile_step_full with rest cleared stays equal, byte for byte, to the
-// profile stepped by move_profile_step, through starts at rest and moving, moves, landings, target
-// changes and stops.
+// The window read from its head (slot head is the oldest), as values: what the sum and every later
+// output depend on, whatever the head.
+static bool same_window(const move_profile_t &a, const move_profile_t &b)
+{
+    const int32_t m = a.lim.ma_len;
+    for (int32_t j = 0; j < m; ++j) {
+        if (!(a.ring_mm[(a.head + j) % m] == b.ring_mm[(b.head + j) % m])) {
+            return false;
+        }
+    }
+    return true;
+}
+
+// The state without the window's rotation (head) and contents (compared by same_window).
+static move_profile_t without_window(const move_profile_t &a)
+{
+    static move_profile_t c;
+    std::memcpy(&c, &a, sizeof c);
+    std::memset(c.ring_mm, 0, sizeof c.ring_mm);
+    c.head = 0;
+    return c;
+}
+
+// Issue 19: at rest the step is the output alone (inline, rest set) and a start at rest takes the
+// at-rest path while its window fills; either gives the full step's outputs bit for bit and leaves
+// its state but for the window's rotation: a copy stepped by move_profile_step_full with rest
+// cleared stays equal, byte for byte but head and ring, to the profile stepped by
+// move_profile_step, and its window read from the head holds the same values, through starts at
+// rest and moving, moves, landings, target changes and stops.
 TEST(MoveProfileRest, RestPathLeavesTheFullStepsState)
 {
     static move_profile_t fast;
@@ -504,7 +528,10 @@ TEST(MoveProfileRest, RestPathLeavesTheFullStepsState)
             const float b = move_profile_step_full(&full);
             full.rest = fast.rest; // the flag only says which path the next step may take
             ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "m " << m << " tick " << k;
-            ASSERT_EQ(std::memcmp(&fast, &full, sizeof fast), 0) << "m " << m << " tick " << k;
+            const move_profile_t fast_s = without_window(fast);
+            const move_profile_t full_s = without_window(full);
+            ASSERT_EQ(std::memcmp(&fast_s, &full_s, sizeof fast_s), 0) << "m " << m << " tick " << k;
+            ASSERT_TRUE(same_window(fast, full)) << "m " << m << " tick " << k;
         }
         EXPECT_GT(rest_ticks, 3000) << "m " << m << ": the rest path ran";
     }

@@ -972,4 +972,55 @@ TEST_F(MutationKills, NewMotionLimitsApplyFromRestNotToARunningMove)
     EXPECT_LE(dv_max, a_max * 0.01f * 1.01f) << "no velocity jump: the running profile continues";
 }
 
+// Issue 19: the interrupt derives the stall threshold when it takes a configuration, not every
+// tick; a stall_travel_mm written while enabled acts from the swap on. Off (0), a reference
+// 20 mm away with a standing count trips nothing; switched on during the move (0.5 mm), the
+// first tick after the swap sees the travel since the count last changed and stops on STALL.
+TEST_F(MutationKills, StallTravelWrittenWhileEnabledActsFromTheSwap)
+{
+    set_float("follow_err_max_mm", 1000.0f);
+    set_float("host_timeout_s", 0.0f);
+    set_float("stall_travel_mm", 0.0f); // off
+    enable();
+    ASSERT_EQ(reply_reason(move_to(20.0f)), SERVO_OK);
+    step(50);
+    ASSERT_EQ(state(), SERVO_STATE_POSITIONING) << "off: the standing count trips nothing";
+    ASSERT_GT(std::fabs(status().ref_mm), 0.5f) << "the reference has moved";
+    set_float("stall_travel_mm", 0.5f); // swapped in while moving
+    step(200);
+    EXPECT_EQ(state(), SERVO_STATE_FAULT);
+    EXPECT_EQ(status().faults & SERVO_FAULT_STALL, SERVO_FAULT_STALL);
+}
+
+// ... and switched off while enabled (from the default 0.5 mm), a move with a standing count
+// no longer trips it.
+TEST_F(MutationKills, StallTravelSwitchedOffWhileEnabledTripsNothing)
+{
+    set_float("follow_err_max_mm", 1000.0f);
+    set_float("host_timeout_s", 0.0f);
+    enable();
+    set_float("stall_travel_mm", 0.0f); // swapped in while holding
+    ASSERT_EQ(reply_reason(move_to(20.0f)), SERVO_OK);
+    step(300);
+    EXPECT_EQ(state(), SERVO_STATE_POSITIONING);
+    EXPECT_EQ(status().faults, 0u);
+    EXPECT_GT(std::fabs(status().ref_mm), 5.0f);
+}
+
+// Issue 19: the band (band_smc_mm / band_trk_mm of the configuration, by the law and its lag) is
+// chosen again after each swap, not every tick: a Delta written while holding shows in the band
+// of the next status, the one of the configuration in use.
+TEST_F(MutationKills, BandFollowsADeltaWrittenWhileEnabled)
+{
+    set_float("host_timeout_s", 0.0f);
+    enable();
+    step(3);
+    const float b0 = status().band_mm;
+    EXPECT_EQ(b0, g_servo_link.shadow.band_smc_mm) << "HOLD: the SMC's band";
+    set_float("big_delta1_mm", 0.4f); // from 0.2
+    step(2);
+    EXPECT_EQ(status().band_mm, g_servo_link.shadow.band_smc_mm);
+    EXPECT_GT(status().band_mm, b0);
+}
+
 } // namespace

@@ -25,8 +25,10 @@ void dist_meter_restart(dist_meter_t *dm)
 {
     dm->k = 0;
     dm->n_valid = 0;
-    dm->lo = 0.0f;
-    dm->hi = 0.0f;
+    /* The first finite sample is below lo and above hi (or equal to them, the same float): it
+     * becomes both, with no test of n_valid (dist_meter_tick, every tick). */
+    dm->lo = FMATH_FLT_MAX;
+    dm->hi = -FMATH_FLT_MAX;
 }
 
 int32_t dist_meter_update(dist_meter_t *dm, float d, int32_t lag)
@@ -36,10 +38,10 @@ int32_t dist_meter_update(dist_meter_t *dm, float d, int32_t lag)
         dist_meter_restart(dm);
     }
     if (lag != 0 && fmath_is_finite(d)) {
-        if (dm->n_valid == 0 || d < dm->lo) {
+        if (d < dm->lo) {
             dm->lo = d;
         }
-        if (dm->n_valid == 0 || d > dm->hi) {
+        if (d > dm->hi) {
             dm->hi = d;
         }
         dm->n_valid += 1;

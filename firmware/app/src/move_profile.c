@@ -77,9 +77,13 @@ static int64_t mp_f2i64(float v)
     return (v < 0.0f) ? -mag : mag;
 }
 
-/* Bit length of x (0 for 0). */
+/* Bit length of x (0 for 0). GCC and Clang with a 32-bit int (the host; the Cortex-M4F: one CLZ
+ * instruction, issue 19) count the leading zeros of a nonzero x; others (C28x) halve the range. */
 static uint32_t mp_bit_length(uint32_t x)
 {
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__SIZEOF_INT__) && (__SIZEOF_INT__ == 4)
+    return (x == 0u) ? 0u : (32u - (uint32_t)__builtin_clz((unsigned int)x));
+#else
     uint32_t n = 0u;
     uint32_t y = x;
     if (y >= 0x10000u) {
@@ -103,6 +107,7 @@ static uint32_t mp_bit_length(uint32_t x)
         y >>= 1;
     }
     return n + y;
+#endif
 }
 
 /* The float nearest to q (ties to even), as (float)q, for |q| < 2^63, times 2^-30 (exact: a
@@ -257,7 +262,7 @@ float move_profile_start_prepared(move_profile_t *mp, const move_profile_prep_t 
 void move_profile_set_target(move_profile_t *mp, float target_mm)
 {
     mp->rest = false;
-    if (!fmath_is_finite(target_mm)) {
+    if (!(fabsf(target_mm) <= FMATH_FLT_MAX)) { /* fmath_is_finite, one comparison (NaN fails) */
         mp->stopping = true;
         return;
     }
@@ -352,8 +357,9 @@ static void move_profile_inner(move_profile_t *mp)
  * not yet written holds ramp_p_q = q(p_raw)): the slot leaving is the ramp's ramp_p_q, the one
  * entering q(p_raw), the same integer; written counts the slot as the full step does. Returns
  * false when not at rest. On true the state is the canonical rest (p_lo, step, step_lo, v_raw +0;
- * p_raw = target unless stopping), so until the profile is changed (start, set_target, stop) the
- * next ticks are this path's ring write only: rest says so (move_profile_step, inline).
+ * p_raw = target unless stopping), and the window full: so until the profile is changed (start,
+ * set_target, stop) the next ticks change nothing but what this path's ring write would rotate (the
+ * head; every slot holds p_raw): rest says so, and move_profile_step returns the output alone.
  */
 static bool mp_step_at_rest(move_profile_t *mp)
 {
@@ -379,7 +385,7 @@ static bool mp_step_at_rest(move_profile_t *mp)
     mp->written = (mp->written < m) ? (mp->written + 1) : m;
     mp->run_len = m;
     mp->out_mm = p;
-    mp->rest = mp->written >= m; /* from now on only the ring write (while written < m: this path) */
+    mp->rest = mp->written >= m; /* from now on the output alone (while written < m: this path) */
     return true;
 }
 

@@ -98,12 +98,24 @@ static const smrc_gains_t *servo_isr_act_trk_gains(const servo_rt_t *act)
     return (act->use_pp != 0) ? &act->trk_pp.gains : &act->trk.gains;
 }
 
+/* What the tick derives from a configuration, derived once when one is taken (the swap; boot)
+ * instead of every tick: the motion limits' change (servo_mode_limits_taken), the band (chosen
+ * again at the next control tick: band_key) and the stall threshold (off: +Inf, which no travel
+ * exceeds, as no travel trips a stall_travel_mm that is not > 0). */
+static void servo_isr_config_taken(servo_isr_t *z)
+{
+    servo_mode_limits_taken(z);
+    z->band_key = -1;
+    z->stall_thr_mm = (z->act.stall_travel_mm > 0.0f) ? z->act.stall_travel_mm : INFINITY;
+}
+
 /* The safe point: a new configuration is taken whole at the start of a tick; its gains are
  * published then (only then: a tick without a swap writes nothing). */
 static void servo_isr_swap(servo_isr_t *z, bool handover)
 {
     if (handover && servo_link_config_take(&z->act, &z->prof_prep)) {
         servo_link_gains_publish(servo_isr_act_trk_gains(&z->act));
+        servo_isr_config_taken(z);
         z->band.m = (z->act.band_m < 1) ? 1 : z->act.band_m;
         if (z->meter.window != z->act.meter_window) {
             dist_meter_set_window(&z->meter, z->act.meter_window);
@@ -277,26 +289,35 @@ static inline float servo_isr_cmd(servo_isr_t *z, float u_req)
     return servo_isr_excite_tick(z, u_req);
 }
 
-/* Band monitor, disturbance meter and following error of the law that ran (its tick). */
-static void servo_isr_monitors(servo_isr_t *z, const smrc_tick_t *tick, uint16_t law_id)
+/* Band monitor, disturbance meter and following error of the law that ran (its tick): its s and
+ * the following error e = y - r of this tick (as stored in s_mm and e_mm). */
+static void servo_isr_monitors(servo_isr_t *z, const smrc_tick_t *tick, uint16_t law_id, float s,
+                               float e)
 {
-    if (law_id != z->law_id || tick->lag != z->lag) {
-        band_monitor_reset(&z->band);
-        dist_meter_restart(&z->meter);
+    /* The band follows the law, its lag and the configuration: chosen only when one of them
+     * changed (band_key: lag and law in one word, -1 after a swap or at boot), the same value as
+     * choosing it every tick. Lags are 1 to SERVO_N_MAX: the key is exact and never -1. */
+    const int32_t key = (tick->lag * 2) + (int32_t)law_id;
+    if (key != z->band_key) {
+        if (law_id != z->law_id || tick->lag != z->lag) {
+            band_monitor_reset(&z->band);
+            dist_meter_restart(&z->meter);
+        }
+        z->law_id = law_id;
+        z->lag = tick->lag;
+        z->band_mm = (law_id != 0u && tick->lag > 1) ? z->act.band_trk_mm : z->act.band_smc_mm;
+        z->band_key = key;
     }
-    z->law_id = law_id;
-    z->lag = tick->lag;
-    z->band_mm = (law_id != 0u && tick->lag > 1) ? z->act.band_trk_mm : z->act.band_smc_mm;
-    if (fabsf(z->s_mm) <= z->band_mm) {
+    if (fabsf(s) <= z->band_mm) {
         z->band.over = 0; /* band_monitor_update's inside case, inline (the usual one) */
         z->band.flag = false;
     } else {
-        (void)band_monitor_update(&z->band, fabsf(z->s_mm), z->band_mm);
+        (void)band_monitor_update(&z->band, fabsf(s), z->band_mm);
     }
     if (dist_meter_tick(&z->meter, tick->d_meas, tick->d_meas_lag) != 0) {
         z->meter_law = law_id;
     }
-    if (fabsf(z->e_mm) > z->act.follow_max_mm) {
+    if (fabsf(e) > z->act.follow_max_mm) {
         z->follow_count += 1;
         if (z->follow_count > z->act.follow_ticks) {
             servo_isr_fault(z, SERVO_FAULT_FOLLOWING);
@@ -327,7 +348,7 @@ static bool servo_isr_stall(servo_isr_t *z)
         z->stall_ref_mm = z->ref_k;
         return false;
     }
-    if (z->act.stall_travel_mm > 0.0f && fabsf(z->ref_k - z->stall_ref_mm) > z->act.stall_travel_mm) {
+    if (fabsf(z->ref_k - z->stall_ref_mm) > z->stall_thr_mm) { /* stall_travel_mm, +Inf when off */
         (void)servo_mode_event(z, SERVO_EV_STALL, SERVO_FAULT_STALL, 0.0f);
         return true;
     }
@@ -405,16 +426,20 @@ static void servo_isr_control(servo_isr_t *z)
         const float u = servo_isr_cmd(z, u_req);
         hal_drive_set_command(u);
         z->u_v = u;
-        smrc_arx_record(&z->smc, z->y_mm, z->ref_k, u);
-        smrc_arx_record(&z->trk, z->y_mm, z->ref_k, u);
+        const float y_k = z->y_mm; /* one load each: the rings' stores may alias z */
+        const float r_k = z->ref_k;
+        smrc_arx_record_inline(&z->smc, y_k, r_k, u); /* no call: every tick */
+        smrc_arx_record_inline(&z->trk, y_k, r_k, u);
         if (tracking != 0 && z->ref_k_on_path == 0) {
             /* The repetitive law engages only on a full period recorded on the path. */
             smrc_arx_mark(&z->trk);
         }
     }
-    z->e_mm = z->y_mm - z->ref_k;
-    z->s_mm = tick->s;
-    servo_isr_monitors(z, tick, (uint16_t)tracking);
+    const float e = z->y_mm - z->ref_k;
+    const float s = tick->s;
+    z->e_mm = e;
+    z->s_mm = s;
+    servo_isr_monitors(z, tick, (uint16_t)tracking, s, e);
     if (z->state == SERVO_STATE_STOPPING && move_profile_done(&z->prof)) {
         /* Reference at rest: hold a moment for the axis to settle, then end the reaction. */
         z->stop_settle += 1;
@@ -565,6 +590,7 @@ void servo_isr_init(const servo_rt_t *rt, uint16_t boot_faults)
     (void)recorder_init(&g_rec, rec_store, RECORDER_CAPACITY); /* capacity is the store's: OK */
     z->post_seen = servo_link_post_seq() - 1u; /* the first tick looks whatever the count */
     move_profile_prepare(&z->prof_prep, &z->act.prof);
+    servo_isr_config_taken(z);
     servo_link_gains_publish(servo_isr_act_trk_gains(&z->act));
     uint16_t faults = boot_faults;
     /* The storage is static, sized for both forms (2 floats per sample, N + 1 + extra); the

@@ -45,6 +45,7 @@ static void servo_mode_profile_from_ref(servo_isr_t *z)
     const float v0 = servo_mode_ref_velocity(z);
     z->ref_k = move_profile_start_prepared(&z->prof, &z->prof_prep, z->ref_k, v0);
     z->prof_lim = z->act.prof;
+    z->prof_lim_new = 0;
 }
 
 /* Leaving TRACKING: on the path, a fresh profile from the path sample; during the approach the
@@ -68,11 +69,17 @@ static bool servo_mode_same_limits(const move_profile_limits_t *a, const move_pr
  * could brake farther than the running profile would (and past a soft limit). */
 static void servo_mode_limits_at_rest(servo_isr_t *z)
 {
-    if (z->state != SERVO_STATE_TRACKING && move_profile_done(&z->prof) &&
-        !servo_mode_same_limits(&z->prof_lim, &z->act.prof)) {
+    /* prof_lim_new: the limits differ (noted when act or prof_lim last changed), one load. */
+    if (z->prof_lim_new != 0 && z->state != SERVO_STATE_TRACKING && move_profile_done(&z->prof)) {
         z->ref_k = move_profile_start_prepared(&z->prof, &z->prof_prep, z->ref_k, 0.0f);
         z->prof_lim = z->act.prof;
+        z->prof_lim_new = 0;
     }
+}
+
+void servo_mode_limits_taken(servo_isr_t *z)
+{
+    z->prof_lim_new = servo_mode_same_limits(&z->prof_lim, &z->act.prof) ? 0 : 1;
 }
 
 static bool servo_mode_inside(const servo_isr_t *z, float mm)
@@ -98,6 +105,7 @@ static servo_err_t act_enable(servo_isr_t *z, uint16_t bits, float target_mm)
     }
     z->ref_k = move_profile_start_prepared(&z->prof, &z->prof_prep, z->y_mm, 0.0f);
     z->prof_lim = z->act.prof;
+    z->prof_lim_new = 0;
     z->ref_prev = z->ref_k;
     z->ref_next = z->ref_k;
     z->ref_k_on_path = 0;
@@ -347,7 +355,9 @@ servo_err_t servo_mode_event(servo_isr_t *z, servo_event_t ev, uint16_t fault_bi
     }
     /* Every accepted event ends a running excitation (a mode command, DISABLE, ESTOP, a fault, the
      * host lost, a stall): it runs only on an undisturbed HOLD. A refused one changes nothing. */
-    excite_abort(&z->ex);
+    if (z->ex.state == (int32_t)EXCITE_RUNNING) {
+        excite_abort(&z->ex); /* its own test, inline: the call only when one runs */
+    }
     if (t->next != SERVO_STAY) {
         z->state = (servo_state_t)t->next;
     }

@@ -117,6 +117,16 @@ servo_err_t smrc_arx_compute(smrc_arx_t *st, float y, float r, float r_next, flo
  */
 void smrc_arx_record(smrc_arx_t *st, float y, float r, float u_applied);
 
+/** smrc_arx_record, inline (the drive's interrupt records both rings every tick: no call).
+ *  The same operations: smrc_arx_record is this. Interrupt context. */
+static inline void smrc_arx_record_inline(smrc_arx_t *st, float y, float r, float u_applied)
+{
+    delay_line_push2(&st->hist, y, u_applied);
+    st->fresh = (st->fresh < st->hist.length) ? (st->fresh + 1) : st->hist.length;
+    st->r_prev = r;
+    smrc_tick_recorded(&st->tick, u_applied);
+}
+
 /** Samples of history held (0..N+1). Interrupt context. */
 int32_t smrc_arx_history(const smrc_arx_t *st);
 

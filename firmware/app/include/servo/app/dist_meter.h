@@ -26,7 +26,8 @@ typedef struct {
     int32_t k;          /**< ticks into the present window */
     int32_t n_valid;    /**< valid samples in the present window */
     int32_t lag;        /**< lag being measured (0 = none yet) */
-    float lo, hi;       /**< running min and max of the present window */
+    float lo, hi;       /**< running min and max of the present window (+FLT_MAX, -FLT_MAX
+                             before its first valid sample) */
     float delta_mm;     /**< last result: (max - min) / 2 */
     float mid_mm;       /**< last result: (max + min) / 2 */
     int32_t result_lag; /**< lag of the last result */
@@ -56,14 +57,16 @@ int32_t dist_meter_update(dist_meter_t *dm, float d, int32_t lag);
  */
 static inline int32_t dist_meter_tick(dist_meter_t *dm, float d, int32_t lag)
 {
-    if ((lag != 0 && lag != dm->lag) || (dm->k + 1) >= dm->window) {
+    /* A tick without a measurement (lag 0) while a lag is measured goes through the update too
+     * (the same result: it only counts the tick): one test of the lag here. */
+    if (lag != dm->lag || (dm->k + 1) >= dm->window) {
         return dist_meter_update(dm, d, lag);
     }
     if (lag != 0 && fabsf(d) <= FMATH_FLT_MAX) { /* fmath_is_finite(d), one comparison (NaN fails) */
-        if (dm->n_valid == 0 || d < dm->lo) {
+        if (d < dm->lo) { /* lo, hi start at +-FLT_MAX (dist_meter_restart) */
             dm->lo = d;
         }
-        if (dm->n_valid == 0 || d > dm->hi) {
+        if (d > dm->hi) {
             dm->hi = d;
         }
         dm->n_valid += 1;

@@ -82,9 +82,6 @@ typedef struct {
     float step_max_mm;  /**< v_max Ts: the longest step */
     float target_mm;    /**< goal when !stopping */
     bool stopping;      /**< true: decelerate to rest wherever that is */
-    float ring_mm[MOVE_PROFILE_MA_MAX]; /**< last ma_len inner positions (p_raw_mm); a slot not
-                                             yet written since the start stands for the start
-                                             ramp (ramp_p_q, ramp_v_q) */
     int64_t sum_q;      /**< exact sum of the window, in units of MOVE_PROFILE_Q_MM */
     int64_t ramp_p_q;   /**< start ramp (slots not yet written): newest value ... */
     int64_t ramp_v_q;   /**< ... and its step per slot, units of MOVE_PROFILE_Q_MM */
@@ -93,8 +90,12 @@ typedef struct {
     int32_t run_len;    /**< latest ring entries equal to p_raw_mm (saturates at ma_len) */
     float out_mm;       /**< present output r[k] */
     bool rest;          /**< at the canonical rest since the last step, the profile unchanged since
-                             (start, set_target and stop clear it): the next step only writes the
-                             ring slot (move_profile_step) */
+                             (start, set_target and stop clear it): the next step returns out_mm
+                             only (move_profile_step) */
+    /* The window last: the scalars before it stay within a load's reach of the struct's start. */
+    float ring_mm[MOVE_PROFILE_MA_MAX]; /**< last ma_len inner positions (p_raw_mm); a slot not
+                                             yet written since the start stands for the start
+                                             ramp (ramp_p_q, ramp_v_q) */
 } move_profile_t;
 
 /**
@@ -137,15 +138,16 @@ float move_profile_step_full(move_profile_t *mp);
 
 /**
  * Advance one tick; returns the new output r[k+1]. At rest (rest: the window full of the output,
- * no step, nothing changed since) the step only writes the ring slot, inline: the state it leaves is
- * that of the full step, bit for bit (move_profile.c, mp_step_at_rest). Interrupt context, O(1).
+ * no step, nothing changed since) the step is the output alone, inline: the full step would write
+ * p_raw into a window whose every slot already holds it (equal floats: the same integer in the
+ * sum) and advance the head, and a window of one value reads the same from any head. So every
+ * output and every field but head and the ring's rotation (and the sign of a zero in a slot) is
+ * the full step's, and so are all later outputs (issue 19:
+ * MoveProfileRest.RestPathLeavesTheFullStepsState). Interrupt context, O(1).
  */
 static inline float move_profile_step(move_profile_t *mp)
 {
     if (mp->rest) {
-        const int32_t h = mp->head;
-        mp->ring_mm[h] = mp->p_raw_mm;
-        mp->head = (h + 1 >= mp->lim.ma_len) ? 0 : h + 1;
         return mp->out_mm;
     }
     return move_profile_step_full(mp);

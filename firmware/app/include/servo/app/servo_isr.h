@@ -38,6 +38,10 @@ typedef struct {
     uint32_t tick;
     int32_t pp_on;           /**< the form bound to the rings: 1 smrc_pp, 0 law (18) */
     int32_t laws_need_cfg;   /**< the swap's gains are not yet in the laws */
+    int32_t band_key;        /**< 2 lag + law_id band_mm was chosen for; -1: to be chosen again
+                                  (a swap; boot): servo_isr_monitors */
+    float stall_thr_mm;      /**< act.stall_travel_mm, +Inf when it is off (not > 0) */
+    int32_t prof_lim_new;    /**< act.prof differs from prof_lim (servo_mode_limits_taken) */
     float ref_prev, ref_k, ref_next; /**< r[k-1], r[k], r[k+1] (mm) */
     int32_t ref_k_on_path;   /**< r[k] is a sample of the tracking path */
     int32_t ref_next_on_path;
@@ -114,6 +118,11 @@ static inline const smrc_gains_t *servo_isr_trk_gains(const servo_isr_t *z)
 {
     return (z->pp_on != 0) ? &z->trk_pp.cfg.gains : &z->trk.cfg.gains;
 }
+
+/** A configuration has been taken into act (the swap; boot): notes whether its motion limits
+ *  differ from those the profile was started with, so that a mode command compares them only
+ *  then (servo_mode.c). Interrupt context (boot: before the timer starts). */
+void servo_mode_limits_taken(servo_isr_t *z);
 
 /** Restart the stall monitor's history at the present reading (ENABLE). Interrupt context. */
 void servo_isr_stall_reset(servo_isr_t *z);
