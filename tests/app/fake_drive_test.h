@@ -17,6 +17,27 @@ extern "C" {
 
 namespace apptest {
 
+/** The drive's interrupt, run where the fake's preemption point fires. */
+inline void servo_isr_at_point()
+{
+    hal_fake.in_isr += 1;
+    servo_isr();
+    hal_fake.in_isr -= 1;
+}
+
+/** One background pass with the interrupt at its at-th preemption point; the points it passed. */
+inline int poll_preempted_at(int at)
+{
+    hal_fake.preempt_hook = servo_isr_at_point;
+    hal_fake.preempt_at = at;
+    hal_fake.preempt_points = 0;
+    servo_poll();
+    const int points = hal_fake.preempt_points;
+    hal_fake.preempt_hook = nullptr;
+    hal_fake.preempt_at = 0;
+    return points;
+}
+
 class FakeDriveTest : public ::testing::Test {
 protected:
     void SetUp() override

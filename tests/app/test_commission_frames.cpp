@@ -74,27 +74,6 @@ float f32_of(uint32_t w)
     return f;
 }
 
-/** The interrupt, run where the fake's preemption point fires. */
-void isr_at_point()
-{
-    hal_fake.in_isr += 1;
-    servo_isr();
-    hal_fake.in_isr -= 1;
-}
-
-/** One background pass with the interrupt at its at-th preemption point; the points it passed. */
-int poll_preempted_at(int at)
-{
-    hal_fake.preempt_hook = isr_at_point;
-    hal_fake.preempt_at = at;
-    hal_fake.preempt_points = 0;
-    servo_poll();
-    const int points = hal_fake.preempt_points;
-    hal_fake.preempt_hook = nullptr;
-    hal_fake.preempt_at = 0;
-    return points;
-}
-
 /** What a whole upload gave the host. */
 struct Upload {
     bool done = false;            // END answered REPLY 0

@@ -286,27 +286,6 @@ TEST_F(MutationKills, SetGainsCarriesEpsAndDeltaInThreeBytes)
 
 // ================================================================ issue 16: the handover
 
-/** The interrupt, run where the fake's preemption point fires. */
-void isr_at_point()
-{
-    hal_fake.in_isr += 1;
-    servo_isr();
-    hal_fake.in_isr -= 1;
-}
-
-/** One background pass with the interrupt at its at-th preemption point; the points it passed. */
-int poll_preempted_at(int at)
-{
-    hal_fake.preempt_hook = isr_at_point;
-    hal_fake.preempt_at = at;
-    hal_fake.preempt_points = 0;
-    servo_poll();
-    const int points = hal_fake.preempt_points;
-    hal_fake.preempt_hook = nullptr;
-    hal_fake.preempt_at = 0;
-    return points;
-}
-
 // Kills link.shadow_flag_first: a configuration posted while the interrupt preempts the post at
 // any point reaches the interrupt whole: after the pass the active eps is the new one, never the
 // one before (a flag raised before the copy lets the interrupt take the stale shadow and lose the

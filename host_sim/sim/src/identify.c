@@ -760,8 +760,7 @@ static int ident_number(const char *text, double *v)
     return 0;
 }
 
-/* One line into buf; -1 at EOF, -2 when longer than the buffer. */
-static int ident_getline(FILE *f, char *buf, size_t len)
+int ident_read_line(FILE *f, char *buf, size_t len)
 {
     /* fgets writes a NUL at buf[len - 1] only when the line fills the buffer (strlen cannot tell:
      * the line may hold a NUL byte, and its rest would then read as another line). */
@@ -826,7 +825,7 @@ int ident_model_load_ts(const char *path, sim_model_t *model, double *ts_out, ch
     long lineno = 0;
     int rc = 0;
     int g;
-    while (rc == 0 && (g = ident_getline(f, line, sizeof line)) != -1) {
+    while (rc == 0 && (g = ident_read_line(f, line, sizeof line)) != -1) {
         lineno++;
         if (g == -2) {
             snprintf(err, err_len, "%s:%ld: line longer than %d characters", path, lineno,
@@ -1051,7 +1050,7 @@ int ident_csv_load(const char *path, double **u_out, double **y_out, int32_t *n_
         snprintf(err, err_len, "%s: out of memory", path);
         rc = -1;
     }
-    while (rc == 0 && (g = ident_getline(f, line, sizeof line)) != -1) {
+    while (rc == 0 && (g = ident_read_line(f, line, sizeof line)) != -1) {
         lineno++;
         if (g == -2) {
             snprintf(err, err_len, "%s:%ld: line longer than %d characters", path, lineno,

@@ -12,6 +12,7 @@
 #include "servo/app/wire.h"
 #include "servo/servo_err.h"
 #include "servo/smrc_period.h"
+#include "sim/identify.h"
 
 #define PF_LINE_MAX 1024
 
@@ -144,23 +145,6 @@ static char *pf_trim(char *s)
     return s;
 }
 
-/* One line into buf (newline dropped); -1 at EOF, -2 when longer than the buffer. */
-static int pf_getline(FILE *f, char *buf, size_t len)
-{
-    buf[len - 1] = 'x';
-    if (fgets(buf, (int)len, f) == NULL) {
-        return -1;
-    }
-    if (buf[len - 1] == '\0' && buf[len - 2] != '\n') {
-        const int c = fgetc(f);
-        if (c != EOF) {
-            return -2;
-        }
-    }
-    buf[strcspn(buf, "\n")] = '\0';
-    return 0;
-}
-
 /* The firmware's refusal of set p: params_check, then (rate given) servo_derive_check. */
 static servo_err_t pf_check(const servo_params_t *p, int32_t nominal_rate_hz, int *design)
 {
@@ -205,7 +189,7 @@ int params_file_read(const char *path, int32_t nominal_rate_hz, params_file_t *o
     long lineno = 0;
     int rc = 0;
     for (;;) {
-        const int g = pf_getline(f, line, sizeof line);
+        const int g = ident_read_line(f, line, sizeof line);
         if (g == -1) {
             break;
         }

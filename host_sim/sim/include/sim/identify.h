@@ -249,6 +249,11 @@ double ident_excitation_next(ident_excitation_t *x, int32_t k);
 int ident_log_plant(const char *plant_name, const ident_excitation_t *excitation, int32_t n,
                     double noise_sd, uint32_t seed, double *u, double *y);
 
+/** One line of f into buf (len >= 2), its newline and a CR before it dropped: 0, -1 at EOF, -2
+ *  when the line does not fit (a NUL byte inside a line does not shorten it). The model, CSV and
+ *  parameter-file readers share it. */
+int ident_read_line(FILE *f, char *buf, size_t len);
+
 /**
  * Read a parameter file: lines `key = value`: na and nb (integers 1..SIM_ARX_ORDER_MAX; both
  * optional, absent = 2, as in the files of the ARX(2,2)-only days), then exactly a1..a_na and
