@@ -44,6 +44,17 @@ def run(cmd):
     return p.returncode, p.stdout, p.stderr.strip()
 
 
+def result_cell(v):
+    """One run's table cell: max / RMS in um, or why there is none (also commission_bench's)."""
+    if v is None:
+        return "-"
+    if "error" in v:
+        return "refused: " + v["error"].split(":")[-1].strip()[:40]
+    if v["max_um"] > 1e4:
+        return f"diverges ({v['max_um'] / 1e3:.0f} mm)"
+    return f"{v['max_um']:.1f} / {v['rms_um']:.2f}"
+
+
 def axis_args(ov):
     out = []
     for a in ov:
@@ -114,14 +125,7 @@ def main():
         print(json.dumps(row), file=sys.stderr)
 
     def cell(r, k):
-        v = r.get(k)
-        if v is None:
-            return "-"
-        if "error" in v:
-            return "refused: " + v["error"].split(":")[-1].strip()[:40]
-        if v["max_um"] > 1e4:
-            return f"diverges ({v['max_um'] / 1e3:.0f} mm)"
-        return f"{v['max_um']:.1f} / {v['rms_um']:.2f}"
+        return result_cell(r.get(k))
 
     lines = ["| axis (pmslm `--axis`) | reference | order | SMRC law | SMRC max / RMS (um) | SMC max / RMS | "
              "tuned PID max / RMS | SMRC targets (10 / 2.5, 1/4 PID) |",

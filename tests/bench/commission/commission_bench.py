@@ -24,7 +24,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "axes"))
-from axes_bench import AXES, axis_args, run  # noqa: E402
+from axes_bench import AXES, axis_args, result_cell, run  # noqa: E402
 
 WINDOW_MM = 5.0  # the excitation's default window (servoctl commission --window)
 
@@ -91,15 +91,6 @@ def main():
         rows.append(row)
         print(json.dumps({k: v for k, v in row.items() if k != "report"}), file=sys.stderr)
 
-    def cell(v):
-        if v is None:
-            return "-"
-        if "error" in v:
-            return "refused: " + v["error"].split(":")[-1].strip()[:40]
-        if v["max_um"] > 1e4:
-            return f"diverges ({v['max_um'] / 1e3:.0f} mm)"
-        return f"{v['max_um']:.1f} / {v['rms_um']:.2f}"
-
     lines = ["| axis (pmslm `--axis`) | commissioned order | max / RMS (um) | offline order | max / RMS (um) | "
              "ratio max / RMS (<= 1.2) | excursion / window (mm) | time to commission (simulated s) | wall s |",
              "|---|---|---|---|---|---|---|---|---|"]
@@ -113,7 +104,7 @@ def main():
             ratio = f"{rm:.2f} / {rr:.2f} {'yes' if rm <= 1.2 and rr <= 1.2 else 'no'}"
         first = "failed at " + str(r.get("stage")) + ": " + str(r["error"])[:60] if "error" in r else r.get("order", "-")
         exc = f"{ex['excursion_mm']:.2f} / {ex['window_mm']:.0f}" if "excursion_mm" in ex else "-"
-        lines.append(f"| {r['axis']} | {first} | {cell(c)} | {r.get('offline_order', '-')} | {cell(o)} | {ratio} | "
+        lines.append(f"| {r['axis']} | {first} | {result_cell(c)} | {r.get('offline_order', '-')} | {result_cell(o)} | {ratio} | "
                      f"{exc} | {rep.get('seconds', float('nan')):.0f} | {r['wall_s']:.1f} |")
     table = "\n".join(lines) + "\n"
     sys.stdout.write(table)
