@@ -194,7 +194,8 @@ TEST_F(MutationKills, TrackIsRefusedWhileTheLawsNIsNotThePaths)
 }
 
 // Kills mode.enable_trk_reset: at ENABLE both rings start afresh (the plant was not driven by
-// the recorded u while disabled), the tracking law's ring as much as the SMC's.
+// the recorded u while disabled), the tracking law's ring as much as the SMC's. (Issue 19: the
+// tracking ring records only while TRACKING, so it is filled there first.)
 TEST_F(MutationKills, EnableStartsTheTrackingRingAfresh)
 {
     set_float("follow_err_max_mm", 1000.0f);
@@ -202,7 +203,10 @@ TEST_F(MutationKills, EnableStartsTheTrackingRingAfresh)
     set_float("host_timeout_s", 0.0f);
     ASSERT_EQ(reply_reason(set_tracking(1.0f, 1.0f)), SERVO_OK); // N = 100: ring of N + 1
     enable();
+    step(5);
+    ASSERT_EQ(reply_reason(set_mode(SERVO_STATE_TRACKING), 2), SERVO_OK);
     step(150);
+    ASSERT_EQ(status().state, SERVO_STATE_TRACKING);
     ASSERT_EQ(status().trk_history, 101);
     ASSERT_EQ(reply_reason(simple(CAN_CMD_DISABLE)), SERVO_OK);
     hal_fake.enc_counts = 400; // moved by hand while disabled

@@ -679,14 +679,18 @@ std::vector<servo_status_t> run_preempted(const std::vector<hal_can_frame_t> &fr
     return g_hook_trace;
 }
 
-/** While enabled and short of a full ring, the tracking ring gains exactly one sample a tick. */
+/** While TRACKING and short of a full ring, the tracking ring gains exactly one sample a tick;
+ *  in HOLD and POSITIONING it runs no law and records nothing (issue 19: only the running
+ *  instance records; the tracking one is seeded at its first step), so it keeps its count. */
 void expect_history_never_cleared_under_the_law(const std::vector<servo_status_t> &t, int at)
 {
     for (size_t k = 1; k < t.size(); ++k) {
-        const bool on = t[k - 1].state >= SERVO_STATE_HOLD && t[k - 1].state <= SERVO_STATE_TRACKING &&
-                        t[k].state == t[k - 1].state;
-        if (on && t[k - 1].trk_history < t[k - 1].trk_n + 1) {
+        const bool same = t[k].state == t[k - 1].state;
+        if (same && t[k].state == SERVO_STATE_TRACKING && t[k - 1].trk_history < t[k - 1].trk_n + 1) {
             EXPECT_EQ(t[k].trk_history, t[k - 1].trk_history + 1) << "tick " << k << ", interrupt at point " << at;
+        }
+        if (same && (t[k].state == SERVO_STATE_HOLD || t[k].state == SERVO_STATE_POSITIONING)) {
+            EXPECT_EQ(t[k].trk_history, t[k - 1].trk_history) << "tick " << k << ", interrupt at point " << at;
         }
     }
 }

@@ -24,7 +24,6 @@
 #define SERVO_TRK_FLOATS (SMRC_ARX_HIST_FLOATS(SERVO_N_MAX) + (2 * SMRC_PERIOD_EXTRA_MAX))
 #define SERVO_SMC_FLOATS SMRC_ARX_HIST_FLOATS(1)
 #define SERVO_STOP_SETTLE_TICKS 10 /* ticks at rest before a quick stop ends */
-#define SERVO_SILENT_SAT 2000000000
 
 static void servo_isr_fault(servo_isr_t *z, uint16_t bits);
 
@@ -161,20 +160,19 @@ static void servo_isr_sense(servo_isr_t *z)
     }
 }
 
-/* Host silence while enabled starts the fault reaction (the table ignores it elsewhere). */
+/* Host silence while enabled starts the fault reaction (the table ignores it elsewhere). The
+ * silence is the ticks since the last feed, tick - fed_tick in unsigned arithmetic (exact below
+ * 2^32 ticks; host_timeout_ticks < 2^31 trips long before, and a timeout switched on later comes
+ * with a parameter write, a host frame that feeds). */
 static void servo_isr_watchdog(servo_isr_t *z)
 {
     const uint32_t feed = servo_link_feed_seq();
     if (feed != z->feed_seen) {
         z->feed_seen = feed;
-        z->host_silent = 0;
-    } else if (z->host_silent < SERVO_SILENT_SAT) {
-        z->host_silent += 1;
-    } else {
-        /* saturated: stays at SERVO_SILENT_SAT */
+        z->fed_tick = z->tick;
     }
-    if (z->act.host_timeout_ticks > 0 && z->host_silent > z->act.host_timeout_ticks &&
-        z->state != SERVO_STATE_STOPPING) {
+    const int32_t timeout = z->act.host_timeout_ticks;
+    if (timeout > 0 && (z->tick - z->fed_tick) > (uint32_t)timeout && z->state != SERVO_STATE_STOPPING) {
         (void)servo_mode_event(z, SERVO_EV_HOST_LOST, SERVO_FAULT_HOST_LOST, 0.0f);
     }
 }
@@ -241,13 +239,13 @@ static void servo_isr_commands(servo_isr_t *z)
     for (int32_t i = 0; i < MAILBOX_DEPTH && servo_link_cmd_take(&m); ++i) {
         m.result = servo_isr_command(z, &m);
         if (m.result == SERVO_OK) {
-            z->host_silent = 0; /* an accepted command feeds the watchdog; a refused one does not */
+            z->fed_tick = z->tick; /* an accepted command feeds the watchdog; a refused one does not */
         }
         servo_link_result_post(&m);
     }
     if (servo_link_disable_take()) {
         if (servo_mode_event(z, SERVO_EV_DISABLE, 0u, 0.0f) == SERVO_OK) {
-            z->host_silent = 0; /* accepted, as the DISABLE command was */
+            z->fed_tick = z->tick; /* accepted, as the DISABLE command was */
         }
     }
     if (servo_link_estop_take()) {
@@ -366,6 +364,33 @@ static void servo_isr_brake(servo_isr_t *z)
     }
 }
 
+/*
+ * Law (18)'s two instances share the work of recording (issue 19): only the one that runs records
+ * its ring, and the other, when it runs next, is seeded from the ring of the one that ran with
+ * all its step can read of the history then, as if it had recorded every tick: the samples of
+ * delays 1 and 2 and r[k-1]. The first step of an instance after the hand-over is at lag 1
+ * (smrc_arx_read reads no further back): the SMC instance has N = 1, and the tracking instance is
+ * marked here (its seeded samples come from another regime, smrc_arx_mark: lag N engages only on
+ * N + 1 samples recorded after it, as act_track's mark gave before). Its tick state starts clear
+ * (no d measured on the first step), as the ticks it only recorded left it. Both rings are cleared
+ * at ENABLE and recorded the same samples since, so the source holds two samples exactly when the
+ * seeded ring would have (a tracking ring restarted by a new N just before TRACK now gets the real
+ * samples instead of the rest-before-start rule). Interrupt context; O(1).
+ */
+static void servo_isr_arx_seed(smrc_arx_t *dst, const smrc_arx_t *src)
+{
+    smrc_arx_reset(dst);
+    const float *d2 = delay_line_at(&src->hist, 2); /* (y, u) of delay 2, NULL if not held */
+    const float *d1 = delay_line_at(&src->hist, 1);
+    if (d2 != NULL) {
+        smrc_arx_record(dst, d2[0], src->r_prev, d2[1]);
+    }
+    if (d1 != NULL) {
+        smrc_arx_record(dst, d1[0], src->r_prev, d1[1]); /* r_prev: r[k-1] */
+    }
+    smrc_arx_mark(dst);
+}
+
 /* Reference, law, clamp, command, record, monitors. */
 static void servo_isr_control(servo_isr_t *z)
 {
@@ -418,6 +443,10 @@ static void servo_isr_control(servo_isr_t *z)
         }
     } else {
         smrc_arx_t *law = (tracking != 0) ? &z->trk : &z->smc;
+        if (tracking != z->rec_trk) { /* the other instance recorded the last tick */
+            servo_isr_arx_seed(law, (tracking != 0) ? &z->smc : &z->trk);
+            z->rec_trk = tracking;
+        }
         if (smrc_arx_compute(law, y, z->ref_k, z->ref_next, &u_req) != SERVO_OK) {
             servo_isr_fault(z, SERVO_FAULT_NOT_FINITE);
             return;
@@ -426,10 +455,9 @@ static void servo_isr_control(servo_isr_t *z)
         const float u = servo_isr_cmd(z, u_req);
         hal_drive_set_command(u);
         z->u_v = u;
-        const float y_k = z->y_mm; /* one load each: the rings' stores may alias z */
-        const float r_k = z->ref_k;
-        smrc_arx_record_inline(&z->smc, y_k, r_k, u); /* no call: every tick */
-        smrc_arx_record_inline(&z->trk, y_k, r_k, u);
+        /* The applied (clamped) u: no wind-up of the period memory. The running instance only:
+         * the other is seeded when it runs next (servo_isr_arx_seed). */
+        smrc_arx_record_inline(law, z->y_mm, z->ref_k, u); /* no call: every tick */
         if (tracking != 0 && z->ref_k_on_path == 0) {
             /* The repetitive law engages only on a full period recorded on the path. */
             smrc_arx_mark(&z->trk);

@@ -112,7 +112,7 @@ static servo_err_t act_enable(servo_isr_t *z, uint16_t bits, float target_mm)
     z->ref_next_on_path = 0;
     z->target_valid = 0;
     z->follow_count = 0;
-    z->host_silent = 0;
+    z->fed_tick = z->tick; /* the watchdog's silence starts now */
     z->brake_left = 0;
     servo_isr_stall_reset(z);
     band_monitor_reset(&z->band);

@@ -38,6 +38,9 @@ typedef struct {
     uint32_t tick;
     int32_t pp_on;           /**< the form bound to the rings: 1 smrc_pp, 0 law (18) */
     int32_t laws_need_cfg;   /**< the swap's gains are not yet in the laws */
+    int32_t rec_trk;         /**< law (18): the instance whose ring the last control tick recorded
+                                  (1 tracking, 0 SMC); the other's ring is seeded from it when it
+                                  runs next (servo_isr_arx_seed) */
     int32_t band_key;        /**< 2 lag + law_id band_mm was chosen for; -1: to be chosen again
                                   (a swap; boot): servo_isr_monitors */
     float stall_thr_mm;      /**< act.stall_travel_mm, +Inf when it is off (not > 0) */
@@ -55,7 +58,8 @@ typedef struct {
     int32_t follow_count;
     uint32_t feed_seen;
     uint32_t post_seen;      /**< servo_link_post_seq at the last tick's look at the hand-overs */
-    int32_t host_silent;
+    uint32_t fed_tick;       /**< tick of the last feed of the host watchdog (a host frame, an
+                                  accepted command, ENABLE): silence is tick - fed_tick */
     excite_t ex;             /**< the identification excitation (HOLD only); ex.state is the one
                                   word the tick reads when none runs */
     int32_t ex_sat;          /**< the last excited tick's command was clamped (excite_step's input) */
@@ -72,7 +76,9 @@ typedef struct {
     float stall_ref_mm;      /**< r[k] when the count last changed */
     trk_ref_t tref;          /**< TRACKING reference: approach, then the path */
     servo_rt_t act;          /**< configuration in use (from the last swap) */
-    smrc_arx_t smc, trk;     /**< the SMC (N = 1) and the tracking law; both record every enabled tick */
+    smrc_arx_t smc, trk;     /**< the SMC (N = 1) and the tracking law; the running one records every
+                                  enabled tick, the other is seeded with its last two samples when
+                                  it runs next (servo_isr_arx_seed) */
     smrc_pp_t smc_pp, trk_pp;/**< the same two roles in the smrc_pp form; each shares its ring
                                   with the smrc_arx instance of its role: only the form of pp_on
                                   computes and records */
