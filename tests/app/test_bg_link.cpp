@@ -741,6 +741,148 @@ TEST_F(BgLink, GainsArePublishedAtASwapOnly)
     ASSERT_TRUE(servo_get_active_gains(&g));
     EXPECT_TRUE(is_set(g, 0.5f, 0.02f, 0.03f));
 }
+
+// Issue 19: the meter's bookkeeping is the background's. The interrupt appends a sample per
+// control tick to a ring of SERVO_LINK_METER_DEPTH; the background folds them before it computes
+// a status. A background that folds late but within the ring gets the same results, bit for bit,
+// as one that folds every tick.
+TEST_F(BgLink, MeterFoldedLateWithinTheRingGivesTheSameResults)
+{
+    const int every = (int)SERVO_LINK_METER_DEPTH - 6; // ticks between two folds, within the ring
+    std::vector<servo_status_t> at[2];
+    for (int late = 0; late < 2; ++late) {
+        hal_fake_reset();
+        servo_init();
+        step(1);
+        set_float("host_timeout_s", 0.0f);
+        set_float("stall_travel_mm", 0.0f); // the fake encoder does not follow the reference
+        set_float("follow_err_max_mm", 1000.0f);
+        hal_fake.enc_counts = 40;
+        step(1);
+        enable();
+        const uint32_t lost0 = servo_link_meter_lost();
+        for (int k = 1; k <= 6 * every; ++k) {
+            hal_fake.enc_counts = 40 + ((k * 7) % 13) - 6; // an axis that moves a little
+            hal_fake_isr(servo_isr);
+            if (late == 0 || k % every == 0) {
+                servo_poll();
+            }
+            if (k % every == 0) {
+                at[late].push_back(status());
+            }
+        }
+        EXPECT_EQ(servo_link_meter_lost(), lost0) << "late " << late;
+    }
+    ASSERT_EQ(at[0].size(), at[1].size());
+    ASSERT_GE(at[0].back().meter_seq, 3u) << "windows of 100 ticks closed";
+    for (size_t i = 0; i < at[0].size(); ++i) {
+        EXPECT_EQ(at[0][i].tick, at[1][i].tick);
+        EXPECT_EQ(at[0][i].meter_seq, at[1][i].meter_seq) << i;
+        EXPECT_EQ(std::memcmp(&at[0][i].meter_delta_mm, &at[1][i].meter_delta_mm, sizeof(float)), 0) << i;
+        EXPECT_EQ(std::memcmp(&at[0][i].meter_mid_mm, &at[1][i].meter_mid_mm, sizeof(float)), 0) << i;
+        EXPECT_EQ(at[0][i].meter_lag, at[1][i].meter_lag) << i;
+        EXPECT_EQ(at[0][i].flags & SERVO_FLAG_METER, at[1][i].flags & SERVO_FLAG_METER) << i;
+    }
+}
+
+// A background that leaves more than the ring unfolded loses those samples: it says so
+// (servo_link_meter_lost), restarts the window, keeps the last result, and measures again.
+TEST_F(BgLink, MeterSamplesOverwrittenBeforeTheFoldAreCountedLostAndTheMeterStartsOver)
+{
+    set_float("host_timeout_s", 0.0f);
+    set_float("stall_travel_mm", 0.0f);
+    set_float("follow_err_max_mm", 1000.0f);
+    enable();
+    step(250);
+    const servo_status_t before = status();
+    ASSERT_GE(before.meter_seq, 2u);
+    const uint32_t lost0 = servo_link_meter_lost();
+    for (int k = 0; k < (int)SERVO_LINK_METER_DEPTH + 1; ++k) {
+        hal_fake_isr(servo_isr); // no background pass: one sample more than the ring holds
+    }
+    servo_poll();
+    EXPECT_EQ(servo_link_meter_lost(), lost0 + 1u);
+    const servo_status_t after = status();
+    EXPECT_EQ(after.meter_seq, before.meter_seq) << "no result from a window with lost samples";
+    EXPECT_EQ(std::memcmp(&after.meter_delta_mm, &before.meter_delta_mm, sizeof(float)), 0) << "the last result kept";
+    step(250);
+    EXPECT_GE(status().meter_seq, before.meter_seq + 2u) << "measuring again";
+    EXPECT_EQ(servo_link_meter_lost(), lost0 + 1u);
+}
+
+// The interrupt can overwrite the ring under the fold (a background preempted for a whole ring of
+// ticks at any point of its pass): the fold never uses a sample that may have been overwritten.
+// Twenty samples wait, a window closes at the 15th; the preempting ticks move the axis, so their
+// samples differ. Wherever they land, a result the pass publishes is the one the twenty samples
+// give (as a pass without preemption publishes it), never one from overwritten slots; a loss is
+// counted once; and the meter measures on.
+TEST_F(BgLink, MeterFoldPreemptedForAWholeRingAtAnyPointNeverUsesAnOverwrittenSample)
+{
+    const auto setup = [this](uint32_t *seq0) {
+        hal_fake_reset();
+        servo_init();
+        step(1);
+        set_float("host_timeout_s", 0.0f);
+        set_float("stall_travel_mm", 0.0f);
+        set_float("follow_err_max_mm", 1000.0f);
+        enable();
+        const uint32_t s0 = status().meter_seq;
+        for (int k = 0; k < 300 && status().meter_seq == s0; ++k) {
+            hal_fake.enc_counts = (k % 5) - 2;
+            step(1); // to the tick a window closes in
+        }
+        for (int k = 0; k < 100 - 15; ++k) {
+            hal_fake.enc_counts = (k % 7) - 3;
+            step(1);
+        }
+        *seq0 = status().meter_seq; // (a status read folds)
+        for (int k = 0; k < 20; ++k) {
+            hal_fake.enc_counts = (k % 3) - 1;
+            hal_fake_isr(servo_isr); // 20 samples for the next fold; the window closes at the 15th
+        }
+    };
+    uint32_t seq0 = 0;
+    setup(&seq0);
+    servo_poll();
+    const servo_status_t ref = status();
+    ASSERT_EQ(ref.meter_seq, seq0 + 1u) << "the reference pass publishes the closing window";
+    int lost_at = 0;
+    int points = 0;
+    for (int at = 1; at < 400; ++at) {
+        setup(&seq0);
+        const uint32_t lost0 = servo_link_meter_lost();
+        hal_fake.preempt_hook = [] {
+            for (uint32_t k = 0; k < SERVO_LINK_METER_DEPTH + 4u; ++k) {
+                hal_fake.enc_counts = ((k % 2) != 0u) ? 8 : -8; // other (larger) samples than the twenty
+                servo_isr_at_point();
+            }
+        };
+        hal_fake.preempt_at = at;
+        hal_fake.preempt_points = 0;
+        servo_poll();
+        points = hal_fake.preempt_points;
+        hal_fake.preempt_hook = nullptr;
+        hal_fake.preempt_at = 0;
+        hal_fake.enc_counts = 0;
+        const servo_status_t st = status();
+        const uint32_t lost = servo_link_meter_lost() - lost0;
+        EXPECT_LE(lost, 1u) << "at " << at;
+        lost_at += (lost != 0u) ? 1 : 0;
+        if (st.meter_seq != seq0) {
+            EXPECT_EQ(st.meter_seq, seq0 + 1u) << "at " << at;
+            EXPECT_EQ(std::memcmp(&st.meter_delta_mm, &ref.meter_delta_mm, sizeof(float)), 0) << "at " << at;
+            EXPECT_EQ(std::memcmp(&st.meter_mid_mm, &ref.meter_mid_mm, sizeof(float)), 0) << "at " << at;
+        }
+        step(250);
+        EXPECT_GT(status().meter_seq, seq0) << "measuring on, at " << at << ", state " << status().state
+                                            << ", faults " << status().faults;
+        if (at > points) {
+            break;
+        }
+    }
+    EXPECT_GT(points, 40) << "the pass's preemption points, the fold's included, were exercised";
+    EXPECT_GT(lost_at, 0) << "some point lands inside the fold or before it";
+}
 #endif
 
 } // namespace

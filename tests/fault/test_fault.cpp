@@ -489,21 +489,26 @@ TEST_P(FaultP, NanInEachHistoryRing)
         EXPECT_LE(d.max_step(), kUmoveV);
     }
     // A NaN in the ring of the law that is not running: the tracking law's, while positioning
-    // (delay 200: overwritten after 401 - 200 records, and lag N needs N + 1 fresh records after
-    // entering TRACKING), and the SMC's while tracking (its 2 samples are overwritten in 2 ticks,
-    // before a switch to HOLD reads them). Never read: no fault, nothing non-finite at the DAC,
-    // and the drive tracks (then holds) on.
+    // after a first tracking (the ring keeps that tracking's N + 1 samples: only the running
+    // instance records, issue 19, and the tracking one is seeded afresh from the SMC's ring when
+    // it runs next, so none of them is read again: delays 1 and 2, which a lag-1 step would read,
+    // and 200, 201), and the SMC's while tracking (seeded from the tracking ring before a switch to
+    // HOLD reads it). Never read: no fault, nothing non-finite at the DAC, and the drive tracks
+    // (then holds) on.
     for (const int ring : {FAULT_RING_TRK, FAULT_RING_SMC}) {
         SCOPED_TRACE(ring == FAULT_RING_TRK ? "trk ring while positioning" : "smc ring while tracking");
         ASSERT_NO_FATAL_FAILURE(d.boot());
         if (ring == FAULT_RING_TRK) {
-            ASSERT_EQ(d.send(set_tracking(20.0f, 0.25f)), SERVO_OK);
-            ASSERT_NO_FATAL_FAILURE(d.cruise(150.0f));
-            d.run(150); // the ring holds 200 samples and more
+            ASSERT_NO_FATAL_FAILURE(d.track());
+            ASSERT_EQ(d.send(move_to(150.0f)), SERVO_OK);
+            d.run(150);
             ASSERT_EQ(d.last().state, SERVO_STATE_POSITIONING);
-            ASSERT_NE(fault_ring_slot(ring, 201), nullptr);
-            fault_ring_slot(ring, 200)[0] = kNaN;
-            fault_ring_slot(ring, 201)[1] = kNaN;
+            ASSERT_EQ(d.last().trk_history, d.last().trk_n + 1) << "the first tracking's samples, kept";
+            for (const int delay : {1, 2, 200}) {
+                ASSERT_NE(fault_ring_slot(ring, delay + 1), nullptr);
+                fault_ring_slot(ring, delay)[0] = kNaN;
+                fault_ring_slot(ring, delay + 1)[1] = kNaN;
+            }
             ASSERT_EQ(d.send(set_mode(SERVO_STATE_TRACKING)), SERVO_OK);
             d.run(2000);
             EXPECT_NE(d.last().flags & SERVO_FLAG_SMRC, 0u);

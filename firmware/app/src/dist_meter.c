@@ -26,7 +26,7 @@ void dist_meter_restart(dist_meter_t *dm)
     dm->k = 0;
     dm->n_valid = 0;
     /* The first finite sample is below lo and above hi (or equal to them, the same float): it
-     * becomes both, with no test of n_valid (dist_meter_tick, every tick). */
+     * becomes both. */
     dm->lo = FMATH_FLT_MAX;
     dm->hi = -FMATH_FLT_MAX;
 }

@@ -105,6 +105,7 @@ static void servo_isr_config_taken(servo_isr_t *z)
 {
     servo_mode_limits_taken(z);
     z->band_key = -1;
+    z->meter_win = (uint32_t)z->act.meter_window << 1; /* >= 1 (servo_derive), < 2^31 */
     z->stall_thr_mm = (z->act.stall_travel_mm > 0.0f) ? z->act.stall_travel_mm : INFINITY;
 }
 
@@ -116,10 +117,7 @@ static void servo_isr_swap(servo_isr_t *z, bool handover)
         servo_link_gains_publish(servo_isr_act_trk_gains(&z->act));
         servo_isr_config_taken(z);
         z->band.m = (z->act.band_m < 1) ? 1 : z->act.band_m;
-        if (z->meter.window != z->act.meter_window) {
-            dist_meter_set_window(&z->meter, z->act.meter_window);
-        }
-        z->laws_need_cfg = 1;
+        z->laws_need_cfg = 1; /* a new meter window travels with the samples (meter_win) */
     }
     if (z->laws_need_cfg != 0) {
         servo_isr_apply_laws(z);
@@ -299,7 +297,7 @@ static void servo_isr_monitors(servo_isr_t *z, const smrc_tick_t *tick, uint16_t
     if (key != z->band_key) {
         if (law_id != z->law_id || tick->lag != z->lag) {
             band_monitor_reset(&z->band);
-            dist_meter_restart(&z->meter);
+            z->meter_gen += SERVO_LINK_METER_GEN_ONE; /* the meter's window restarts */
         }
         z->law_id = law_id;
         z->lag = tick->lag;
@@ -312,9 +310,9 @@ static void servo_isr_monitors(servo_isr_t *z, const smrc_tick_t *tick, uint16_t
     } else {
         (void)band_monitor_update(&z->band, fabsf(s), z->band_mm);
     }
-    if (dist_meter_tick(&z->meter, tick->d_meas, tick->d_meas_lag) != 0) {
-        z->meter_law = law_id;
-    }
+    /* The meter's sample: its bookkeeping is the background's (servo_link.c folds the samples
+     * before it computes a status, so the status's meter fields are as of the last tick). */
+    servo_link_meter_push(tick->d_meas, (uint32_t)tick->d_meas_lag | z->meter_gen, z->meter_win | law_id);
     if (fabsf(e) > z->act.follow_max_mm) {
         z->follow_count += 1;
         if (z->follow_count > z->act.follow_ticks) {
@@ -500,7 +498,7 @@ static uint16_t servo_isr_flags(const servo_isr_t *z)
     if (on && z->act.host_timeout_ticks > 0) {
         f |= SERVO_FLAG_WATCHDOG;
     }
-    if (z->meter.seq > 0u) {
+    if (servo_link_meter_has_result()) { /* the status's own: servo_link_meter_status */
         f |= SERVO_FLAG_METER;
     }
     return (uint16_t)f;
@@ -533,11 +531,7 @@ static void servo_isr_status_fill(const servo_isr_t *z, servo_status_t *s)
     s->law = z->law_id;
     s->trk_history = (z->pp_on != 0) ? smrc_pp_history(&z->trk_pp) : smrc_arx_history(&z->trk);
     s->trk_n = servo_isr_trk_gains(z)->period_n;
-    s->meter_delta_mm = z->meter.delta_mm;
-    s->meter_mid_mm = z->meter.mid_mm;
-    s->meter_lag = z->meter.result_lag;
-    s->meter_law = z->meter_law;
-    s->meter_seq = z->meter.seq;
+    /* meter_*: the background's meter (servo_link_meter_status, after this copy) */
     s->band_events = z->band.events;
     const bool profile_state = z->state == SERVO_STATE_HOLD || z->state == SERVO_STATE_POSITIONING ||
                                z->state == SERVO_STATE_STOPPING;
@@ -636,7 +630,6 @@ void servo_isr_init(const servo_rt_t *rt, uint16_t boot_faults)
     }
     z->pp_on = (rt->use_pp != 0) ? 1 : 0;
     band_monitor_init(&z->band, z->act.band_m);
-    dist_meter_init(&z->meter, z->act.meter_window);
     z->lag = 1;
     z->state = SERVO_STATE_DISABLED;
     if (faults != 0u) {

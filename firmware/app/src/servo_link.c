@@ -16,6 +16,8 @@ static void servo_link_posted(void)
 }
 
 servo_link_t g_servo_link;
+servo_meter_sample_t g_servo_meter_q[SERVO_LINK_METER_DEPTH];
+volatile uint32_t g_servo_meter_head;
 
 void servo_link_init(void)
 {
@@ -30,6 +32,13 @@ void servo_link_init(void)
     g_servo_link.gains_seq = 0u;
     mailbox_init(&g_servo_link.cmd);
     mailbox_init(&g_servo_link.res);
+    g_servo_meter_head = 0u;
+    g_servo_link.meter_tail = 0u;
+    g_servo_link.meter_gen = 0u;
+    g_servo_link.meter_lost = 0u;
+    dist_meter_init(&g_servo_link.meter, 1); /* the first sample brings the window */
+    g_servo_link.meter_law = 0u;
+    g_servo_link.meter_results = 0u;
 }
 
 bool servo_link_config_pending(void)
@@ -101,6 +110,76 @@ bool servo_link_disable_pending(void)
     return g_servo_link.disable != 0;
 }
 
+/* One sample into the meter: what the interrupt did with it before issue 19, in the same order
+ * (the window set at the configuration swap and the restart at a change of law or lag, or at
+ * ENABLE, both before the tick's sample; then the sample). */
+static void servo_link_meter_apply(const servo_meter_sample_t *e)
+{
+    dist_meter_t *dm = &g_servo_link.meter;
+    const int32_t window = (int32_t)(e->win_law >> 1);
+    if (window != dm->window) {
+        dist_meter_set_window(dm, window);
+    }
+    const uint32_t gen = e->lag_gen & ~SERVO_LINK_METER_LAG_MASK;
+    if (gen != g_servo_link.meter_gen) {
+        g_servo_link.meter_gen = gen;
+        dist_meter_restart(dm);
+    }
+    const uint32_t lag = e->lag_gen & SERVO_LINK_METER_LAG_MASK;
+    if (dist_meter_update(dm, e->d_mm, (int32_t)lag) != 0) {
+        g_servo_link.meter_law = (uint16_t)(e->win_law & 1u);
+    }
+}
+
+/* Fold the samples appended before the interrupt's head was `head` (the head as of the status
+ * being computed, so its meter fields are those of the same tick). A slot is read and then the
+ * head looked at again: if the interrupt has since appended a whole ring over it, the sample may
+ * be torn, so it and the rest are skipped as lost (counted, the window restarted), as are samples
+ * overwritten before the fold began. Background context; O(SERVO_LINK_METER_DEPTH). */
+static void servo_link_meter_fold(uint32_t head)
+{
+    uint32_t i = g_servo_link.meter_tail;
+    bool lost = (head - i) > SERVO_LINK_METER_DEPTH;
+    while (!lost && i != head) {
+        hal_board_barrier(); /* the slot after the head read */
+        const servo_meter_sample_t e = g_servo_meter_q[i & (SERVO_LINK_METER_DEPTH - 1u)];
+        hal_board_barrier();
+        if ((g_servo_meter_head - i) > SERVO_LINK_METER_DEPTH) {
+            lost = true; /* overwritten while read */
+        } else {
+            servo_link_meter_apply(&e);
+            i += 1u;
+        }
+    }
+    uint32_t tail = head;
+    if (lost) {
+        /* One loss, one count: the fold starts over from the interrupt's present head (the samples
+         * appended since the status's head belong to the window restarted here). */
+        g_servo_link.meter_lost += 1u;
+        dist_meter_restart(&g_servo_link.meter);
+        tail = g_servo_meter_head;
+    }
+    g_servo_link.meter_tail = tail;
+    g_servo_link.meter_results = g_servo_link.meter.seq;
+}
+
+/* The meter's fields of a status (and its METER flag) from the background's meter. */
+static void servo_link_meter_status(servo_status_t *st)
+{
+    const dist_meter_t *dm = &g_servo_link.meter;
+    st->meter_delta_mm = dm->delta_mm;
+    st->meter_mid_mm = dm->mid_mm;
+    st->meter_lag = dm->result_lag;
+    st->meter_law = g_servo_link.meter_law;
+    st->meter_seq = dm->seq;
+    st->flags = (uint16_t)((dm->seq > 0u) ? (st->flags | SERVO_FLAG_METER) : (st->flags & ~SERVO_FLAG_METER));
+}
+
+uint32_t servo_link_meter_lost(void)
+{
+    return g_servo_link.meter_lost;
+}
+
 /* Recompute snap from the interrupt's state when a tick has run since it was computed (the
  * background is its only writer, so snap_seq is even here unless a test simulates a write under
  * way: then nothing is written). A copy that a tick overlapped is retried; if every try is
@@ -113,7 +192,15 @@ static void servo_link_status_refresh(void)
     }
     servo_status_t fresh;
     for (int32_t i = 0; i < SERVO_LINK_SNAP_TRIES; ++i) {
-        if (servo_isr_status_copy(&fresh)) {
+        /* The meter's head with the copy: no tick between the two reads of the tick (t0, and the
+         * copy's own) means the head read between them is the copied tick's. */
+        const uint32_t t0 = servo_isr_tick();
+        hal_board_barrier();
+        const uint32_t head = g_servo_meter_head;
+        hal_board_barrier();
+        if (servo_isr_status_copy(&fresh) && fresh.tick == t0) {
+            servo_link_meter_fold(head);
+            servo_link_meter_status(&fresh);
             g_servo_link.snap_seq = g_servo_link.snap_seq + 1u;
             hal_board_barrier();
             g_servo_link.snap = fresh;

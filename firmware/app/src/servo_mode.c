@@ -10,6 +10,7 @@
 
 #include "hal/hal_drive.h"
 #include "servo/app/servo_isr.h"
+#include "servo/app/servo_link.h"
 
 /* Interrupt context: an action checks before it changes anything; a non-OK result refuses. */
 typedef servo_err_t (*servo_action_t)(servo_isr_t *z, uint16_t bits, float target_mm);
@@ -116,7 +117,7 @@ static servo_err_t act_enable(servo_isr_t *z, uint16_t bits, float target_mm)
     z->brake_left = 0;
     servo_isr_stall_reset(z);
     band_monitor_reset(&z->band);
-    dist_meter_restart(&z->meter);
+    z->meter_gen += SERVO_LINK_METER_GEN_ONE; /* the meter's window restarts (servo_link.c) */
     hal_drive_set_command(0.0f);
     hal_drive_enable(true);
     return SERVO_OK;

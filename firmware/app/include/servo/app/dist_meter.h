@@ -39,41 +39,18 @@ typedef struct {
 void dist_meter_init(dist_meter_t *dm, int32_t window);
 
 /** Change the window and restart it; the last result and the result count are kept (a reader
- *  that watches seq sees no new result). Interrupt context. */
+ *  that watches seq sees no new result). Any context. */
 void dist_meter_set_window(dist_meter_t *dm, int32_t window);
 
-/** Restart the present window (results kept). Interrupt context. */
+/** Restart the present window (results kept). Any context. */
 void dist_meter_restart(dist_meter_t *dm);
 
 /**
  * One tick: d measured with lag `lag` (0: no valid measurement this tick). Returns 1 when a
- * window closed with at least one valid sample and a new result was published. Interrupt context.
+ * window closed with at least one valid sample and a new result was published. Any context (the
+ * drive's background folds the interrupt's samples with it: servo_link.c).
  */
 int32_t dist_meter_update(dist_meter_t *dm, float d, int32_t lag);
-
-/**
- * dist_meter_update, inline on the ticks that only move the running min and max (no change of lag,
- * the window not closing); the others call it. Same results, tick for tick. Interrupt context.
- */
-static inline int32_t dist_meter_tick(dist_meter_t *dm, float d, int32_t lag)
-{
-    /* A tick without a measurement (lag 0) while a lag is measured goes through the update too
-     * (the same result: it only counts the tick): one test of the lag here. */
-    if (lag != dm->lag || (dm->k + 1) >= dm->window) {
-        return dist_meter_update(dm, d, lag);
-    }
-    if (lag != 0 && fabsf(d) <= FMATH_FLT_MAX) { /* fmath_is_finite(d), one comparison (NaN fails) */
-        if (d < dm->lo) { /* lo, hi start at +-FLT_MAX (dist_meter_restart) */
-            dm->lo = d;
-        }
-        if (d > dm->hi) {
-            dm->hi = d;
-        }
-        dm->n_valid += 1;
-    }
-    dm->k += 1;
-    return 0;
-}
 
 #ifdef __cplusplus
 }

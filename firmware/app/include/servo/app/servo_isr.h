@@ -12,7 +12,6 @@
 #include <stdint.h>
 
 #include "servo/app/band_monitor.h"
-#include "servo/app/dist_meter.h"
 #include "servo/app/excite.h"
 #include "servo/app/mailbox.h"
 #include "servo/app/move_profile.h"
@@ -64,8 +63,9 @@ typedef struct {
                                   word the tick reads when none runs */
     int32_t ex_sat;          /**< the last excited tick's command was clamped (excite_step's input) */
     band_monitor_t band;
-    dist_meter_t meter;
-    uint16_t meter_law;      /**< law that produced the meter's last result */
+    uint32_t meter_gen;      /**< the meter's restart count, in SERVO_LINK_METER_GEN_ONE units (the
+                                  meter is the background's: servo_link_meter_push) */
+    uint32_t meter_win;      /**< act.meter_window << 1 (a meter sample's win_law without the law) */
     int32_t stop_settle;
     int32_t inject_nan;
     move_profile_limits_t prof_lim; /**< the limits prof was last started with */

@@ -17,6 +17,11 @@
  *                                            clears when it takes it, after the tick's commands
  *   status         interrupt -> background   seqlock: odd while the interrupt writes (every tick)
  *   active gains   interrupt -> background   seqlock, written at a configuration swap only
+ *   meter samples  interrupt -> background   a ring the interrupt appends one sample to per
+ *                                            control tick (d, its lag, the law, the window and
+ *                                            a restart count) and the background folds into the
+ *                                            disturbance meter, which is the background's
+ *                                            (issue 19: the meter's bookkeeping left the tick)
  *
  * A seqlock read that never finds a quiet moment reports it: the status read then gives the last
  * consistent copy (kept by the background), the gains read writes nothing. The background never
@@ -30,6 +35,7 @@
 #include <stdint.h>
 
 #include "hal/hal_board.h"
+#include "servo/app/dist_meter.h"
 #include "servo/app/mailbox.h"
 #include "servo/app/servo.h"
 #include "servo/app/servo_derive.h"
@@ -37,6 +43,24 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+/** Samples the meter ring holds (a power of two): 256 control ticks, 12.8 ms at 20 kHz and 2.56 s
+ *  at 100 Hz. A background that folds less often loses samples: it counts the loss and restarts
+ *  the meter's window (servo_link_meter_lost), never folds a sample overwritten under it. */
+#define SERVO_LINK_METER_DEPTH 256u
+/** lag_gen of a meter sample: the measurement's lag in bits 0..19 (lags are at most SERVO_N_MAX
+ *  <= 10^6 < 2^20), the interrupt's restart count in bits 20..31 (adding this is one restart). */
+#define SERVO_LINK_METER_LAG_MASK 0xFFFFFu
+#define SERVO_LINK_METER_GEN_ONE 0x100000u
+
+/** One control tick's sample for the disturbance meter (interrupt -> background). */
+typedef struct {
+    float d_mm;       /**< d measured by the law that ran (smrc_tick_t d_meas; valid when the lag is not 0) */
+    uint32_t lag_gen; /**< its lag (0: none this tick) | restart count (SERVO_LINK_METER_GEN_ONE units):
+                           a new count restarts the window before this sample */
+    uint32_t win_law; /**< the window in ticks (the configuration's meter_window) << 1 | the law
+                           (0 SMC instance, 1 tracking instance) */
+} servo_meter_sample_t;
 
 /** The shared data (defined in servo_link.c; touch it only through the functions below). */
 typedef struct {
@@ -61,9 +85,21 @@ typedef struct {
     servo_status_t snap_last;      /**< background: the last consistent copy it read */
     volatile uint32_t gains_seq;   /**< interrupt: odd while it writes gains */
     smrc_gains_t gains;            /**< interrupt writes at a configuration swap: the gains in use */
+    uint32_t meter_tail;           /**< background: samples folded (or skipped as lost) */
+    uint32_t meter_gen;            /**< background: the restart count of the last sample folded */
+    uint32_t meter_lost;           /**< background: folds that found samples overwritten */
+    dist_meter_t meter;            /**< background: the disturbance meter */
+    uint16_t meter_law;            /**< background: the law of its last result */
+    volatile uint32_t meter_results; /**< background writes after a fold: meter.seq (the
+                                        interrupt's METER flag for the recorder reads it) */
 } servo_link_t;
 
 extern servo_link_t g_servo_link;
+
+/** The meter samples' ring: the interrupt writes a slot, then the head (samples appended since
+ *  boot, wrapping; slot head mod SERVO_LINK_METER_DEPTH is the next); the background reads. */
+extern servo_meter_sample_t g_servo_meter_q[SERVO_LINK_METER_DEPTH];
+extern volatile uint32_t g_servo_meter_head;
 
 /** Empty everything. Boot only: neither context running. */
 void servo_link_init(void);
@@ -119,6 +155,10 @@ bool servo_link_status_read(servo_status_t *out);
  * interrupt itself; never a context that can preempt the interrupt.
  */
 bool servo_link_gains_read(smrc_gains_t *out);
+
+/** Folds since boot that found meter samples overwritten before they were read (each restarted
+ *  the meter's window). Background context. */
+uint32_t servo_link_meter_lost(void);
 
 /* ---- interrupt side (inline: the control path) ---- */
 
@@ -183,6 +223,26 @@ static inline bool servo_link_cmd_take(mailbox_msg_t *m)
 static inline void servo_link_result_post(const mailbox_msg_t *m)
 {
     (void)mailbox_post(&g_servo_link.res, m);
+}
+
+/** Append this control tick's meter sample (lag_gen, win_law: servo_meter_sample_t). No barrier:
+ *  on one core the background never sees the interrupt half way, and it reads the head before
+ *  the slots (servo_link.c). Interrupt context, every control tick (inline). */
+static inline void servo_link_meter_push(float d_mm, uint32_t lag_gen, uint32_t win_law)
+{
+    const uint32_t h = g_servo_meter_head;
+    servo_meter_sample_t *e = &g_servo_meter_q[h & (SERVO_LINK_METER_DEPTH - 1u)];
+    e->d_mm = d_mm;
+    e->lag_gen = lag_gen;
+    e->win_law = win_law;
+    g_servo_meter_head = h + 1u;
+}
+
+/** Whether the meter has published a result (as of the background's last fold: at most one
+ *  background pass behind the tick). Interrupt context (the recorder's METER flag). */
+static inline bool servo_link_meter_has_result(void)
+{
+    return g_servo_link.meter_results > 0u;
 }
 
 /** Publish the gains a configuration swap put in use (a swap only: nothing per tick). Interrupt
