@@ -186,11 +186,34 @@ static void smrc_arx_read_filtered(const smrc_arx_t *st, smrc_arx_past_t *p)
     p->r1 = st->r_prev;
 }
 
+/* Lag N with the paper's read when one of the slots of delays 1, N + 1, N, N - 1 wraps (head 0,
+ * or head within 2 of the ring's end: three ticks in N + 1): each slot's index reduced on its own. */
+static void smrc_arx_read_wrapped(const smrc_arx_t *st, smrc_arx_past_t *p)
+{
+    const float *buf = st->hist.buf;
+    const int32_t len = st->hist.length;
+    const int32_t head = st->hist.head;
+    const int32_t o1 = 2 * ((head > 0) ? (head - 1) : (len - 1));  /* delay 1 */
+    const int32_t il = (head + 1 < len) ? (head + 1) : 0;           /* delay N */
+    const int32_t ol = 2 * il;
+    const int32_t ol_next = 2 * ((il + 1 < len) ? (il + 1) : 0);    /* delay N - 1 */
+    const int32_t ol1 = 2 * head;                                   /* delay N + 1 */
+    p->y1 = buf[o1];
+    p->u1 = buf[o1 + 1];
+    p->yl1 = buf[ol1];
+    p->ul1 = buf[ol1 + 1];
+    p->yl = buf[ol];
+    p->ul = buf[ol + 1];
+    p->yl_next = buf[ol_next];
+}
+
 /*
  * The history the step reads, straight from the ring (2 floats per sample, slot i at buf[2 i]):
  * lag N (N >= 2) runs only with the ring full (fresh == N + 1 implies count == N + 1), so the
  * samples of delays N + 1, N, N - 1 sit at head, head + 1, head + 2 (mod N + 1) and delay 1 at
- * head - 1.
+ * head - 1. Those four slots are consecutive, head - 1 to head + 2, unless one of them wraps:
+ * one range test, 1 <= head <= N - 2, picks the straight read (seven floats at fixed offsets
+ * from one address), and the other ticks read each slot through its wrap.
  * Lag 1 with fewer than two samples applies the rest-before-start rule: a missing y is the
  * latest one known (y[k] itself when the ring is empty), a missing u is 0.
  */
@@ -199,53 +222,60 @@ static inline void smrc_arx_read(const smrc_arx_t *st, float y, float r, smrc_ar
     const float *buf = st->hist.buf;
     const int32_t len = st->hist.length;
     const int32_t head = st->hist.head;
-    const int32_t o1 = 2 * ((head > 0) ? (head - 1) : (len - 1)); /* delay 1 */
     if (st->fresh >= st->fresh_lag_n) {
-        /* Lag N >= 2: the ring is full. */
-        const int32_t il = (head + 1 < len) ? (head + 1) : 0; /* delay N */
-        const int32_t ol = 2 * il;
-        const int32_t ol_next = 2 * ((il + 1 < len) ? (il + 1) : 0); /* delay N - 1 */
-        const int32_t ol1 = 2 * head;                                /* delay N + 1 */
+        /* Lag N >= 2: the ring is full (len = N + 1 >= 3). (uint32_t)head - 1 wraps to the top of
+         * the range for head 0, so the one comparison is 1 <= head <= len - 3. */
+        const uint32_t slot1 = (uint32_t)head - 1u; /* slot of delay 1 when head > 0 */
+        const uint32_t straight = (uint32_t)len - 3u;
+        if (slot1 < straight) {
+            const uint32_t o1 = 2u * slot1;
+            const float *w = &buf[o1]; /* delay 1, then N + 1, N, N - 1 */
+            p->y1 = w[0];
+            p->u1 = w[1];
+            p->yl1 = w[2];
+            p->ul1 = w[3];
+            p->yl = w[4];
+            p->ul = w[5];
+            p->yl_next = w[6];
+        } else {
+            smrc_arx_read_wrapped(st, p);
+        }
         p->lag = len - 1;
         p->dstar = st->cfg.gains.dstar;
-        p->y1 = buf[o1];
-        p->u1 = buf[o1 + 1];
-        p->yl = buf[ol];
-        p->ul = buf[ol + 1];
-        p->yl1 = buf[ol1];
-        p->ul1 = buf[ol1 + 1];
-        p->yl_next = buf[ol_next];
         p->r1 = st->r_prev;
-    } else if (st->fresh >= st->fresh_lag_filtered) {
-        /* Lag N through the Q filter / interpolation (the ring is full). */
-        smrc_arx_read_filtered(st, p);
-        p->y1 = buf[o1];
-        p->u1 = buf[o1 + 1];
     } else {
-        /* Lag 1: the start-up SMC, or the SMC (16) itself when N = 1. */
-        const int32_t count = st->hist.count;
-        p->lag = 1;
-        p->dstar = st->dstar_lag1;
-        if (count >= 1) {
+        const int32_t o1 = 2 * ((head > 0) ? (head - 1) : (len - 1)); /* delay 1 */
+        if (st->fresh >= st->fresh_lag_filtered) {
+            /* Lag N through the Q filter / interpolation (the ring is full). */
+            smrc_arx_read_filtered(st, p);
             p->y1 = buf[o1];
             p->u1 = buf[o1 + 1];
-            p->r1 = st->r_prev;
         } else {
-            p->y1 = y;
-            p->u1 = 0.0f;
-            p->r1 = r;
+            /* Lag 1: the start-up SMC, or the SMC (16) itself when N = 1. */
+            const int32_t count = st->hist.count;
+            p->lag = 1;
+            p->dstar = st->dstar_lag1;
+            if (count >= 1) {
+                p->y1 = buf[o1];
+                p->u1 = buf[o1 + 1];
+                p->r1 = st->r_prev;
+            } else {
+                p->y1 = y;
+                p->u1 = 0.0f;
+                p->r1 = r;
+            }
+            if (count >= 2) {
+                const int32_t o2 = (o1 > 0) ? (o1 - 2) : (2 * len - 2); /* delay 2 */
+                p->yl1 = buf[o2];
+                p->ul1 = buf[o2 + 1];
+            } else {
+                p->yl1 = p->y1;
+                p->ul1 = 0.0f;
+            }
+            p->yl = p->y1;
+            p->ul = p->u1;
+            p->yl_next = y;
         }
-        if (count >= 2) {
-            const int32_t o2 = (o1 > 0) ? (o1 - 2) : (2 * len - 2); /* delay 2 */
-            p->yl1 = buf[o2];
-            p->ul1 = buf[o2 + 1];
-        } else {
-            p->yl1 = p->y1;
-            p->ul1 = 0.0f;
-        }
-        p->yl = p->y1;
-        p->ul = p->u1;
-        p->yl_next = y;
     }
 }
 

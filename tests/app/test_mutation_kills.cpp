@@ -15,6 +15,7 @@
 extern "C" {
 #include "fake/hal_fake.h"
 #include "hal/hal_encoder.h"
+#include "servo/fmath.h"
 #include "servo/app/servo_bg.h"
 #include "servo/app/servo_derive.h"
 #include "servo/app/servo_isr.h"
@@ -222,6 +223,73 @@ TEST_F(MutationKills, EnableStartsTheTrackingRingAfresh)
     }
     ASSERT_EQ(status().state, SERVO_STATE_HOLD);
     EXPECT_LE(status().trk_history, 1) << "only the tick of the ENABLE itself";
+}
+
+// Kills isr.seed_no_reset (issue 19: only the running law (18) instance records). The tracking
+// instance that runs again after POSITIONING starts from the two samples it is seeded with, not
+// from its old ring: those samples are of another regime (and its old tick state would measure a
+// d against a stale target).
+TEST_F(MutationKills, TheTrackingInstanceIsSeededAfreshWhenItRunsAgain)
+{
+    set_float("follow_err_max_mm", 1000.0f);
+    set_float("stall_travel_mm", 0.0f); // the fake encoder does not follow the reference
+    set_float("host_timeout_s", 0.0f);
+    ASSERT_EQ(reply_reason(set_tracking(1.0f, 1.0f)), SERVO_OK); // N = 100: ring of N + 1
+    enable();
+    ASSERT_EQ(reply_reason(set_mode(SERVO_STATE_TRACKING), 2), SERVO_OK);
+    step(150);
+    ASSERT_EQ(status().state, SERVO_STATE_TRACKING);
+    ASSERT_EQ(status().trk_history, 101);
+    ASSERT_EQ(reply_reason(move_to(0.5f), 2), SERVO_OK);
+    step(20);
+    ASSERT_EQ(status().state, SERVO_STATE_POSITIONING);
+    EXPECT_EQ(status().trk_history, 101) << "not recorded while it does not run, nor cleared";
+    const hal_can_frame_t f = set_mode(SERVO_STATE_TRACKING);
+    ASSERT_TRUE(hal_fake_rx(&f));
+    for (int i = 0; i < 5 && status().state != SERVO_STATE_TRACKING; ++i) {
+        step(1);
+    }
+    ASSERT_EQ(status().state, SERVO_STATE_TRACKING);
+    EXPECT_EQ(status().trk_history, 3) << "two seeded samples and the first tick's own";
+    step(1);
+    EXPECT_EQ(status().trk_history, 4);
+}
+
+// Kills isr.seed_no_mark. Entering TRACKING at rest exactly on the path's entry point, the path
+// runs at once and no approach tick marks the ring: the repetitive law (lag N) engages on the
+// (N + 1)-th sample recorded on the path, not on the seeded ones: tracking tick N + 1 (0-based) is
+// the first at lag N, as before the seed (act_track's mark).
+TEST_F(MutationKills, LagNEngagesOnNPlusOneSamplesOfThePathNotOnTheSeededOnes)
+{
+    set_float("follow_err_max_mm", 1000.0f);
+    set_float("stall_travel_mm", 0.0f);
+    set_float("host_timeout_s", 0.0f);
+    const float crest = fmath_sin_half_turn(0.25f); // the crest of a 1 mm path: offset + this
+    ASSERT_EQ(reply_reason(set_offset(-crest)), SERVO_OK); // crest exactly at 0 mm, the rest
+    ASSERT_EQ(reply_reason(set_tracking(1.0f, 1.0f)), SERVO_OK); // N = 100
+    hal_fake.enc_counts = 0;
+    step(2);
+    enable();
+    step(5);
+    ASSERT_EQ(status().ref_mm, 0.0f);
+    ASSERT_NE(status().flags & SERVO_FLAG_MOVE_DONE, 0u);
+    const hal_can_frame_t f = set_mode(SERVO_STATE_TRACKING);
+    ASSERT_TRUE(hal_fake_rx(&f));
+    for (int i = 0; i < 5 && status().state != SERVO_STATE_TRACKING; ++i) {
+        step(1);
+    }
+    ASSERT_EQ(status().state, SERVO_STATE_TRACKING);
+    ASSERT_EQ(status().on_path, 1u) << "on the path at once";
+    int first_lag_n = -1;
+    for (int j = 0; j < 200 && first_lag_n < 0; ++j) {
+        if (status().lag == 100) {
+            first_lag_n = j;
+        } else {
+            ASSERT_EQ(status().lag, 1) << j;
+            step(1);
+        }
+    }
+    EXPECT_EQ(first_lag_n, 101);
 }
 
 // Kills par.pos_order_le: the soft limits must be strictly ordered; equal limits leave no

@@ -376,6 +376,43 @@ TEST(trk_ref, StepOnThePathHasTheBitsOfBase)
     }
 }
 
+// trk_ref_step takes fmath_sin_turns' test turns > 0.5 on the integers (2 qq > 4 P, qq the
+// reduced 4 j + q): the same answer, since 2 qq - 4 P is even. Its tightest cases are the longest
+// periods (4 P up to 2^24), where a quotient just above a half is closest to it: qq = 2 P + 1
+// (N = 16383 + 255/256, an odd P: exact 0.5 + 1/(4 P), within one float step of 0.5),
+// qq = 2 P + 2 (N = 2^22 - 2) and qq = 2 P exactly (N = 2^22: not above a half). Every output
+// over the first half period has the bits of trk_ref_base, and each case is met.
+TEST(trk_ref, StepTakesTheHalfTurnTestOnTheIntegers)
+{
+    const move_profile_limits_t lim = limits(100.0f);
+    struct Case {
+        trk_path_t path;
+        int32_t above; // the qq - 2 P this path must pass through
+    };
+    for (const Case c : {Case{trk_path_t{0.0f, 1.0f, TRK_REF_N_FRAC_MAX, 255}, 1},
+                         Case{trk_path_t{0.0f, 1.0f, TRK_REF_N_MAX - 2, 0}, 2},
+                         Case{trk_path_t{0.0f, 1.0f, TRK_REF_N_MAX, 0}, 0}}) {
+        trk_ref_t t;
+        float r = trk_ref_enter(&t, &g_approach, &c.path, &lim, 50.0f, 0.0f); // crest: q = P
+        for (int i = 0; i < 200000 && !trk_ref_on_path(&t); ++i) {
+            r = trk_ref_step(&t);
+        }
+        ASSERT_TRUE(trk_ref_on_path(&t)) << c.path.period_n;
+        ASSERT_EQ(t.quarter_q, t.period_sub);
+        const int32_t half = 2 * t.period_sub;
+        bool met = false;
+        // From q = P to past 2 P: P / (4 sub_step) ticks, and a few more.
+        const int32_t ticks = t.period_sub / (4 * t.sub_step) + 4;
+        for (int32_t k = 0; k < ticks; ++k) {
+            ASSERT_EQ(bits(r), bits(trk_ref_base(&t, trk_ref_phase(&t))))
+                << "N " << c.path.period_n << " + " << c.path.frac_q8 << "/256, tick " << k;
+            met = met || (t.quarter_pos - half == c.above);
+            r = trk_ref_step(&t);
+        }
+        EXPECT_TRUE(met) << "N " << c.path.period_n << ": qq = 2 P + " << c.above << " not met";
+    }
+}
+
 TEST(trk_ref, PathTicksSaturate)
 {
     const trk_path_t path = {0.0f, 1.0f, 10};

@@ -10,8 +10,9 @@ instruction) piped into pil_count, which counts servo_isr, smrc_arx_compute and 
 from entry to return, callees included (entry addresses from the ELF's symbol table). The i-th
 servo_isr call is the i-th line of the image's trace (UART to a file), which gives its state
 and flags. Reported per control interrupt in HOLD, POSITIONING and TRACKING with SMRC engaged
-(median and max over the session's ticks in that state) and for the law (18) step alone (the
-image's law bench at lag N: compute, record, compute + record; max over the measured steps).
+(median and max over the session's ticks in that state), the max over every tick of those
+states (the TRACKING approach included) that does not enter its state (isr_steady_max), and for
+the law (18) step alone (the image's law bench at lag N: compute, record, compute + record; max over the measured steps).
 Fails when a count exceeds the value in counts.txt by more than 5 %; --update rewrites it (and
 keeps its waive lines). Fails also, whatever counts.txt says, when a count of the control interrupt
 exceeds its ceiling (issue 19, CEILINGS below: median 400, max 600 instructions per tick in HOLD,
@@ -37,6 +38,9 @@ for _k in ("hold", "positioning", "tracking_smrc"):
         CEILINGS["isr_%s_%s" % (_k, _m)] = 600
 LAW_STEPS = 16  # PIL_LAW_STEPS in boards/qemu-mps2-an386/src/law_bench.c
 PP_WARM = 120   # PIL_PP_WARM there: the smrc_pp bench's steps before the measured ones
+# Every tick of HOLD, POSITIONING or TRACKING (the approach included) that does not enter its
+# state: the ticks without a mode change (issue 19's max, short of the mode changes themselves).
+CEILINGS["isr_steady_max"] = 600
 # Issue 17: smrc_pp's step (compute + record) within 1.5 x law (18)'s 137 instructions.
 CEILINGS["pp_step_lagN"] = 205
 STATES = (("hold", "HOLD", lambda st, fl: st == 1),
@@ -109,6 +113,13 @@ def main():
         rows.append("| servo_isr, %s (%d ticks) | %d | %d |" % (label, len(v), v[len(v) // 2], v[-1]))
         rows.append("| servo_isr, %s: entering tick (%d) / leaving tick (%d), max | %d | %d |" %
                     (label, len(entry), len(leave), got["isr_%s_entry_max" % key], got["isr_%s_exit_max" % key]))
+    enabled = [int(t[1], 16) in (1, 2, 3) for t in ticks]
+    steady = [n for j, n in enumerate(isr) if j > 0 and enabled[j] and ticks[j][1] == ticks[j - 1][1]]
+    if not steady:
+        sys.exit("pil_counts: no tick without a mode change")
+    got["isr_steady_max"] = max(steady)
+    rows.append("| servo_isr, every tick of HOLD, POSITIONING, TRACKING (approach included) but the entering ones (%d ticks) | %d | %d |" %
+                (len(steady), sorted(steady)[len(steady) // 2], got["isr_steady_max"]))
     got["law_compute_lagN"] = max(comp)
     got["law_record"] = max(rec)
     got["law_step_lagN"] = max(x + y for x, y in zip(comp, rec))

@@ -102,6 +102,32 @@ TEST(DelayLine, WrapsAroundKeepingTheNewestSamples)
     }
 }
 
+// delay_line_push2 is delay_line_put2 (store, head on) and the count's saturating increment:
+// a put2 ring lays its samples where a push2 ring does and leaves the count to its caller.
+TEST(DelayLine, Put2StoresLikePush2AndLeavesTheCount)
+{
+    float sa[10];
+    float sb[10];
+    delay_line_t a;
+    delay_line_t b;
+    ASSERT_EQ(delay_line_init(&a, sa, 10, 2, 5), SERVO_OK);
+    ASSERT_EQ(delay_line_init(&b, sb, 10, 2, 5), SERVO_OK);
+    for (int k = 0; k < 13; ++k) {
+        const auto v = sample(k, 2);
+        const int32_t kept = b.count;
+        delay_line_push2(&a, v[0], v[1]);
+        delay_line_put2(&b, v[0], v[1]);
+        ASSERT_EQ(b.head, a.head) << k;
+        ASSERT_EQ(delay_line_count(&b), kept) << k;
+        ASSERT_EQ(delay_line_count(&a), std::min(k + 1, 5)) << k;
+        b.count = a.count; // what the caller keeps
+        for (int d = 1; d <= a.count; ++d) {
+            expect_sample(delay_line_at(&a, d), k + 1 - d, 2);
+            expect_sample(delay_line_at(&b, d), k + 1 - d, 2);
+        }
+    }
+}
+
 TEST(DelayLine, DelayZeroOrBeyondCountIsNull)
 {
     float storage[6];

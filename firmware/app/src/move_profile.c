@@ -14,7 +14,9 @@
  * in the window is below 2^51 in magnitude and the sum of at most 2^11 of them below 2^62 < 2^63.
  * The initial sum m ramp_p - ramp_v m(m-1)/2 is within 2^61 + 2^60. No overflow, by these bounds.
  * q() is a pure function of the stored float's bits: the integer subtracted when a value leaves
- * the window is the one added when it entered, so the sum never drifts.
+ * the window is the one added when it entered, so the sum never drifts. (Storing q() itself,
+ * int64_t, would save the second conversion, about 20 instructions a moving tick, for 8 KiB more
+ * RAM per profile: the STM32G474's RAM does not have it. Measured, not kept: issue 19.)
  */
 #define MP_Q_INV 1073741824.0f             /* 2^30 per mm */
 #define MP_RAMP_V_LIM 549755813888.0f      /* 2^39 */
@@ -110,15 +112,13 @@ static uint32_t mp_bit_length(uint32_t x)
 #endif
 }
 
-/* The float nearest to q (ties to even), as (float)q, for |q| < 2^63, times 2^-30 (exact: a
- * power of two, no underflow). From 2^32 up the magnitude is shifted right by s, the bit length of
- * its upper word (1..31), with the bits shifted out ORed into bit 0 (sticky): 32 significant bits,
- * so that the hardware's rounding of that 32-bit value to 24 bits is the rounding of the whole;
- * times 2^s and 2^-30, both exact. */
-static float mp_i64_to_mm(int64_t q)
+/* The float nearest to a (ties to even), as (float)a, for a < 2^63, times 2^-30 (exact: a power
+ * of two, no underflow). From 2^32 up a is shifted right by s, the bit length of its upper word
+ * (1..31), with the bits shifted out ORed into bit 0 (sticky): 32 significant bits, so that the
+ * hardware's rounding of that 32-bit value to 24 bits is the rounding of the whole; times 2^s and
+ * 2^-30, both exact. */
+static float mp_u64_to_mm(uint64_t a)
 {
-    const bool neg = q < 0;
-    const uint64_t a = neg ? (0u - (uint64_t)q) : (uint64_t)q;
     const uint32_t hi = (uint32_t)(a >> 32);
     const uint32_t lo = (uint32_t)a;
     float f;
@@ -131,16 +131,14 @@ static float mp_i64_to_mm(int64_t q)
         const uint32_t scale = 1u << s;
         f = ((float)y * (float)scale) * MOVE_PROFILE_Q_MM;
     }
-    return neg ? -f : f;
+    return f;
 }
 
-/* q / d truncated toward zero (the C division), for 1 <= d <= 65535: schoolbook long division,
- * 32 then 16 then 16 bits, each step a 32-bit division (the remainder < d < 2^16 and the next
- * 16 bits fit in 32). */
-static int64_t mp_div_trunc(int64_t q, uint32_t d)
+/* a / d truncated (the C division), for 1 <= d <= 65535: schoolbook long division, 32 then 16
+ * then 16 bits, each step a 32-bit division (the remainder < d < 2^16 and the next 16 bits fit in
+ * 32). */
+static uint64_t mp_div_trunc(uint64_t a, uint32_t d)
 {
-    const bool neg = q < 0;
-    const uint64_t a = neg ? (0u - (uint64_t)q) : (uint64_t)q;
     const uint32_t hi = (uint32_t)(a >> 32);
     const uint32_t lo = (uint32_t)a;
     const uint32_t q1 = hi / d;
@@ -150,8 +148,21 @@ static int64_t mp_div_trunc(int64_t q, uint32_t d)
     r = x - (q2 * d);
     x = (r << 16) | (lo & 0xFFFFu);
     const uint32_t q3 = x / d;
-    const uint64_t m = (((uint64_t)q1) << 32) | (((uint64_t)q2) << 16) | (uint64_t)q3;
-    return neg ? -(int64_t)m : (int64_t)m;
+    return (((uint64_t)q1) << 32) | (((uint64_t)q2) << 16) | (uint64_t)q3;
+}
+
+/* The window's mean as a float: (float)(sum_q / d) * MOVE_PROFILE_Q_MM, the quotient truncated
+ * toward zero (the C division), for 1 <= d <= 65535 and |sum_q| < 2^63, with the sign taken off
+ * once: that quotient is |sum_q| / d truncated, with the sign of sum_q, and the rounding to
+ * nearest of a negative value is the negated rounding of its magnitude. The sign goes back on as
+ * 0.0f - f, which is -f for f != 0 and +0 for f = +0: a zero quotient gives +0, as (float)0 does,
+ * where -f would give -0. */
+static float mp_mean_mm(int64_t sum_q, uint32_t d)
+{
+    const bool neg = sum_q < 0;
+    const uint64_t a = neg ? (0u - (uint64_t)sum_q) : (uint64_t)sum_q;
+    const float f = mp_u64_to_mm(mp_div_trunc(a, d));
+    return neg ? (0.0f - f) : f;
 }
 
 /*
@@ -168,26 +179,27 @@ static inline int64_t mp_q(float x_mm)
     const uint32_t u = wire_f32_bits(x_mm); /* the one reinterpretation of bits (wire.c) */
     const uint32_t e = (u >> 23) & 0xFFu;
     const bool neg = (u & 0x80000000u) != 0u;
+    /* e - 120 wraps below 120: one comparison selects 120 <= e < 147, the moving tick's case. */
+    const uint32_t sh = e - 120u;
     uint64_t mag;
-    if (e >= 147u) {
+    if (sh < 27u) {
+        /* 0..26: mant 2^sh < 2^50, one 32 x 32 -> 64 multiply */
+        const uint32_t mant = (u & 0x7FFFFFu) | 0x800000u;
+        const uint32_t one = 1u;
+        const uint32_t scale = one << sh;
+        mag = (uint64_t)mant * (uint64_t)scale;
+    } else if (e == 0u) {
+        return 0; /* zero or subnormal: |x| 2^30 < 1 */
+    } else if (e >= 147u) {
         if (e == 255u && (u & 0x7FFFFFu) != 0u) {
             return -(int64_t)1125899906842624; /* NaN: the clamp's lower bound, -2^50 */
         }
         mag = (uint64_t)1125899906842624u; /* 2^50 */
-    } else if (e == 0u) {
-        return 0; /* zero or subnormal: |x| 2^30 < 1 */
     } else {
         const uint32_t mant = (u & 0x7FFFFFu) | 0x800000u;
-        if (e >= 120u) {
-            const uint32_t sh = e - 120u; /* 0..26: mant 2^sh < 2^50, one 32 x 32 -> 64 multiply */
-            const uint32_t one = 1u;
-            const uint32_t scale = one << sh;
-            mag = (uint64_t)mant * (uint64_t)scale;
-        } else {
-            const uint32_t sh = 120u - e; /* 1..119 */
-            const uint32_t part = (sh >= 24u) ? 0u : (mant >> sh);
-            mag = (uint64_t)part;
-        }
+        const uint32_t rsh = 120u - e; /* 1..119 */
+        const uint32_t part = (rsh >= 24u) ? 0u : (mant >> rsh);
+        mag = (uint64_t)part;
     }
     return neg ? -(int64_t)mag : (int64_t)mag;
 }
@@ -214,6 +226,10 @@ void move_profile_prepare(move_profile_prep_t *out, const move_profile_limits_t 
     const float ts = out->lim.ts_s;
     out->dstep_mm = out->lim.a_max_mm_s2 * ts * ts;
     out->step_max_mm = out->lim.v_max_mm_s * ts;
+    /* The landing bound, once per configuration instead of on every moving tick: the products
+     * the tick computed, of the same floats, so the same bits. */
+    out->land_max_mm =
+        (out->dstep_mm < out->step_max_mm) ? (out->dstep_mm * MP_DV_TOL) : (out->step_max_mm * MP_V_TOL);
     /* m (m-1) / 2 < 2^21: in 32 bits, exactly (no 64-bit division). */
     out->ramp_steps = (m * (m - 1)) / 2;
 }
@@ -237,6 +253,7 @@ float move_profile_start_prepared(move_profile_t *mp, const move_profile_prep_t 
     /* The mean of a ramp ending at p_raw lags it by v0 Ts (m-1)/2: lead by that much. */
     mp->dstep_mm = prep->dstep_mm;
     mp->step_max_mm = prep->step_max_mm;
+    mp->land_max_mm = prep->land_max_mm;
     mp->step_mm = v0 * ts;
     mp->step_lo_mm = 0.0f;
     mp->v_raw_mm_s = v0;
@@ -288,7 +305,10 @@ static float mp_brake_step(float dist, float du)
 {
     const float h = 0.5f * du;
     const float two_ud = 2.0f * du * dist;
-    float ub = two_ud / (h + sqrtf(h * h + two_ud));
+    /* h^2 + 2 du dist has its sign bit clear (du > 0; dist = |d|: +0 up, +Inf, or a NaN with a
+     * clear sign bit), so fabsf returns its bits unchanged; it shows the compiler that sqrtf has
+     * no domain error to report: one VSQRT, without the errno test and library call. */
+    float ub = two_ud / (h + sqrtf(fabsf(h * h + two_ud)));
     const float r = ub / du;
     if (r < MP_EXACT_LEVELS) {
         const float n = (float)(int32_t)r;
@@ -309,9 +329,9 @@ static void move_profile_inner(move_profile_t *mp)
          * keeps its relative precision down to 0. */
         const float d = (mp->target_mm - mp->p_raw_mm) - mp->p_lo_mm;
         /* Land when one step within the limits covers d: at most u_max, a change of at most du
-         * from the present step, and at most du from the rest that follows. */
-        const float d_max = (du < u_max) ? (du * MP_DV_TOL) : (u_max * MP_V_TOL);
-        if (fabsf(d) <= d_max && fabsf(d - u) <= du * MP_DV_TOL) {
+         * from the present step, and at most du from the rest that follows (land_max_mm: the
+         * smaller of the first and the last, with their tolerances, prepared). */
+        if (fabsf(d) <= mp->land_max_mm && fabsf(d - u) <= du * MP_DV_TOL) {
             mp->p_raw_mm = mp->target_mm; /* the last step lands exactly */
             mp->p_lo_mm = 0.0f;
             /* At rest (v_raw 0) from now on; the step taken is kept so that a new target at
@@ -399,12 +419,12 @@ float move_profile_step_full(move_profile_t *mp)
     const int32_t m = mp->lim.ma_len;
     const float p = mp->p_raw_mm;
     int64_t leaving;
-    if (mp->written < m) {
+    if (mp->written >= m) {
+        leaving = mp_q(mp->ring_mm[mp->head]); /* the integer added when it entered */
+    } else {
         /* Not written since the start (then head == written): the implicit ramp's value. */
         leaving = mp->ramp_p_q - mp->ramp_v_q * (int64_t)(m - 1 - mp->head);
         mp->written += 1;
-    } else {
-        leaving = mp_q(mp->ring_mm[mp->head]);
     }
     mp->sum_q += mp_q(p) - leaving;
     mp->ring_mm[mp->head] = p;
@@ -418,8 +438,7 @@ float move_profile_step_full(move_profile_t *mp)
      * monotonic, so the output never leaves the range of the window's values (a float x with
      * |x| >= 2^-7 mm is a whole number of 2^-30 mm, and so q(x) = x 2^30 exactly): no overshoot
      * of the target or of a soft limit by rounding. */
-    const int64_t mean_q = mp_div_trunc(mp->sum_q, (uint32_t)m); /* truncation intended */
-    mp->out_mm = mp_i64_to_mm(mean_q); /* (float)mean_q * MOVE_PROFILE_Q_MM */
+    mp->out_mm = mp_mean_mm(mp->sum_q, (uint32_t)m); /* (float)(sum_q / m) * MOVE_PROFILE_Q_MM */
     if (mp->run_len >= m && mp->v_raw_mm_s == 0.0f) {
         mp->out_mm = p; /* exact rest: the fixed-point mean of equal floats can round */
     }

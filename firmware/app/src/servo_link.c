@@ -133,13 +133,13 @@ static void servo_link_meter_apply(const servo_meter_sample_t *e)
 
 /* Fold the samples appended before the interrupt's head was `head` (the head as of the status
  * being computed, so its meter fields are those of the same tick). A slot is read and then the
- * head looked at again: if the interrupt has since appended a whole ring over it, the sample may
- * be torn, so it and the rest are skipped as lost (counted, the window restarted), as are samples
- * overwritten before the fold began. Background context; O(SERVO_LINK_METER_DEPTH). */
+ * head looked at again: if the interrupt has appended a whole ring over it (before the fold began
+ * or while the slot was read), the sample may be torn, so it and the rest are skipped as lost
+ * (counted, the window restarted). Background context; O(SERVO_LINK_METER_DEPTH). */
 static void servo_link_meter_fold(uint32_t head)
 {
     uint32_t i = g_servo_link.meter_tail;
-    bool lost = (head - i) > SERVO_LINK_METER_DEPTH;
+    bool lost = false;
     while (!lost && i != head) {
         hal_board_barrier(); /* the slot after the head read */
         const servo_meter_sample_t e = g_servo_meter_q[i & (SERVO_LINK_METER_DEPTH - 1u)];

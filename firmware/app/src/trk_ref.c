@@ -93,9 +93,10 @@ static void trk_ref_setup(trk_ref_t *t, move_profile_t *prof, const trk_path_t *
     t->period_n = n;
     t->period_sub = p_sub;
     t->sub_step = step;
-    t->phase = 0;
     t->path_ticks = 0;
     const int32_t p4 = 4 * p_sub;
+    t->quarter_len = p4;
+    t->quarter_step = 4 * step;
     t->turns_den = (float)p4; /* exact: 4 P <= 2^24 */
     /* base(0) of each entry, trk_ref_base_q(offset, A, P, q, 0) without its arithmetic: the turns
      * are P / (4 P) = 0.25 (crest, q = P) and 3 P / (4 P) = 0.75 (trough, q = 3 P), both exact,
@@ -115,7 +116,7 @@ static bool trk_ref_start_on_path(trk_ref_t *t, float p0_mm, bool at_rest)
     if (!(at_rest && p0_mm == t->entry_mm)) {
         return false;
     }
-    t->mode = TRK_REF_PATH;
+    t->on_path = true;
     t->path_ticks = 1;
     t->out_mm = t->entry_mm;
     return true;
@@ -138,7 +139,7 @@ float trk_ref_enter(trk_ref_t *t, move_profile_t *prof, const trk_path_t *path,
     }
     /* The profile lands bit for bit on its target (move_profile.h), so once it is done its
      * output is the entry point itself. */
-    t->mode = TRK_REF_APPROACH;
+    t->on_path = false;
     t->out_mm = move_profile_start(prof, lim, p0_mm, v0_mm_s);
     move_profile_set_target(prof, t->entry_mm);
     return t->out_mm;
@@ -151,7 +152,7 @@ float trk_ref_enter_moving(trk_ref_t *t, move_profile_t *prof, const trk_path_t 
     if (trk_ref_start_on_path(t, p0, move_profile_done(prof))) {
         return t->out_mm;
     }
-    t->mode = TRK_REF_APPROACH;
+    t->on_path = false;
     t->out_mm = p0;
     move_profile_set_target(prof, t->entry_mm);
     return t->out_mm;
@@ -193,41 +194,55 @@ float trk_ref_stop_reach(const trk_path_t *path, float ts_s, float a_max_mm_s2, 
 
 int32_t trk_ref_path_ticks(const trk_ref_t *t)
 {
-    return (t->mode == TRK_REF_PATH) ? t->path_ticks : 0;
+    return t->path_ticks; /* 0 during the approach */
 }
 
 int32_t trk_ref_phase(const trk_ref_t *t)
 {
-    return t->phase;
+    /* quarter_pos = 4 j + q reduced into [0, 4 P), q in [0, 4 P) and j in [0, P): 4 j is the
+     * difference reduced into [0, 4 P) (one wrap). */
+    int32_t d = t->quarter_pos - t->quarter_q;
+    if (d < 0) {
+        d += t->quarter_len;
+    }
+    return d / 4;
 }
 
 float trk_ref_step(trk_ref_t *t)
 {
-    if (t->mode == TRK_REF_APPROACH) {
+    const int32_t ticks = t->path_ticks;
+    if (ticks == 0) {
+        /* The approach (path_ticks is 0 exactly while on_path is false). */
         if (!move_profile_done(t->approach)) {
             t->out_mm = move_profile_step(t->approach);
             return t->out_mm;
         }
         /* The profile's output rested on the entry point last tick: the path starts at j = 0. */
-        t->mode = TRK_REF_PATH;
-        t->phase = 0;
+        t->on_path = true;
         t->quarter_pos = t->quarter_q;
         t->path_ticks = 1;
         t->out_mm = trk_ref_base(t, 0);
         return t->out_mm;
     }
-    /* One tick on: sub_step units, wrapping at the period (step <= P, so one wrap). */
-    const int32_t next = t->phase + t->sub_step;
-    t->phase = (next >= t->period_sub) ? (next - t->period_sub) : next;
-    t->path_ticks = (t->path_ticks < INT32_MAX) ? t->path_ticks + 1 : INT32_MAX;
-    /* trk_ref_base(t, phase) without its reduction: the phase is in [0, P) already and 4 j + q
-     * advances by 4 sub_step <= 4 P, so one wrap keeps it in [0, 4 P); the turns qq / (4 P) are in
-     * [0, 1), where fmath_sin_turns' reduction is t -> t - 1 above a half (fmath_sin_half_turn
-     * does the rest): the same operations on the same floats, so the same bits. */
-    const int32_t n4 = 4 * t->period_sub;
-    const int32_t qq = t->quarter_pos + (4 * t->sub_step);
-    t->quarter_pos = (qq >= n4) ? (qq - n4) : qq;
-    const float turns = (float)t->quarter_pos / t->turns_den;
-    t->out_mm = t->offset_mm + (t->amp_mm * fmath_sin_half_turn((turns > 0.5f) ? (turns - 1.0f) : turns));
+    /* path_ticks + 1, saturating at INT32_MAX: ticks is in [1, INT32_MAX], so ticks + 1 as a
+     * uint32_t has its top bit set only at 2^31, and subtracting that bit gives INT32_MAX back. */
+    const uint32_t ticks_next = (uint32_t)ticks + 1u;
+    const uint32_t ticks_sat = ticks_next - (ticks_next >> 31);
+    t->path_ticks = (int32_t)ticks_sat;
+    /* One tick on: the phase j advances by sub_step <= P units, so 4 j + q advances by
+     * 4 sub_step <= 4 P and one wrap keeps it in [0, 4 P) (j itself: trk_ref_phase). Then
+     * trk_ref_base(t, j) without its reduction: the turns qq / (4 P) are in [0, 1), where
+     * fmath_sin_turns' reduction is t -> t - 1 above a half (fmath_sin_half_turn does the rest):
+     * the same operations on the same floats, so the same bits. Its test turns > 0.5 is taken on
+     * the integers, 2 qq > 4 P, the same answer: 2 qq - 4 P is even, so when positive the exact
+     * quotient is at least 0.5 + 1/(4 P) >= 0.5 + 2^-24 (4 P <= 2^24), a float, and rounds to no
+     * less; otherwise the quotient is at most 0.5, a float too, and rounds to no more. */
+    const int32_t n4 = t->quarter_len;
+    const int32_t next = t->quarter_pos + t->quarter_step;
+    const int32_t qq = (next >= n4) ? (next - n4) : next;
+    t->quarter_pos = qq;
+    const float turns = (float)qq / t->turns_den;
+    const float half_turn = ((2 * qq) > n4) ? (turns - 1.0f) : turns;
+    t->out_mm = t->offset_mm + (t->amp_mm * fmath_sin_half_turn(half_turn));
     return t->out_mm;
 }

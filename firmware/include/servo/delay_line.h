@@ -46,17 +46,29 @@ void delay_line_reset(delay_line_t *dl);
 void delay_line_push(delay_line_t *dl, const float *sample);
 
 /**
- * delay_line_push for a ring of width 2, without the generic width loop: the sample (a, b).
- * Only for rings initialised with width 2 (the law (18) ring of (y, u)). Interrupt context;
+ * The store and head advance of delay_line_push2 without the count: the sample (a, b) goes into
+ * slot head, head moves on (wrapping at length). Only for a caller that then keeps the count
+ * itself, saturating at length (delay_line_push2 is this and that increment; the law (18) ring
+ * folds it into its own counter, smrc_arx_record_inline). Width-2 rings only. Interrupt context;
  * inline: it sits on the control path.
  */
-static inline void delay_line_push2(delay_line_t *dl, float a, float b)
+static inline void delay_line_put2(delay_line_t *dl, float a, float b)
 {
     const int32_t offset = 2 * dl->head;
     float *dst = &dl->buf[offset];
     dst[0] = a;
     dst[1] = b;
     dl->head = (dl->head + 1 < dl->length) ? (dl->head + 1) : 0;
+}
+
+/**
+ * delay_line_push for a ring of width 2, without the generic width loop: the sample (a, b).
+ * Only for rings initialised with width 2 (the law (18) ring of (y, u)). Interrupt context;
+ * inline: it sits on the control path.
+ */
+static inline void delay_line_push2(delay_line_t *dl, float a, float b)
+{
+    delay_line_put2(dl, a, b);
     if (dl->count < dl->length) {
         dl->count++;
     }

@@ -122,11 +122,16 @@ static inline void smrc_tick_computed(smrc_tick_t *t, float s, int32_t lag, floa
 }
 
 /** The tick applied u_applied: the next s measures d only if that is what was asked.
+ *  A tick without a compute writes target_valid alone (computed is 0 already).
  *  Interrupt context (inline: every tick). */
 static inline void smrc_tick_recorded(smrc_tick_t *t, float u_applied)
 {
-    t->target_valid = (t->computed != 0 && u_applied == t->u_req) ? 1 : 0;
-    t->computed = 0;
+    if (t->computed != 0) {
+        t->computed = 0;
+        t->target_valid = (u_applied == t->u_req) ? 1 : 0;
+    } else {
+        t->target_valid = 0; /* computed stays 0 */
+    }
 }
 
 /** Configuration of the general law. */

@@ -71,7 +71,8 @@ typedef struct {
     int32_t fresh_lag_filtered; /**< lag N with the filtered read once fresh reaches this: the
                                  ring length N + 1 + extra; never for the paper's read */
     delay_line_t hist;      /**< per sample: y, u applied */
-    int32_t fresh;          /**< samples recorded since the last smrc_arx_mark (saturating at N + 1) */
+    int32_t fresh;          /**< samples recorded since the last smrc_arx_mark (saturating at the
+                                 ring length, N + 1 with the paper's read; never above hist.count) */
     float r_prev;           /**< r[k-1] of the sample last recorded */
     float e;                /**< e2[k] = y[k] - r[k] of the last compute */
     smrc_tick_t tick;       /**< s, lag, target, u_req of the last compute; the measured d */
@@ -118,11 +119,21 @@ servo_err_t smrc_arx_compute(smrc_arx_t *st, float y, float r, float r_next, flo
 void smrc_arx_record(smrc_arx_t *st, float y, float r, float u_applied);
 
 /** smrc_arx_record, inline (the drive's interrupt records both rings every tick: no call).
- *  The same operations: smrc_arx_record is this. Interrupt context. */
+ *  The same operations: smrc_arx_record is this. Interrupt context.
+ *  The push (delay_line_push2) with its count folded into fresh's update: both saturate at the
+ *  ring length, and fresh <= count always (a mark zeroes fresh alone, a reset both, a record
+ *  raises each one below the length), so a saturated fresh means a full ring: one comparison
+ *  once the ring is full and a period has been recorded since the mark. */
 static inline void smrc_arx_record_inline(smrc_arx_t *st, float y, float r, float u_applied)
 {
-    delay_line_push2(&st->hist, y, u_applied);
-    st->fresh = (st->fresh < st->hist.length) ? (st->fresh + 1) : st->hist.length;
+    const int32_t len = st->hist.length;
+    delay_line_put2(&st->hist, y, u_applied);
+    if (st->fresh < len) {
+        st->fresh++;
+        if (st->hist.count < len) {
+            st->hist.count++;
+        }
+    }
     st->r_prev = r;
     smrc_tick_recorded(&st->tick, u_applied);
 }

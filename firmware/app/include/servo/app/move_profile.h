@@ -66,6 +66,7 @@ typedef struct {
     move_profile_limits_t lim; /**< the limits clamped into their admissible ranges */
     float dstep_mm;            /**< a_max Ts^2 */
     float step_max_mm;         /**< v_max Ts */
+    float land_max_mm;         /**< move_profile_t's land_max_mm */
     int32_t ramp_steps;        /**< ma_len (ma_len - 1) / 2 */
 } move_profile_prep_t;
 
@@ -80,6 +81,8 @@ typedef struct {
     float step_lo_mm;   /**< rounding error of step_mm */
     float dstep_mm;     /**< a_max Ts^2: the step's change per tick at a_max */
     float step_max_mm;  /**< v_max Ts: the longest step */
+    float land_max_mm;  /**< the longest remaining distance one step lands on: dstep_mm
+                             (1 + 0.1 %) if dstep_mm < step_max_mm, else step_max_mm (1 + 0.01 %) */
     float target_mm;    /**< goal when !stopping */
     bool stopping;      /**< true: decelerate to rest wherever that is */
     int64_t sum_q;      /**< exact sum of the window, in units of MOVE_PROFILE_Q_MM */

@@ -72,12 +72,6 @@ typedef struct {
                            period_n <= TRK_REF_N_FRAC_MAX) */
 } trk_path_t;
 
-/** Phase of the reference. */
-typedef enum {
-    TRK_REF_APPROACH = 0, /**< S-curve towards the entry point */
-    TRK_REF_PATH = 1      /**< on the periodic path */
-} trk_ref_mode_t;
-
 /** State of the tracking reference (static allocation by the owner). */
 typedef struct {
     float offset_mm;
@@ -87,11 +81,16 @@ typedef struct {
     int32_t sub_step;    /**< phase units per tick: 1 for a whole period, 256 */
     int32_t quarter_q;   /**< base(j) = offset + A sin(2 pi (4 j + q) / (4 P)), P = period_sub,
                               j the phase in units: q = P crest entry, 3 P trough entry */
-    int32_t phase;       /**< j in [0, P): phase of the present output, in phase units */
-    int32_t quarter_pos; /**< 4 j + q reduced into [0, 4 P): the sine's argument is this / (4 P) */
+    int32_t quarter_pos; /**< 4 j + q reduced into [0, 4 P), j in [0, P) the phase of the present
+                              output in phase units (trk_ref_phase): the sine's argument is this
+                              / (4 P) */
+    int32_t quarter_step; /**< 4 sub_step: what quarter_pos advances by per tick */
+    int32_t quarter_len; /**< 4 P, where quarter_pos wraps */
     float turns_den;     /**< 4 P as a float (exact: 4 P <= 2^24) */
-    int32_t path_ticks;  /**< path samples output, present one included (saturating) */
-    trk_ref_mode_t mode;
+    int32_t path_ticks;  /**< path samples output, present one included (saturating); 0 exactly
+                              during the approach */
+    bool on_path;        /**< the phase of the reference: false during the S-curve towards the
+                              entry point, true on the periodic path (path_ticks > 0) */
     float entry_mm;      /**< base(0): target of the approach */
     move_profile_t *approach; /**< the caller's profile that runs the approach */
     float out_mm;        /**< present r[k] */
@@ -154,7 +153,7 @@ float trk_ref_step(trk_ref_t *t);
  *  context, O(1) (inline: the interrupt asks every tick). */
 static inline bool trk_ref_on_path(const trk_ref_t *t)
 {
-    return t->mode == TRK_REF_PATH;
+    return t->on_path;
 }
 
 /** Path samples output so far, the present one included (0 during the approach), saturating at
