@@ -381,10 +381,10 @@ static void servo_isr_arx_seed(smrc_arx_t *dst, const smrc_arx_t *src)
     const float *d2 = delay_line_at(&src->hist, 2); /* (y, u) of delay 2, NULL if not held */
     const float *d1 = delay_line_at(&src->hist, 1);
     if (d2 != NULL) {
-        smrc_arx_record(dst, d2[0], src->r_prev, d2[1]);
+        smrc_arx_record_inline(dst, d2[0], src->r_prev, d2[1]);
     }
     if (d1 != NULL) {
-        smrc_arx_record(dst, d1[0], src->r_prev, d1[1]); /* r_prev: r[k-1] */
+        smrc_arx_record_inline(dst, d1[0], src->r_prev, d1[1]); /* r_prev: r[k-1] */
     }
     smrc_arx_mark(dst);
 }
