@@ -130,6 +130,24 @@ void smrc_arx_mark(smrc_arx_t *st)
     st->fresh = 0;
 }
 
+void smrc_arx_seed(smrc_arx_t *dst, const smrc_arx_t *src)
+{
+    /* reset: head and count 0; the records: n samples put from slot 0 on (length >= 2 >= n: the
+     * count is n, no saturation), fresh n, r_prev src's when n > 0, each tick state left as reset
+     * leaves it (a record after no compute: target_valid 0, computed 0); the mark: fresh 0. */
+    const int32_t n = (src->hist.count < 2) ? src->hist.count : 2;
+    delay_line_reset(&dst->hist);
+    for (int32_t d = n; d >= 1; --d) {
+        const float *x = delay_line_at(&src->hist, d); /* not NULL: 1 <= d <= count */
+        delay_line_put2(&dst->hist, x[0], x[1]);
+    }
+    dst->hist.count = n;
+    dst->fresh = 0;
+    dst->r_prev = (n > 0) ? src->r_prev : 0.0f;
+    dst->e = 0.0f;
+    smrc_tick_reset(&dst->tick);
+}
+
 /* What one step reads of the history (and the d* of its lag). */
 typedef struct {
     int32_t lag;

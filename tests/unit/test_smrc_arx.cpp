@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <functional>
 #include <vector>
 
@@ -320,6 +321,70 @@ TEST(SmrcArx, ConfigureKeepsHistoryForSamePeriodAndClearsItForNewPeriod)
     cfg.gains.period_n = 4;
     ASSERT_EQ(smrc_arx_configure(&st, &cfg), SERVO_OK);
     EXPECT_EQ(smrc_arx_history(&st), 0);
+}
+
+
+// Issue 19: smrc_arx_seed is smrc_arx_reset, smrc_arx_record of the source's samples of delays 2
+// and 1 (those it holds) with its r[k-1], and smrc_arx_mark: the same state field for field and
+// the same ring slots, for sources holding 0, 1, 2 and many samples, into rings of both lengths
+// the drive uses (the SMC's, 2 samples, and a tracking ring), over a stale destination.
+TEST(SmrcArxSeed, IsTheResetTheTwoRecordsAndTheMark)
+{
+    for (const int32_t dst_n : {1, 7}) {
+        for (const int32_t src_n : {1, 7}) {
+            for (const int held : {0, 1, 2, 5, 30}) {
+                static float src_store[SMRC_ARX_HIST_FLOATS(8)];
+                static float a_store[SMRC_ARX_HIST_FLOATS(8)];
+                static float b_store[SMRC_ARX_HIST_FLOATS(8)];
+                smrc_arx_t src{};
+                smrc_arx_t a{};
+                smrc_arx_t b{};
+                smrc_arx_config_t cs = paper_config(src_n, 0.0f);
+                smrc_arx_config_t cd = paper_config(dst_n, 0.0f);
+                ASSERT_EQ(smrc_arx_init(&src, &cs, src_store, SMRC_ARX_HIST_FLOATS(8)), SERVO_OK);
+                ASSERT_EQ(smrc_arx_init(&a, &cd, a_store, SMRC_ARX_HIST_FLOATS(8)), SERVO_OK);
+                ASSERT_EQ(smrc_arx_init(&b, &cd, b_store, SMRC_ARX_HIST_FLOATS(8)), SERVO_OK);
+                for (int k = 0; k < held; ++k) {
+                    const float y = 0.01f * (float)(k * k % 17) - 0.05f;
+                    smrc_arx_record(&src, y, 0.002f * (float)k, 0.3f - 0.07f * (float)k);
+                }
+                for (int k = 0; k < 11; ++k) { // stale history and tick state in both destinations
+                    float u = 0.0f;
+                    (void)smrc_arx_compute(&a, 0.1f * (float)k, 0.0f, 0.0f, &u);
+                    smrc_arx_record(&a, 0.1f * (float)k, 0.0f, u);
+                    (void)smrc_arx_compute(&b, 0.1f * (float)k, 0.0f, 0.0f, &u);
+                    smrc_arx_record(&b, 0.1f * (float)k, 0.0f, u);
+                }
+                float u = 0.0f;
+                (void)smrc_arx_compute(&a, 1.0f, 0.5f, 0.5f, &u); // computed, not recorded
+                (void)smrc_arx_compute(&b, 1.0f, 0.5f, 0.5f, &u);
+                smrc_arx_reset(&a);
+                for (int32_t d = std::min(held, 2); d >= 1; --d) {
+                    const float *x = delay_line_at(&src.hist, d);
+                    ASSERT_NE(x, nullptr);
+                    smrc_arx_record(&a, x[0], src.r_prev, x[1]);
+                }
+                smrc_arx_mark(&a);
+                smrc_arx_seed(&b, &src);
+                SCOPED_TRACE(testing::Message() << "dst N " << dst_n << ", src N " << src_n << ", held " << held);
+                EXPECT_EQ(a.hist.head, b.hist.head);
+                EXPECT_EQ(a.hist.count, b.hist.count);
+                EXPECT_EQ(a.fresh, b.fresh);
+                EXPECT_EQ(std::memcmp(&a.r_prev, &b.r_prev, sizeof(float)), 0);
+                EXPECT_EQ(std::memcmp(&a.e, &b.e, sizeof(float)), 0);
+                EXPECT_EQ(std::memcmp(&a.tick, &b.tick, sizeof a.tick), 0);
+                for (int32_t d = 1; d <= a.hist.count; ++d) {
+                    EXPECT_EQ(std::memcmp(delay_line_at(&a.hist, d), delay_line_at(&b.hist, d), 2 * sizeof(float)), 0) << d;
+                }
+                // and the next step is the same
+                float ua = 0.0f;
+                float ub = 0.0f;
+                ASSERT_EQ(smrc_arx_compute(&a, 0.2f, 0.1f, 0.12f, &ua), SERVO_OK);
+                ASSERT_EQ(smrc_arx_compute(&b, 0.2f, 0.1f, 0.12f, &ub), SERVO_OK);
+                EXPECT_EQ(std::memcmp(&ua, &ub, sizeof ua), 0);
+            }
+        }
+    }
 }
 
 } // namespace

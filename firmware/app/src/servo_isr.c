@@ -363,6 +363,8 @@ static void servo_isr_brake(servo_isr_t *z)
 }
 
 /*
+ * Reference, law, clamp, command, record, monitors (servo_isr_control, below).
+ *
  * Law (18)'s two instances share the work of recording (issue 19): only the one that runs records
  * its ring, and the other, when it runs next, is seeded from the ring of the one that ran with
  * all its step can read of the history then, as if it had recorded every tick: the samples of
@@ -373,23 +375,8 @@ static void servo_isr_brake(servo_isr_t *z)
  * (no d measured on the first step), as the ticks it only recorded left it. Both rings are cleared
  * at ENABLE and recorded the same samples since, so the source holds two samples exactly when the
  * seeded ring would have (a tracking ring restarted by a new N just before TRACK now gets the real
- * samples instead of the rest-before-start rule). Interrupt context; O(1).
+ * samples instead of the rest-before-start rule). smrc_arx_seed does it (O(1)). Interrupt context.
  */
-static void servo_isr_arx_seed(smrc_arx_t *dst, const smrc_arx_t *src)
-{
-    smrc_arx_reset(dst);
-    const float *d2 = delay_line_at(&src->hist, 2); /* (y, u) of delay 2, NULL if not held */
-    const float *d1 = delay_line_at(&src->hist, 1);
-    if (d2 != NULL) {
-        smrc_arx_record_inline(dst, d2[0], src->r_prev, d2[1]);
-    }
-    if (d1 != NULL) {
-        smrc_arx_record_inline(dst, d1[0], src->r_prev, d1[1]); /* r_prev: r[k-1] */
-    }
-    smrc_arx_mark(dst);
-}
-
-/* Reference, law, clamp, command, record, monitors. */
 static void servo_isr_control(servo_isr_t *z)
 {
     if (z->brake_left > 0) {
@@ -442,7 +429,7 @@ static void servo_isr_control(servo_isr_t *z)
     } else {
         smrc_arx_t *law = (tracking != 0) ? &z->trk : &z->smc;
         if (tracking != z->rec_trk) { /* the other instance recorded the last tick */
-            servo_isr_arx_seed(law, (tracking != 0) ? &z->smc : &z->trk);
+            smrc_arx_seed(law, (tracking != 0) ? &z->smc : &z->trk); /* see above */
             z->rec_trk = tracking;
         }
         if (smrc_arx_compute(law, y, z->ref_k, z->ref_next, &u_req) != SERVO_OK) {
@@ -454,7 +441,7 @@ static void servo_isr_control(servo_isr_t *z)
         hal_drive_set_command(u);
         z->u_v = u;
         /* The applied (clamped) u: no wind-up of the period memory. The running instance only:
-         * the other is seeded when it runs next (servo_isr_arx_seed). */
+         * the other is seeded when it runs next (smrc_arx_seed). */
         smrc_arx_record_inline(law, z->y_mm, z->ref_k, u); /* no call: every tick */
         if (tracking != 0 && z->ref_k_on_path == 0) {
             /* The repetitive law engages only on a full period recorded on the path. */

@@ -107,6 +107,15 @@ void smrc_arx_reset(smrc_arx_t *st);
 void smrc_arx_mark(smrc_arx_t *st);
 
 /**
+ * Start dst afresh from another instance's history: what smrc_arx_reset(dst), then
+ * smrc_arx_record of src's samples of delays 2 and 1 (those src holds) with r = src's r[k-1], then
+ * smrc_arx_mark(dst) leave, field for field and slot for slot, without the calls. For two
+ * instances of which only the running one records (the drive's SMC and tracking instances): the
+ * one that runs next gets all its lag-1 step reads. dst != src. Interrupt context; O(1).
+ */
+void smrc_arx_seed(smrc_arx_t *dst, const smrc_arx_t *src);
+
+/**
  * u[k] from the measured y[k], the reference r[k] and the next reference r[k+1].
  * Refuses non-finite inputs or result (nothing changes). Interrupt context, O(1) in N.
  */

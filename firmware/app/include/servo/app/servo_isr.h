@@ -39,7 +39,7 @@ typedef struct {
     int32_t laws_need_cfg;   /**< the swap's gains are not yet in the laws */
     int32_t rec_trk;         /**< law (18): the instance whose ring the last control tick recorded
                                   (1 tracking, 0 SMC); the other's ring is seeded from it when it
-                                  runs next (servo_isr_arx_seed) */
+                                  runs next (smrc_arx_seed) */
     int32_t band_key;        /**< 2 lag + law_id band_mm was chosen for; -1: to be chosen again
                                   (a swap; boot): servo_isr_monitors */
     float stall_thr_mm;      /**< act.stall_travel_mm, +Inf when it is off (not > 0) */
@@ -78,7 +78,7 @@ typedef struct {
     servo_rt_t act;          /**< configuration in use (from the last swap) */
     smrc_arx_t smc, trk;     /**< the SMC (N = 1) and the tracking law; the running one records every
                                   enabled tick, the other is seeded with its last two samples when
-                                  it runs next (servo_isr_arx_seed) */
+                                  it runs next (smrc_arx_seed) */
     smrc_pp_t smc_pp, trk_pp;/**< the same two roles in the smrc_pp form; each shares its ring
                                   with the smrc_arx instance of its role: only the form of pp_on
                                   computes and records */
