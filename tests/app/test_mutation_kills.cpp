@@ -292,6 +292,29 @@ TEST_F(MutationKills, LagNEngagesOnNPlusOneSamplesOfThePathNotOnTheSeededOnes)
     EXPECT_EQ(first_lag_n, 101);
 }
 
+// Issue 19: ENABLE switches the amplifier on with a zero command in the tick that takes it; the
+// law runs from the next tick (the ENABLE tick carries the enable's work only). With a d1* the
+// SMC's first command is not zero, so the two ticks tell the order apart.
+TEST_F(MutationKills, EnableTickCommandsZeroAndTheLawRunsFromTheNextTick)
+{
+    set_float("host_timeout_s", 0.0f);
+    set_float("d1star_mm", 0.02f);
+    step(2);
+    ASSERT_FALSE(hal_fake.enabled);
+    const hal_can_frame_t f = simple(CAN_CMD_ENABLE);
+    ASSERT_TRUE(hal_fake_rx(&f));
+    servo_poll(); // the background hands ENABLE over
+    hal_fake_isr(servo_isr);
+    ASSERT_EQ(status().state, SERVO_STATE_HOLD) << "taken in this tick";
+    EXPECT_TRUE(hal_fake.enabled);
+    EXPECT_EQ(hal_fake.cmd_v, 0.0f) << "the ENABLE tick commands zero";
+    EXPECT_EQ(status().cmd_v, 0.0f);
+    servo_poll();
+    hal_fake_isr(servo_isr);
+    EXPECT_NE(hal_fake.cmd_v, 0.0f) << "the law's first command, d1* in it";
+    EXPECT_EQ(status().cmd_v, hal_fake.cmd_v);
+}
+
 // Kills par.pos_order_le: the soft limits must be strictly ordered; equal limits leave no
 // position inside (and the counts of the two limits would cross).
 TEST(ParamsMutationKills, EqualSoftLimitsAreRefused)

@@ -61,7 +61,8 @@ servo_cli_test(cli.run_writes_trace_columns LABELS sim
 
 # Issue 12's "Done when": with the Q filter off and whole periods, the paper's reproduction, the
 # pmslm experiments and the replayed drive session are bit-identical to the code before it (the
-# hashes were recorded from a66f01e). A changed digit anywhere in a trace fails it.
+# hashes were recorded from a66f01e; the drive's row at issue 19, see the list). A changed digit
+# anywhere in a trace fails it.
 add_test(NAME sim.traces_bit_identical_before_the_q_filter
   COMMAND ${CMAKE_COMMAND} -DSERVO_SIM=$<TARGET_FILE:servo_sim>
           -DLIST=${CMAKE_CURRENT_SOURCE_DIR}/data/traces_before_issue12.sha256

@@ -559,16 +559,24 @@ void servo_isr(void)
     z->post_seen = posted;
     servo_isr_swap(z, handover);
     servo_isr_sense(z);
-    if (servo_mode_enabled(z->state)) {
+    const bool on = servo_mode_enabled(z->state);
+    if (on) {
         z->ref_prev = z->ref_k; /* r[k] is what the last tick planned as r[k+1] */
         z->ref_k = z->ref_next;
         z->ref_k_on_path = z->ref_next_on_path;
     }
-    servo_isr_watchdog(z);
+    servo_isr_watchdog(z); /* HOST_LOST leads from an enabled state to STOPPING, enabled */
+    /* The law runs in a tick that began enabled and still is. ENABLE (the one event from a
+     * disabled state to an enabled one) switches the amplifier on with a zero command in the tick
+     * that takes it, and the law runs from the next tick, on the reference act_enable put in place
+     * (issue 19: the ENABLE tick no longer carries the law's first step besides the enable). Only
+     * the commands can end an enabled state after the sense (faults, DISABLE, ESTOP). */
+    bool run = on;
     if (handover) {
         servo_isr_commands(z);
+        run = on && servo_mode_enabled(z->state);
     }
-    if (servo_mode_enabled(z->state)) {
+    if (run) {
         servo_isr_control(z);
     } else {
         z->u_v = 0.0f;
