@@ -370,6 +370,10 @@ TEST(trk_ref, StepOnThePathHasTheBitsOfBase)
             for (int32_t k = 0; k < ticks; ++k) {
                 ASSERT_EQ(bits(r), bits(trk_ref_base(&t, trk_ref_phase(&t))))
                     << "N " << path.period_n << " + " << path.frac_q8 << "/256, tick " << k;
+                // the sine's argument 4 j + q stays reduced into [0, 4 P) (trk_ref.h), the wrap
+                // at 4 P exactly included (the crest's q = P reaches it at j = 3 P / 4)
+                ASSERT_GE(t.quarter_pos, 0) << "tick " << k;
+                ASSERT_LT(t.quarter_pos, t.quarter_len) << "N " << path.period_n << ", tick " << k;
                 r = trk_ref_step(&t);
             }
         }
