@@ -25,10 +25,10 @@ inline void servo_isr_at_point()
     hal_fake.in_isr -= 1;
 }
 
-/** One background pass with the interrupt at its at-th preemption point; the points it passed. */
-inline int poll_preempted_at(int at)
+/** One background pass with hook run at its at-th preemption point; the points it passed. */
+inline int poll_with_hook_at(void (*hook)(void), int at)
 {
-    hal_fake.preempt_hook = servo_isr_at_point;
+    hal_fake.preempt_hook = hook;
     hal_fake.preempt_at = at;
     hal_fake.preempt_points = 0;
     servo_poll();
@@ -36,6 +36,12 @@ inline int poll_preempted_at(int at)
     hal_fake.preempt_hook = nullptr;
     hal_fake.preempt_at = 0;
     return points;
+}
+
+/** One background pass with the interrupt at its at-th preemption point; the points it passed. */
+inline int poll_preempted_at(int at)
+{
+    return poll_with_hook_at(servo_isr_at_point, at);
 }
 
 class FakeDriveTest : public ::testing::Test {
@@ -79,6 +85,15 @@ protected:
     }
 
     void enable() { ASSERT_EQ(reply_reason(simple(CAN_CMD_ENABLE)), SERVO_OK); }
+
+    /** The fake axis does not follow the reference (its encoder moves only when a test moves it):
+     *  no following-error, stall or host-watchdog trip gets in the way of what a test watches. */
+    void free_fake_axis()
+    {
+        set_float("follow_err_max_mm", 1000.0f);
+        set_float("stall_travel_mm", 0.0f);
+        set_float("host_timeout_s", 0.0f);
+    }
 };
 
 } // namespace apptest

@@ -178,12 +178,7 @@ TEST_F(BgLink, ASlotFreedDuringAPassGoesToTheWaitingReply)
         run(1, 1);               // handed over
         hal_fake_isr(servo_isr); // executed: its result waits for the background
         const int32_t full_at = hal_fake.tx_count;
-        hal_fake.preempt_hook = bus_frees_one;
-        hal_fake.preempt_at = at;
-        hal_fake.preempt_points = 0;
-        servo_poll();
-        const int points = hal_fake.preempt_points;
-        hal_fake.preempt_hook = nullptr;
+        const int points = poll_with_hook_at(bus_frees_one, at);
         max_points = std::max(max_points, points);
         for (int i = 0; i < 3; ++i) {
             servo_poll(); // the bus transmits nothing more
@@ -754,9 +749,7 @@ TEST_F(BgLink, MeterFoldedLateWithinTheRingGivesTheSameResults)
         hal_fake_reset();
         servo_init();
         step(1);
-        set_float("host_timeout_s", 0.0f);
-        set_float("stall_travel_mm", 0.0f); // the fake encoder does not follow the reference
-        set_float("follow_err_max_mm", 1000.0f);
+        free_fake_axis();
         hal_fake.enc_counts = 40;
         step(1);
         enable();
@@ -789,9 +782,7 @@ TEST_F(BgLink, MeterFoldedLateWithinTheRingGivesTheSameResults)
 // (servo_link_meter_lost), restarts the window, keeps the last result, and measures again.
 TEST_F(BgLink, MeterSamplesOverwrittenBeforeTheFoldAreCountedLostAndTheMeterStartsOver)
 {
-    set_float("host_timeout_s", 0.0f);
-    set_float("stall_travel_mm", 0.0f);
-    set_float("follow_err_max_mm", 1000.0f);
+    free_fake_axis();
     enable();
     step(250);
     const servo_status_t before = status();
@@ -822,9 +813,7 @@ TEST_F(BgLink, MeterFoldPreemptedForAWholeRingAtAnyPointNeverUsesAnOverwrittenSa
         hal_fake_reset();
         servo_init();
         step(1);
-        set_float("host_timeout_s", 0.0f);
-        set_float("stall_travel_mm", 0.0f);
-        set_float("follow_err_max_mm", 1000.0f);
+        free_fake_axis();
         enable();
         const uint32_t s0 = status().meter_seq;
         for (int k = 0; k < 300 && status().meter_seq == s0; ++k) {
@@ -851,18 +840,14 @@ TEST_F(BgLink, MeterFoldPreemptedForAWholeRingAtAnyPointNeverUsesAnOverwrittenSa
     for (int at = 1; at < 400; ++at) {
         setup(&seq0);
         const uint32_t lost0 = servo_link_meter_lost();
-        hal_fake.preempt_hook = [] {
-            for (uint32_t k = 0; k < SERVO_LINK_METER_DEPTH + 4u; ++k) {
-                hal_fake.enc_counts = ((k % 2) != 0u) ? 8 : -8; // other (larger) samples than the twenty
-                servo_isr_at_point();
-            }
-        };
-        hal_fake.preempt_at = at;
-        hal_fake.preempt_points = 0;
-        servo_poll();
-        points = hal_fake.preempt_points;
-        hal_fake.preempt_hook = nullptr;
-        hal_fake.preempt_at = 0;
+        points = poll_with_hook_at(
+            [] {
+                for (uint32_t k = 0; k < SERVO_LINK_METER_DEPTH + 4u; ++k) {
+                    hal_fake.enc_counts = ((k % 2) != 0u) ? 8 : -8; // other (larger) samples than the twenty
+                    servo_isr_at_point();
+                }
+            },
+            at);
         hal_fake.enc_counts = 0;
         const servo_status_t st = status();
         const uint32_t lost = servo_link_meter_lost() - lost0;

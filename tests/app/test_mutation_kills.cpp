@@ -231,9 +231,7 @@ TEST_F(MutationKills, EnableStartsTheTrackingRingAfresh)
 // d against a stale target).
 TEST_F(MutationKills, TheTrackingInstanceIsSeededAfreshWhenItRunsAgain)
 {
-    set_float("follow_err_max_mm", 1000.0f);
-    set_float("stall_travel_mm", 0.0f); // the fake encoder does not follow the reference
-    set_float("host_timeout_s", 0.0f);
+    free_fake_axis();
     ASSERT_EQ(reply_reason(set_tracking(1.0f, 1.0f)), SERVO_OK); // N = 100: ring of N + 1
     enable();
     ASSERT_EQ(reply_reason(set_mode(SERVO_STATE_TRACKING), 2), SERVO_OK);
@@ -261,9 +259,7 @@ TEST_F(MutationKills, TheTrackingInstanceIsSeededAfreshWhenItRunsAgain)
 // the first at lag N, as before the seed (act_track's mark).
 TEST_F(MutationKills, LagNEngagesOnNPlusOneSamplesOfThePathNotOnTheSeededOnes)
 {
-    set_float("follow_err_max_mm", 1000.0f);
-    set_float("stall_travel_mm", 0.0f);
-    set_float("host_timeout_s", 0.0f);
+    free_fake_axis();
     const float crest = fmath_sin_half_turn(0.25f); // the crest of a 1 mm path: offset + this
     ASSERT_EQ(reply_reason(set_offset(-crest)), SERVO_OK); // crest exactly at 0 mm, the rest
     ASSERT_EQ(reply_reason(set_tracking(1.0f, 1.0f)), SERVO_OK); // N = 100
