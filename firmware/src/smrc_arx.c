@@ -132,15 +132,36 @@ void smrc_arx_mark(smrc_arx_t *st)
 
 void smrc_arx_seed(smrc_arx_t *dst, const smrc_arx_t *src)
 {
-    /* reset: head and count 0; the records: n samples put from slot 0 on (length >= 2 >= n: the
-     * count is n, no saturation), fresh n, r_prev src's when n > 0, each tick state left as reset
-     * leaves it (a record after no compute: target_valid 0, computed 0); the mark: fresh 0. */
+    /* reset: head and count 0; the records: n samples put from slot 0 on, the older first (dst's
+     * length >= 2 >= n: the count is n, no saturation, the head n or, on a ring of 2, 0 again),
+     * fresh n, r_prev src's when n > 0, each tick state left as reset leaves it (a record after
+     * no compute: target_valid 0, computed 0); the mark: fresh 0. Without the calls (issue 19:
+     * the tick that switches instances): the slots of delays 1 and 2 in src, each one wrap back
+     * from its head (head < length), copied straight. */
     const int32_t n = (src->hist.count < 2) ? src->hist.count : 2;
-    delay_line_reset(&dst->hist);
-    for (int32_t d = n; d >= 1; --d) {
-        const float *x = delay_line_at(&src->hist, d); /* not NULL: 1 <= d <= count */
-        delay_line_put2(&dst->hist, x[0], x[1]);
+    const int32_t len = src->hist.length;
+    int32_t s1 = src->hist.head - 1; /* delay 1 */
+    if (s1 < 0) {
+        s1 += len;
     }
+    const float *b = src->hist.buf;
+    float *d = dst->hist.buf;
+    if (n == 2) {
+        int32_t s2 = s1 - 1; /* delay 2 */
+        if (s2 < 0) {
+            s2 += len;
+        }
+        d[0] = b[2 * s2];
+        d[1] = b[(2 * s2) + 1];
+        d[2] = b[2 * s1];
+        d[3] = b[(2 * s1) + 1];
+    } else if (n == 1) {
+        d[0] = b[2 * s1];
+        d[1] = b[(2 * s1) + 1];
+    } else {
+        /* nothing recorded: an empty ring */
+    }
+    dst->hist.head = (n < dst->hist.length) ? n : 0;
     dst->hist.count = n;
     dst->fresh = 0;
     dst->r_prev = (n > 0) ? src->r_prev : 0.0f;

@@ -681,7 +681,7 @@ TEST_F(CommissionFrames, ExciteIsRefusedOutsideHoldAtRestAndWithBadArguments)
     EXPECT_EQ(reply_to(excite(lim, 1, 1)).reason, SERVO_OK);
 }
 
-// The run: RUNNING for exactly bits x bit_ticks ticks, then DONE in HOLD with no fault. The capture
+// The run: RUNNING for exactly bits x bit_ticks excited ticks after the tick that takes it, then DONE in HOLD with no fault. The capture
 // shows it: the same drive without the EXCITE records the very same ticks up to the start (the
 // fake's axis rests on its reference, so the law asks 0 V there), and at the first excited tick the
 // applied command is the PRBS's first bit, +-amp exactly (0 + d in float is d).
@@ -699,15 +699,15 @@ TEST_F(CommissionFrames, AnExcitationRunsToDoneAndTheCaptureShowsTheDither)
         step(1);
         if (with != 0) {
             ASSERT_TRUE(rx(excite(amp, bit_ticks, bits)));
-            servo_poll(); // the next tick takes it: its first excited tick
-            EXPECT_EQ(running_ticks(1000), bit_ticks * bits) << "bits x bit_ticks";
+            servo_poll(); // the next tick takes it (after its control); the one after is the first excited
+            EXPECT_EQ(running_ticks(1000), bit_ticks * bits + 1) << "the taking tick and bits x bit_ticks";
             EXPECT_EQ(status().excite_state, EXCITE_END_DONE);
             EXPECT_EQ(status().state, SERVO_STATE_HOLD);
             EXPECT_EQ(status().faults, 0u);
             EXPECT_EQ(capture_status(), detail_of(RECORDER_TRIGGERED, EXCITE_END_DONE));
         } else {
             servo_poll();
-            step(bit_ticks * bits + 2);
+            step(bit_ticks * bits + 3);
         }
         ASSERT_EQ(reply_to(simple(CAN_CMD_REC_STOP), 2).reason, SERVO_OK);
         runs.push_back(records());
@@ -831,7 +831,7 @@ TEST_F(CommissionFrames, LeavingTheWindowOrTheFollowingLimitEndsTheRunInHold)
 // and adds to it, so with amp = cmd_limit_v the first excited tick is exactly at the limit (not
 // clamped: 0 + amp = amp) and every later one asks beyond it (clamped). Tick i (0-based) then sees
 // i - 1 saturated ticks in a row, and the run ends at the first i with i - 1 > sat_ticks_max:
-// RUNNING for sat_ticks_max + 2 ticks. In HOLD, no fault.
+// RUNNING for sat_ticks_max + 2 excited ticks after the tick that takes it. In HOLD, no fault.
 TEST_F(CommissionFrames, ACommandClampedPastTheToleranceEndsTheRunSaturated)
 {
     hold_at_rest();
@@ -841,7 +841,7 @@ TEST_F(CommissionFrames, ACommandClampedPastTheToleranceEndsTheRunSaturated)
     step(1);
     ASSERT_TRUE(rx(excite(lim, 1000, 10)));
     servo_poll();
-    EXPECT_EQ(running_ticks(100), sat_max + 2);
+    EXPECT_EQ(running_ticks(100), sat_max + 3) << "the taking tick (its control ran first) and sat_max + 2 excited";
     EXPECT_EQ(status().excite_state, EXCITE_END_SATURATION);
     EXPECT_EQ(status().state, SERVO_STATE_HOLD);
     EXPECT_EQ(status().faults, 0u);

@@ -248,15 +248,18 @@ TEST_F(MutationKills, TheTrackingInstanceIsSeededAfreshWhenItRunsAgain)
         step(1);
     }
     ASSERT_EQ(status().state, SERVO_STATE_TRACKING);
-    EXPECT_EQ(status().trk_history, 3) << "two seeded samples and the first tick's own";
+    // The command's tick ends in TRACKING with the ring seeded; the first tracking tick is the next.
+    EXPECT_EQ(status().trk_history, 2) << "two seeded samples";
     step(1);
-    EXPECT_EQ(status().trk_history, 4);
+    EXPECT_EQ(status().trk_history, 3) << "and the first tracking tick's own";
 }
 
 // Kills isr.seed_no_mark. Entering TRACKING at rest exactly on the path's entry point, the path
 // runs at once and no approach tick marks the ring: the repetitive law (lag N) engages on the
-// (N + 1)-th sample recorded on the path, not on the seeded ones: tracking tick N + 1 (0-based) is
-// the first at lag N, as before the seed (act_track's mark).
+// (N + 1)-th sample recorded on the path, not on the seeded ones: path tick N + 1 (0-based) is
+// the first at lag N, as before the seed (act_track's mark). The command's tick ends in TRACKING
+// (j = 0 here) and the path's first tick is the next (issue 19: commands after the control), so
+// that is j = N + 2.
 TEST_F(MutationKills, LagNEngagesOnNPlusOneSamplesOfThePathNotOnTheSeededOnes)
 {
     free_fake_axis();
@@ -285,7 +288,7 @@ TEST_F(MutationKills, LagNEngagesOnNPlusOneSamplesOfThePathNotOnTheSeededOnes)
             step(1);
         }
     }
-    EXPECT_EQ(first_lag_n, 101);
+    EXPECT_EQ(first_lag_n, 102);
 }
 
 // Issue 19: ENABLE switches the amplifier on with a zero command in the tick that takes it; the
@@ -595,8 +598,9 @@ TEST_F(MutationKills, FramesRefusedBusyOrAbortedDoNotFeedTheWatchdog)
 // ================================================================ issue 16: repeated transitions
 
 // Kills isr.settle_ge, isr.settle_while_moving and mode.stop_settle_kept: a quick stop from rest
-// at rest stays STOPPING for exactly SERVO_STOP_SETTLE_TICKS (10) ticks after the tick it began in
-// (settle count 1 there, the 11th ends it), the second one of the boot too.
+// at rest stays STOPPING for exactly SERVO_STOP_SETTLE_TICKS + 1 (11) ticks after the tick it
+// began at the end of (the watchdog decides after the control, issue 19: settle count 1 on the
+// tick after, the 11th ends it), the second one of the boot too.
 TEST_F(MutationKills, EveryQuickStopOfABootSettlesForExactlyTenTicks)
 {
     set_float("follow_err_max_mm", 1000.0f);
@@ -619,7 +623,7 @@ TEST_F(MutationKills, EveryQuickStopOfABootSettlesForExactlyTenTicks)
         }
         EXPECT_EQ(state(), SERVO_STATE_FAULT) << "round " << round;
         EXPECT_EQ(status().faults, SERVO_FAULT_HOST_LOST) << "round " << round;
-        EXPECT_EQ(stopping, 10) << "round " << round << ": settle ticks 1 (the tick it began) to 11 (ends it)";
+        EXPECT_EQ(stopping, 11) << "round " << round << ": settle ticks 1 (the tick after it began) to 11 (ends it)";
     }
 }
 

@@ -380,7 +380,10 @@ TEST_F(ServoFake, HostSilenceStopsThenDisablesAndStatusRequestsDoNotKeepItAlive)
         send(simple(CAN_CMD_GET_STATUS), 10);
     }
     EXPECT_EQ(state(), SERVO_STATE_HOLD) << "43 ticks after the last command";
-    step(20); // at rest, the stop ends at once
+    // The timeout trips 10 ticks on (silence 51 > 50); the quick stop runs from the tick after
+    // (the watchdog decides after the tick's control, issue 19) and, at rest, ends on its 11th
+    // settle tick: 10 + 11 ticks.
+    step(21);
 
     EXPECT_EQ(state(), SERVO_STATE_FAULT);
     EXPECT_EQ(status().faults, SERVO_FAULT_HOST_LOST);

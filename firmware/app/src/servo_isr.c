@@ -158,6 +158,26 @@ static void servo_isr_sense(servo_isr_t *z)
     }
 }
 
+/* Law (18)'s instance of the next tick, seeded at the end of the tick that changed the role (see
+ * servo_isr_control): from the ring the running instance recorded this tick, so its delays 1 and
+ * 2 are the ones the seeded instance's first step reads next tick, as a seed at the start of that
+ * step would give. The role becomes tracking only by TRACK (a command) and stops being it by a
+ * command, the watchdog's HOST_LOST (both after the tick's record: they call this), or a fault or
+ * stall, after which no law runs until ENABLE (a command: this runs then, after ENABLE cleared
+ * both rings). Interrupt context, O(1) (smrc_arx_seed), on a tick with a command or a host loss. */
+static void servo_isr_seed_next(servo_isr_t *z)
+{
+    const int32_t trk_next = (z->state == SERVO_STATE_TRACKING) ? 1 : 0;
+    if (z->pp_on == 0 && trk_next != z->rec_trk) {
+        if (trk_next != 0) {
+            smrc_arx_seed(&z->trk, &z->smc);
+        } else {
+            smrc_arx_seed(&z->smc, &z->trk);
+        }
+        z->rec_trk = trk_next;
+    }
+}
+
 /* Host silence while enabled starts the fault reaction (the table ignores it elsewhere). The
  * silence is the ticks since the last feed, tick - fed_tick in unsigned arithmetic (exact below
  * 2^32 ticks; host_timeout_ticks < 2^31 trips long before, and a timeout switched on later comes
@@ -171,7 +191,9 @@ static void servo_isr_watchdog(servo_isr_t *z)
     }
     const int32_t timeout = z->act.host_timeout_ticks;
     if (timeout > 0 && (z->tick - z->fed_tick) > (uint32_t)timeout && z->state != SERVO_STATE_STOPPING) {
-        (void)servo_mode_event(z, SERVO_EV_HOST_LOST, SERVO_FAULT_HOST_LOST, 0.0f);
+        if (servo_mode_event(z, SERVO_EV_HOST_LOST, SERVO_FAULT_HOST_LOST, 0.0f) == SERVO_OK) {
+            servo_isr_seed_next(z); /* out of TRACKING: the SMC instance stops it */
+        }
     }
 }
 
@@ -249,6 +271,7 @@ static void servo_isr_commands(servo_isr_t *z)
     if (servo_link_estop_take()) {
         servo_isr_fault(z, SERVO_FAULT_ESTOP);
     }
+    servo_isr_seed_next(z);
 }
 
 /* fmath_clamp's result (NaN -> lo), inline: the command's clamp, every tick. Interrupt context. */
@@ -366,7 +389,8 @@ static void servo_isr_brake(servo_isr_t *z)
  * Reference, law, clamp, command, record, monitors (servo_isr_control, below).
  *
  * Law (18)'s two instances share the work of recording (issue 19): only the one that runs records
- * its ring, and the other, when it runs next, is seeded from the ring of the one that ran with
+ * its ring, and the other, before it runs next (at the end of the tick whose mode event changed
+ * the role: servo_isr_seed_next), is seeded from the ring of the one that ran with
  * all its step can read of the history then, as if it had recorded every tick: the samples of
  * delays 1 and 2 and r[k-1]. The first step of an instance after the hand-over is at lag 1
  * (smrc_arx_read reads no further back): the SMC instance has N = 1, and the tracking instance is
@@ -427,11 +451,7 @@ static void servo_isr_control(servo_isr_t *z)
             smrc_pp_mark(&z->trk_pp); /* the repetitive law engages only on a full period on the path */
         }
     } else {
-        smrc_arx_t *law = (tracking != 0) ? &z->trk : &z->smc;
-        if (tracking != z->rec_trk) { /* the other instance recorded the last tick */
-            smrc_arx_seed(law, (tracking != 0) ? &z->smc : &z->trk); /* see above */
-            z->rec_trk = tracking;
-        }
+        smrc_arx_t *law = (tracking != 0) ? &z->trk : &z->smc; /* seeded when it changed (above) */
         if (smrc_arx_compute(law, y, z->ref_k, z->ref_next, &u_req) != SERVO_OK) {
             servo_isr_fault(z, SERVO_FAULT_NOT_FINITE);
             return;
@@ -565,22 +585,22 @@ void servo_isr(void)
         z->ref_k = z->ref_next;
         z->ref_k_on_path = z->ref_next_on_path;
     }
-    servo_isr_watchdog(z); /* HOST_LOST leads from an enabled state to STOPPING, enabled */
-    /* The law runs in a tick that began enabled and still is. ENABLE (the one event from a
-     * disabled state to an enabled one) switches the amplifier on with a zero command in the tick
-     * that takes it, and the law runs from the next tick, on the reference act_enable put in place
-     * (issue 19: the ENABLE tick no longer carries the law's first step besides the enable). Only
-     * the commands can end an enabled state after the sense (faults, DISABLE, ESTOP). */
-    bool run = on;
-    if (handover) {
-        servo_isr_commands(z);
-        run = on && servo_mode_enabled(z->state);
-    }
-    if (run) {
+    /* The law runs in a tick that began enabled (the sense's faults end it first); its command
+     * goes out before anything else of the tick. Then the watchdog and the commands (issue 19):
+     * a mode change, and any action on the reference, takes effect from the next tick's control
+     * on (servo_mode.c: the actions start from the reference this tick planned, ref_next), so the
+     * tick that takes a command does not also carry the new mode's first step. ENABLE (from a
+     * disabled tick: zero command) switches the amplifier on with a zero command; DISABLE and
+     * ESTOP, taken last, switch it off before the tick ends. */
+    if (on) {
         servo_isr_control(z);
     } else {
         z->u_v = 0.0f;
         hal_drive_set_command(0.0f);
+    }
+    servo_isr_watchdog(z); /* HOST_LOST leads from an enabled state to STOPPING, enabled */
+    if (handover) {
+        servo_isr_commands(z); /* and the seed, when one changed the role */
     }
     /* The recorder's record of this tick, in every state (a fault's last records stay readable);
      * built only while the recorder has something to do. */

@@ -2,7 +2,11 @@
 /*
  * The mode state machine of the drive: one transition table, one action per transition.
  * Interrupt context: every mode change happens here, in the control interrupt, which owns the
- * state; the background only queues the commands (servo_link.h). States (CiA 402 in brackets):
+ * state; the background only queues the commands (servo_link.h). An event is taken after the
+ * tick's control (servo_isr: the watchdog, the commands) or before its law (the sense's faults,
+ * the stall, which touch no reference): an action on the reference starts from the one the tick
+ * planned, ref_next = r[k+1] (the profile's or the path's last output), with ref_k = r[k] before
+ * it, and the next tick's control continues from there. States (CiA 402 in brackets):
  * DISABLED (switch on disabled), HOLD / POSITIONING / TRACKING (operation enabled, modes of
  * operation), STOPPING (fault reaction active: quick stop on a host loss), FAULT.
  */
@@ -32,19 +36,19 @@ static void servo_mode_amp_off(void)
     hal_drive_enable(false);
 }
 
-/* Velocity of the present reference, mm/s. */
+/* Velocity of the reference the tick planned, mm/s: r[k+1] - r[k] over Ts. */
 static float servo_mode_ref_velocity(const servo_isr_t *z)
 {
-    return (z->ref_k - z->ref_prev) / z->act.ts_s;
+    return (z->ref_next - z->ref_k) / z->act.ts_s;
 }
 
-/* A fresh move profile from the reference's present position and velocity (bumpless), with the
+/* A fresh move profile from the planned reference's position and velocity (bumpless), with the
  * present limits. Used only where the reference is a sample of the tracking path, whose reach
  * from every sample servo_derive_tracking checked against the soft limits (trk_ref_stop_reach). */
 static void servo_mode_profile_from_ref(servo_isr_t *z)
 {
     const float v0 = servo_mode_ref_velocity(z);
-    z->ref_k = move_profile_start_prepared(&z->prof, &z->prof_prep, z->ref_k, v0);
+    z->ref_next = move_profile_start_prepared(&z->prof, &z->prof_prep, z->ref_next, v0);
     z->prof_lim = z->act.prof;
     z->prof_lim_new = 0;
 }
@@ -72,7 +76,7 @@ static void servo_mode_limits_at_rest(servo_isr_t *z)
 {
     /* prof_lim_new: the limits differ (noted when act or prof_lim last changed), one load. */
     if (z->prof_lim_new != 0 && z->state != SERVO_STATE_TRACKING && move_profile_done(&z->prof)) {
-        z->ref_k = move_profile_start_prepared(&z->prof, &z->prof_prep, z->ref_k, 0.0f);
+        z->ref_next = move_profile_start_prepared(&z->prof, &z->prof_prep, z->ref_next, 0.0f);
         z->prof_lim = z->act.prof;
         z->prof_lim_new = 0;
     }
@@ -209,8 +213,8 @@ static servo_err_t act_track(servo_isr_t *z, uint16_t bits, float target_mm)
     }
     const trk_path_t path = {q->offset_mm, q->amp_mm, q->n, q->frac_q8};
     servo_mode_limits_at_rest(z);
-    z->ref_k = trk_ref_enter_moving(&z->tref, &z->prof, &path);
-    z->ref_k_on_path = trk_ref_on_path(&z->tref) ? 1 : 0; /* at rest on the entry point: at once */
+    z->ref_next = trk_ref_enter_moving(&z->tref, &z->prof, &path);
+    z->ref_next_on_path = trk_ref_on_path(&z->tref) ? 1 : 0; /* at rest on the entry point: at once */
     if (z->pp_on != 0) {
         smrc_pp_mark(&z->trk_pp);
     } else {

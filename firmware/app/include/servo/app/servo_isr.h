@@ -37,9 +37,10 @@ typedef struct {
     uint32_t tick;
     int32_t pp_on;           /**< the form bound to the rings: 1 smrc_pp, 0 law (18) */
     int32_t laws_need_cfg;   /**< the swap's gains are not yet in the laws */
-    int32_t rec_trk;         /**< law (18): the instance whose ring the last control tick recorded
-                                  (1 tracking, 0 SMC); the other's ring is seeded from it when it
-                                  runs next (smrc_arx_seed) */
+    int32_t rec_trk;         /**< law (18): the instance of the present role (1 tracking, 0 SMC),
+                                  the one whose ring the control records; the other's ring is
+                                  seeded from it at the end of the tick that changes the role
+                                  (servo_isr_seed_next, smrc_arx_seed) */
     int32_t band_key;        /**< 2 lag + law_id band_mm was chosen for; -1: to be chosen again
                                   (a swap; boot): servo_isr_monitors */
     float stall_thr_mm;      /**< act.stall_travel_mm, +Inf when it is off (not > 0) */
