@@ -146,18 +146,20 @@ void smrc_arx_seed(smrc_arx_t *dst, const smrc_arx_t *src)
     }
     const float *b = src->hist.buf;
     float *d = dst->hist.buf;
+    const int32_t o1 = 2 * s1; /* width 2: (y, u) */
     if (n == 2) {
         int32_t s2 = s1 - 1; /* delay 2 */
         if (s2 < 0) {
             s2 += len;
         }
-        d[0] = b[2 * s2];
-        d[1] = b[(2 * s2) + 1];
-        d[2] = b[2 * s1];
-        d[3] = b[(2 * s1) + 1];
+        const int32_t o2 = 2 * s2;
+        d[0] = b[o2];
+        d[1] = b[o2 + 1];
+        d[2] = b[o1];
+        d[3] = b[o1 + 1];
     } else if (n == 1) {
-        d[0] = b[2 * s1];
-        d[1] = b[(2 * s1) + 1];
+        d[0] = b[o1];
+        d[1] = b[o1 + 1];
     } else {
         /* nothing recorded: an empty ring */
     }

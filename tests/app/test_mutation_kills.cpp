@@ -157,8 +157,10 @@ TEST_F(MutationKills, EnableInTheTickTheEncoderFailsIsRefused)
 
 // Kills mode.track_n_skipped. The background never changes the path while tracking; if a new
 // configuration with another N nevertheless reaches the interrupt while TRACKING, the law keeps
-// its N (deferred) and a TRACK right after HOLD in the same tick must be refused: the law's N is
-// not the path's.
+// its N (deferred while the tracking instance runs) and a TRACK taken right after HOLD must be
+// refused: the law's N is not the path's. HOLD during the approach hands the law to the SMC
+// instance at the end of the next tick (issue 19), and the TRACK held back behind it is taken
+// then, before any swap can apply the new N.
 TEST_F(MutationKills, TrackIsRefusedWhileTheLawsNIsNotThePaths)
 {
     set_float("follow_err_max_mm", 1000.0f);
@@ -167,8 +169,10 @@ TEST_F(MutationKills, TrackIsRefusedWhileTheLawsNIsNotThePaths)
     ASSERT_EQ(reply_reason(set_tracking(1.0f, 1.0f)), SERVO_OK); // N = 100
     enable();
     ASSERT_EQ(reply_reason(set_mode(SERVO_STATE_TRACKING), 2), SERVO_OK);
-    step(5);
+    step(1);
     ASSERT_EQ(state(), SERVO_STATE_TRACKING);
+    ASSERT_EQ(status().on_path, 0u) << "the premise: the approach runs";
+    ASSERT_EQ(status().law, 1u) << "under the tracking instance";
     servo_rt_t rt = g_servo_link.shadow; // the configuration the interrupt runs
     ASSERT_EQ(rt.trk_req.n, 100);
     rt.trk_req.n = 50;
@@ -183,12 +187,12 @@ TEST_F(MutationKills, TrackIsRefusedWhileTheLawsNIsNotThePaths)
     ASSERT_TRUE(servo_link_cmd_post(&m));
     m.arg = SERVO_STATE_TRACKING;
     ASSERT_TRUE(servo_link_cmd_post(&m));
-    // The swap of the next tick applies N = 50 only once the state is no longer TRACKING, after
-    // the commands of this tick: run just the commands' tick.
-    hal_fake_isr(servo_isr);
+    hal_fake_isr(servo_isr); // HOLD; the TRACK waits for the law's hand-over
     mailbox_msg_t r{};
     ASSERT_TRUE(servo_link_result_take(&r));
     EXPECT_EQ(r.result, SERVO_OK);
+    EXPECT_FALSE(servo_link_result_take(&r)) << "held back while the switch is pending";
+    hal_fake_isr(servo_isr); // the SMC instance takes over, then the TRACK
     ASSERT_TRUE(servo_link_result_take(&r));
     EXPECT_EQ(r.result, SERVO_E_STATE) << "TRACK with the law at N = 100 on a path of N = 50";
     EXPECT_EQ(state(), SERVO_STATE_HOLD);
@@ -248,7 +252,10 @@ TEST_F(MutationKills, TheTrackingInstanceIsSeededAfreshWhenItRunsAgain)
         step(1);
     }
     ASSERT_EQ(status().state, SERVO_STATE_TRACKING);
-    // The command's tick ends in TRACKING with the ring seeded; the first tracking tick is the next.
+    // The command's tick ends in TRACKING with the switch pending; the next tick ends it (the
+    // ring seeded), and the first tracking tick is the one after (issue 19).
+    EXPECT_EQ(status().trk_history, 101) << "not yet: the switch is pending";
+    step(1);
     EXPECT_EQ(status().trk_history, 2) << "two seeded samples";
     step(1);
     EXPECT_EQ(status().trk_history, 3) << "and the first tracking tick's own";
@@ -258,7 +265,8 @@ TEST_F(MutationKills, TheTrackingInstanceIsSeededAfreshWhenItRunsAgain)
 // runs at once and no approach tick marks the ring: the repetitive law (lag N) engages on the
 // (N + 1)-th sample recorded on the path, not on the seeded ones: path tick N + 1 (0-based) is
 // the first at lag N, as before the seed (act_track's mark). The command's tick ends in TRACKING
-// (j = 0 here) and the path's first tick is the next (issue 19: commands after the control), so
+// with the switch pending, the next one ends it with the path set up (j = 0 here), and the path's
+// first tick is the one after (issue 19: commands after the control, the switch a tick later), so
 // that is j = N + 2.
 TEST_F(MutationKills, LagNEngagesOnNPlusOneSamplesOfThePathNotOnTheSeededOnes)
 {
@@ -278,6 +286,8 @@ TEST_F(MutationKills, LagNEngagesOnNPlusOneSamplesOfThePathNotOnTheSeededOnes)
         step(1);
     }
     ASSERT_EQ(status().state, SERVO_STATE_TRACKING);
+    ASSERT_EQ(status().on_path, 0u) << "the switch is pending";
+    step(1);
     ASSERT_EQ(status().on_path, 1u) << "on the path at once";
     int first_lag_n = -1;
     for (int j = 0; j < 200 && first_lag_n < 0; ++j) {

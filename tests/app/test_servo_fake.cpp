@@ -17,6 +17,7 @@ extern "C" {
 #include "fake/hal_fake.h"
 #include "servo/app/servo_derive.h"
 #include "servo/app/servo_isr.h"
+#include "servo/app/servo_link.h"
 #include "hal/hal_encoder.h"
 #include "servo/app/nvm_block.h"
 }
@@ -684,12 +685,15 @@ std::vector<servo_status_t> run_preempted(const std::vector<hal_can_frame_t> &fr
 
 /** While TRACKING and short of a full ring, the tracking ring gains exactly one sample a tick;
  *  in HOLD and POSITIONING it runs no law and records nothing (issue 19: only the running
- *  instance records; the tracking one is seeded at its first step), so it keeps its count. */
+ *  instance records; the tracking one is seeded when its role starts), so it keeps its count.
+ *  The tick that takes TRACK ends with the switch pending and the next one seeds the ring (issue
+ *  19): the count is compared from the second tick in TRACKING on. */
 void expect_history_never_cleared_under_the_law(const std::vector<servo_status_t> &t, int at)
 {
     for (size_t k = 1; k < t.size(); ++k) {
         const bool same = t[k].state == t[k - 1].state;
-        if (same && t[k].state == SERVO_STATE_TRACKING && t[k - 1].trk_history < t[k - 1].trk_n + 1) {
+        const bool settled = k >= 2 && t[k - 2].state == t[k].state;
+        if (same && settled && t[k].state == SERVO_STATE_TRACKING && t[k - 1].trk_history < t[k - 1].trk_n + 1) {
             EXPECT_EQ(t[k].trk_history, t[k - 1].trk_history + 1) << "tick " << k << ", interrupt at point " << at;
         }
         if (same && (t[k].state == SERVO_STATE_HOLD || t[k].state == SERVO_STATE_POSITIONING)) {
@@ -1072,4 +1076,124 @@ TEST_F(ServoFake, RecorderInTheInterruptCapturesTicksAndAFaultsLastRecords)
         EXPECT_EQ(0u, w[(size_t)i * RECORDER_RECORD_WORDS + RECORDER_CH_STATUS] >> 16) << i;
     }
     EXPECT_NE(0u, w[(size_t)h.trigger_index * RECORDER_RECORD_WORDS + RECORDER_CH_STATUS] >> 16);
+}
+
+// ================================================================ issue 19: switches in two ticks
+
+namespace {
+
+/** The reference, the law and the state after each of n ticks (interrupt, then background). */
+struct TickRow {
+    float ref;
+    uint16_t law, state, on_path, rest;
+};
+
+std::vector<TickRow> run_rows(int n)
+{
+    std::vector<TickRow> v;
+    for (int i = 0; i < n; ++i) {
+        hal_fake_isr(servo_isr);
+        servo_poll();
+        const servo_status_t s = apptest::status();
+        v.push_back({s.ref_mm, s.law, s.state, s.on_path, s.ref_rest});
+    }
+    return v;
+}
+
+} // namespace
+
+// Leaving the tracking path takes the two ticks after the one that takes the command: the path
+// runs on, the first of them hands the law to the SMC instance, the second starts the profile from
+// the path's last two samples (servo_isr_switch); so the reference is the path's up to the
+// profile's start point, and the profile's first step changes the path's last step by no more than
+// a_max Ts^2 (bumpless, the move profile's bound, with its 0.1 % rounding tolerance).
+TEST_F(ServoFake, LeavingThePathRunsItTwoTicksMoreThenTheProfileStartsFromIt)
+{
+    std::vector<TickRow> rows[2];
+    for (int with = 0; with < 2; ++with) {
+        hal_fake_reset();
+        servo_init();
+        step(1);
+        free_fake_axis();
+        ASSERT_EQ(reply_reason(set_tracking(1.0f, 1.0f)), SERVO_OK); // N = 100 at 100 Hz
+        enable();
+        ASSERT_EQ(reply_reason(set_mode(SERVO_STATE_TRACKING), 2), SERVO_OK);
+        step(300);
+        ASSERT_EQ(status().on_path, 1u);
+        if (with != 0) {
+            const hal_can_frame_t f = move_to(0.0f);
+            ASSERT_TRUE(hal_fake_rx(&f));
+            servo_poll(); // posted: the next tick takes it, after its control
+        }
+        rows[with] = run_rows(6);
+    }
+    const auto &a = rows[1], &b = rows[0];
+    EXPECT_EQ(a[0].state, SERVO_STATE_POSITIONING) << "the command's tick";
+    EXPECT_EQ(a[0].law, 1u) << "its control ran on the path";
+    EXPECT_EQ(a[1].law, 0u) << "the SMC instance from the next tick's end on";
+    for (int i = 0; i <= 3; ++i) {
+        EXPECT_EQ(a[i].ref, b[i].ref) << "r[k] of tick " << i << " is still the path's";
+        EXPECT_EQ(a[i].on_path, 0u) << i;
+        EXPECT_EQ(a[i].rest, 0u) << i;
+    }
+    EXPECT_NE(a[4].ref, b[4].ref) << "the profile's first step";
+    const float ts = 0.01f;
+    const float a_max = servo_get_params()->move_a_max_mm_s2;
+    const float d2 = (a[4].ref - a[3].ref) - (a[3].ref - a[2].ref);
+    EXPECT_LE(std::fabs(d2), a_max * ts * ts * 1.001f) << "bumpless: the step changes by at most a_max Ts^2";
+}
+
+// A configuration handed over while a switch is pending waits for it: the switch completes with
+// the configuration the command was checked with, and the next tick takes the new one.
+TEST_F(ServoFake, AConfigurationWaitsWhileASwitchIsPending)
+{
+    free_fake_axis();
+    ASSERT_EQ(reply_reason(set_tracking(1.0f, 1.0f)), SERVO_OK);
+    enable();
+    const hal_can_frame_t f = set_mode(SERVO_STATE_TRACKING);
+    ASSERT_TRUE(hal_fake_rx(&f));
+    servo_poll();
+    hal_fake_isr(servo_isr); // takes TRACK: the approach is set up at the end of the next tick
+    ASSERT_EQ(status().state, SERVO_STATE_TRACKING);
+    ASSERT_EQ(status().on_path, 0u);
+    servo_rt_t rt = g_servo_link.shadow;
+    rt.cmd_limit_v = 0.5f * rt.cmd_limit_v;
+    ASSERT_TRUE(servo_link_config_post(&rt));
+    hal_fake_isr(servo_isr); // the switch completes; the configuration waits
+    EXPECT_TRUE(servo_link_config_pending()) << "not taken while the switch was pending";
+    hal_fake_isr(servo_isr);
+    EXPECT_FALSE(servo_link_config_pending()) << "taken by the next tick";
+}
+
+// While a switch is pending the status shows neither a reference at rest nor one on the path: the
+// reference is still the other source's. On a path of amplitude 0 (at rest on its offset) HOLD
+// leaves the path with the reference standing still (an at-rest profile would say rest), and a
+// TRACK after it finds the path's old state (on the path) until its switch sets it up again.
+TEST_F(ServoFake, APendingSwitchShowsNeitherRestNorOnPath)
+{
+    free_fake_axis();
+    ASSERT_EQ(reply_reason(set_tracking(0.0f, 1.0f)), SERVO_OK); // the path rests at the offset, 0 mm
+    hal_fake.enc_counts = 0;
+    step(2);
+    enable();
+    ASSERT_EQ(reply_reason(set_mode(SERVO_STATE_TRACKING), 2), SERVO_OK);
+    step(5);
+    ASSERT_EQ(status().on_path, 1u) << "at rest on the entry point: on the path at once";
+    hal_can_frame_t f = set_mode(SERVO_STATE_HOLD);
+    ASSERT_TRUE(hal_fake_rx(&f));
+    servo_poll();
+    auto rows = run_rows(4);
+    ASSERT_EQ(rows[0].state, SERVO_STATE_HOLD);
+    EXPECT_EQ(rows[0].rest, 0u) << "the leave pending (stage 1)";
+    EXPECT_EQ(rows[1].rest, 0u) << "the leave pending (stage 2)";
+    EXPECT_EQ(rows[2].rest, 1u) << "the profile started from the resting path";
+    EXPECT_EQ(rows[0].ref, 0.0f);
+    EXPECT_EQ(rows[3].ref, 0.0f);
+    f = set_mode(SERVO_STATE_TRACKING);
+    ASSERT_TRUE(hal_fake_rx(&f));
+    servo_poll();
+    rows = run_rows(2);
+    ASSERT_EQ(rows[0].state, SERVO_STATE_TRACKING);
+    EXPECT_EQ(rows[0].on_path, 0u) << "the enter pending";
+    EXPECT_EQ(rows[1].on_path, 1u) << "set up: on the path at once again";
 }

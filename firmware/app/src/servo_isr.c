@@ -63,17 +63,18 @@ static void servo_isr_bind_form(servo_isr_t *z)
 }
 
 /* The gains of the last swap into both laws (O(1): a new N only restarts the ring's count).
- * While TRACKING the tracking law keeps its period and its read (N, fraction, Q filter,
- * interpolation: the background never changes them then). */
+ * While TRACKING, and while the tracking instance still runs for a pending leave of the path, the
+ * tracking law keeps its period and its read (N, fraction, Q filter, interpolation: the
+ * background never changes them then). */
 static void servo_isr_apply_laws(servo_isr_t *z)
 {
     int32_t deferred = 0;
+    const bool trk_busy = z->state == SERVO_STATE_TRACKING || z->rec_trk != 0;
     if (z->pp_on != ((z->act.use_pp != 0) ? 1 : 0)) {
         servo_isr_bind_form(z); /* configures both laws of the new form */
     } else if (z->pp_on != 0) {
         smrc_pp_config_t trk_pp = z->act.trk_pp;
-        if (z->state == SERVO_STATE_TRACKING &&
-            smrc_gains_same_period(&trk_pp.gains, &z->trk_pp.cfg.gains) == 0) {
+        if (trk_busy && smrc_gains_same_period(&trk_pp.gains, &z->trk_pp.cfg.gains) == 0) {
             smrc_gains_copy_period(&trk_pp.gains, &z->trk_pp.cfg.gains);
             deferred = 1;
         }
@@ -81,7 +82,7 @@ static void servo_isr_apply_laws(servo_isr_t *z)
         (void)smrc_pp_configure(&z->trk_pp, &trk_pp);
     } else {
         smrc_arx_config_t trk = z->act.trk;
-        if (z->state == SERVO_STATE_TRACKING && smrc_gains_same_period(&trk.gains, &z->trk.cfg.gains) == 0) {
+        if (trk_busy && smrc_gains_same_period(&trk.gains, &z->trk.cfg.gains) == 0) {
             smrc_gains_copy_period(&trk.gains, &z->trk.cfg.gains);
             deferred = 1;
         }
@@ -158,26 +159,6 @@ static void servo_isr_sense(servo_isr_t *z)
     }
 }
 
-/* Law (18)'s instance of the next tick, seeded at the end of the tick that changed the role (see
- * servo_isr_control): from the ring the running instance recorded this tick, so its delays 1 and
- * 2 are the ones the seeded instance's first step reads next tick, as a seed at the start of that
- * step would give. The role becomes tracking only by TRACK (a command) and stops being it by a
- * command, the watchdog's HOST_LOST (both after the tick's record: they call this), or a fault or
- * stall, after which no law runs until ENABLE (a command: this runs then, after ENABLE cleared
- * both rings). Interrupt context, O(1) (smrc_arx_seed), on a tick with a command or a host loss. */
-static void servo_isr_seed_next(servo_isr_t *z)
-{
-    const int32_t trk_next = (z->state == SERVO_STATE_TRACKING) ? 1 : 0;
-    if (z->pp_on == 0 && trk_next != z->rec_trk) {
-        if (trk_next != 0) {
-            smrc_arx_seed(&z->trk, &z->smc);
-        } else {
-            smrc_arx_seed(&z->smc, &z->trk);
-        }
-        z->rec_trk = trk_next;
-    }
-}
-
 /* Host silence while enabled starts the fault reaction (the table ignores it elsewhere). The
  * silence is the ticks since the last feed, tick - fed_tick in unsigned arithmetic (exact below
  * 2^32 ticks; host_timeout_ticks < 2^31 trips long before, and a timeout switched on later comes
@@ -191,9 +172,7 @@ static void servo_isr_watchdog(servo_isr_t *z)
     }
     const int32_t timeout = z->act.host_timeout_ticks;
     if (timeout > 0 && (z->tick - z->fed_tick) > (uint32_t)timeout && z->state != SERVO_STATE_STOPPING) {
-        if (servo_mode_event(z, SERVO_EV_HOST_LOST, SERVO_FAULT_HOST_LOST, 0.0f) == SERVO_OK) {
-            servo_isr_seed_next(z); /* out of TRACKING: the SMC instance stops it */
-        }
+        (void)servo_mode_event(z, SERVO_EV_HOST_LOST, SERVO_FAULT_HOST_LOST, 0.0f);
     }
 }
 
@@ -250,13 +229,15 @@ static servo_err_t servo_isr_command(servo_isr_t *z, const mailbox_msg_t *m)
     }
 }
 
-/* At most MAILBOX_DEPTH commands per tick, each answered; then the DISABLE and ESTOP requests,
- * last, so that no command handed over before them undoes them in this tick (the background
- * refuses the ones it still holds and hands none over until these are taken). */
+/* At most MAILBOX_DEPTH commands per tick, each answered, none after one that leaves a switch
+ * pending (TRACK; leaving the path: the next one waits for the next tick, after the switch
+ * completes, so no event sees one pending); then the DISABLE and ESTOP requests, last, so that no
+ * command handed over before them undoes them in this tick (the background refuses the ones it
+ * still holds and hands none over until these are taken). */
 static void servo_isr_commands(servo_isr_t *z)
 {
     mailbox_msg_t m;
-    for (int32_t i = 0; i < MAILBOX_DEPTH && servo_link_cmd_take(&m); ++i) {
+    for (int32_t i = 0; i < MAILBOX_DEPTH && z->sw_pending == 0 && servo_link_cmd_take(&m); ++i) {
         m.result = servo_isr_command(z, &m);
         if (m.result == SERVO_OK) {
             z->fed_tick = z->tick; /* an accepted command feeds the watchdog; a refused one does not */
@@ -271,7 +252,9 @@ static void servo_isr_commands(servo_isr_t *z)
     if (servo_link_estop_take()) {
         servo_isr_fault(z, SERVO_FAULT_ESTOP);
     }
-    servo_isr_seed_next(z);
+    if (z->sw_pending != 0 && servo_link_cmd_waiting()) {
+        z->post_seen -= 1u; /* commands held back: the next tick looks again (!= any count) */
+    }
 }
 
 /* fmath_clamp's result (NaN -> lo), inline: the command's clamp, every tick. Interrupt context. */
@@ -389,8 +372,8 @@ static void servo_isr_brake(servo_isr_t *z)
  * Reference, law, clamp, command, record, monitors (servo_isr_control, below).
  *
  * Law (18)'s two instances share the work of recording (issue 19): only the one that runs records
- * its ring, and the other, before it runs next (at the end of the tick whose mode event changed
- * the role: servo_isr_seed_next), is seeded from the ring of the one that ran with
+ * its ring, and the other, before it runs next (at the end of the tick that completes the switch
+ * of the role: servo_isr_switch), is seeded from the ring of the one that ran with
  * all its step can read of the history then, as if it had recorded every tick: the samples of
  * delays 1 and 2 and r[k-1]. The first step of an instance after the hand-over is at lag 1
  * (smrc_arx_read reads no further back): the SMC instance has N = 1, and the tracking instance is
@@ -415,8 +398,8 @@ static void servo_isr_control(servo_isr_t *z)
         servo_isr_brake(z);
         return;
     }
-    const int32_t tracking = (z->state == SERVO_STATE_TRACKING) ? 1 : 0;
-    if (tracking != 0) {
+    const int32_t tracking = z->rec_trk; /* the law's role (servo_isr_switch) */
+    if (z->ref_trk != 0) {
         z->ref_next = trk_ref_step(&z->tref);
         z->ref_next_on_path = trk_ref_on_path(&z->tref) ? 1 : 0;
     } else {
@@ -473,7 +456,7 @@ static void servo_isr_control(servo_isr_t *z)
     z->e_mm = e;
     z->s_mm = s;
     servo_isr_monitors(z, tick, (uint16_t)tracking, s, e);
-    if (z->state == SERVO_STATE_STOPPING && move_profile_done(&z->prof)) {
+    if (z->state == SERVO_STATE_STOPPING && z->ref_trk == 0 && move_profile_done(&z->prof)) {
         /* Reference at rest: hold a moment for the axis to settle, then end the reaction. */
         z->stop_settle += 1;
         if (z->stop_settle > SERVO_STOP_SETTLE_TICKS) {
@@ -495,8 +478,8 @@ static uint16_t servo_isr_flags(const servo_isr_t *z)
         f |= SERVO_FLAG_SMRC;
     }
     /* Done when the published r[k] rests on the target too, not only the planned r[k+1]. */
-    if ((z->state == SERVO_STATE_HOLD || z->state == SERVO_STATE_POSITIONING) && move_profile_done(&z->prof) &&
-        z->ref_k == z->ref_next) {
+    if ((z->state == SERVO_STATE_HOLD || z->state == SERVO_STATE_POSITIONING) && z->ref_trk == 0 &&
+        move_profile_done(&z->prof) && z->ref_k == z->ref_next) {
         f |= SERVO_FLAG_MOVE_DONE;
     }
     if (z->act.trk_req.ready != 0) {
@@ -542,8 +525,10 @@ static void servo_isr_status_fill(const servo_isr_t *z, servo_status_t *s)
     s->band_events = z->band.events;
     const bool profile_state = z->state == SERVO_STATE_HOLD || z->state == SERVO_STATE_POSITIONING ||
                                z->state == SERVO_STATE_STOPPING;
-    const bool rest = profile_state && z->brake_left == 0 && move_profile_done(&z->prof) && z->ref_k == z->ref_next;
-    const bool on_path = z->state == SERVO_STATE_TRACKING && trk_ref_on_path(&z->tref);
+    /* A pending switch (one tick) shows neither: the reference is still the other source's. */
+    const bool rest = profile_state && z->ref_trk == 0 && z->brake_left == 0 && move_profile_done(&z->prof) &&
+                      z->ref_k == z->ref_next;
+    const bool on_path = z->state == SERVO_STATE_TRACKING && z->ref_trk != 0 && trk_ref_on_path(&z->tref);
     s->ref_rest = rest ? 1u : 0u;
     s->on_path = on_path ? 1u : 0u;
     s->excite_state = (uint16_t)z->ex.state;
@@ -567,6 +552,49 @@ bool servo_isr_status_copy(servo_status_t *out)
 }
 
 
+/*
+ * The end of a pending switch (issue 19): the reference's part (servo_mode_switch_ref), then the
+ * law's role follows the reference's source; a leave of the path in two ticks, the law first (the
+ * SMC instance takes the path's next tick, the leave stays pending), then the profile's start
+ * (the path's samples of that tick). Law (18)'s instance of the new role is seeded from
+ * the ring the other recorded this tick (see servo_isr_control): its delays 1 and 2 are what its
+ * first step reads next tick, as a seed at the start of that step would give. The band and the
+ * meter's window are chosen for that step here, as servo_isr_monitors would choose them then: a
+ * seeded or marked instance's first step is at lag 1, so its key is 2 + role (a wrong guess would
+ * only be chosen again there). After a fault, DISABLE or the feedback-loss stop no law runs until
+ * ENABLE, which starts both rings, the profile and the SMC role afresh: the switch is dropped.
+ * Interrupt context, O(1); on the tick after a TRACK or a leave of the approach, and the two after
+ * a leave of the path.
+ */
+static void servo_isr_switch(servo_isr_t *z)
+{
+    if (!servo_mode_enabled(z->state) || z->brake_left > 0) {
+        z->sw_pending = 0;
+        return;
+    }
+    int32_t role = 0;
+    if ((z->sw_pending & SERVO_SW_LEAVE) == 0 || z->rec_trk == 0) {
+        servo_mode_switch_ref(z);
+        role = z->ref_trk;
+    }
+    if (role != z->rec_trk) {
+        if (z->pp_on == 0) {
+            if (role != 0) {
+                smrc_arx_seed(&z->trk, &z->smc);
+            } else {
+                smrc_arx_seed(&z->smc, &z->trk);
+            }
+        }
+        z->rec_trk = role;
+        band_monitor_reset(&z->band);
+        z->meter_gen += SERVO_LINK_METER_GEN_ONE; /* the meter's window restarts */
+        z->law_id = (uint16_t)role;
+        z->lag = 1;
+        z->band_mm = z->act.band_smc_mm;
+        z->band_key = 2 + role;
+    }
+}
+
 void servo_isr(void)
 {
     servo_isr_t *z = &g_isr;
@@ -576,8 +604,13 @@ void servo_isr(void)
      * so the count read here holds for the whole tick, and each tick takes all it finds. */
     const uint32_t posted = servo_link_post_seq();
     const bool handover = posted != z->post_seen;
-    z->post_seen = posted;
-    servo_isr_swap(z, handover);
+    /* A switch completes this tick: no configuration is taken before it (the next tick looks
+     * again; the commands are taken after it, at this tick's end). */
+    const bool take = handover && z->sw_pending == 0;
+    if (take) {
+        z->post_seen = posted;
+    }
+    servo_isr_swap(z, take);
     servo_isr_sense(z);
     const bool on = servo_mode_enabled(z->state);
     if (on) {
@@ -598,9 +631,12 @@ void servo_isr(void)
         z->u_v = 0.0f;
         hal_drive_set_command(0.0f);
     }
+    if (z->sw_pending != 0) {
+        servo_isr_switch(z); /* the last tick's TRACK or leave: before any event of this tick */
+    }
     servo_isr_watchdog(z); /* HOST_LOST leads from an enabled state to STOPPING, enabled */
     if (handover) {
-        servo_isr_commands(z); /* and the seed, when one changed the role */
+        servo_isr_commands(z);
     }
     /* The recorder's record of this tick, in every state (a fault's last records stay readable);
      * built only while the recorder has something to do. */

@@ -53,13 +53,24 @@ static void servo_mode_profile_from_ref(servo_isr_t *z)
     z->prof_lim_new = 0;
 }
 
-/* Leaving TRACKING: on the path, a fresh profile from the path sample; during the approach the
- * running profile already is the reference (trk_ref runs the approach on z->prof) and continues,
- * so its stopping point stays where it was. */
+/* Leaving TRACKING. On the path: a fresh profile from the path's samples two ticks on
+ * (SERVO_SW_LEAVE: the path runs two ticks more, the second under the SMC instance: servo_isr_switch,
+ * issue 19); the caller gives the present profile the target or the stop, which the fresh one then
+ * takes (servo_mode_switch_ref). During the approach the running profile already is the reference
+ * (trk_ref runs the approach on z->prof) and continues, so its stopping point stays where it was:
+ * the source switches now and the law's role at the end of the next tick (SERVO_SW_ROLE). No
+ * command sees a switch pending (servo_isr takes none after one until it completes); the one event
+ * that can is the watchdog's quick stop in a leave's second tick: ref_trk is still 1 then, so it
+ * sets the same bit, and its stop replaces the target the fresh profile takes. */
 static void servo_mode_leave_tracking(servo_isr_t *z)
 {
-    if (z->state == SERVO_STATE_TRACKING && trk_ref_on_path(&z->tref)) {
-        servo_mode_profile_from_ref(z);
+    if (z->ref_trk != 0) {
+        if (trk_ref_on_path(&z->tref)) {
+            z->sw_pending |= SERVO_SW_LEAVE;
+        } else {
+            z->ref_trk = 0;
+            z->sw_pending |= SERVO_SW_ROLE;
+        }
     }
 }
 
@@ -115,6 +126,9 @@ static servo_err_t act_enable(servo_isr_t *z, uint16_t bits, float target_mm)
     z->ref_next = z->ref_k;
     z->ref_k_on_path = 0;
     z->ref_next_on_path = 0;
+    z->ref_trk = 0; /* the profile, and the SMC instance (both rings were just cleared) */
+    z->rec_trk = 0;
+    z->sw_pending = 0;
     z->target_valid = 0;
     z->follow_count = 0;
     z->fed_tick = z->tick; /* the watchdog's silence starts now */
@@ -200,7 +214,10 @@ static servo_err_t act_move(servo_isr_t *z, uint16_t bits, float target_mm)
 }
 
 /* The approach continues the running profile (trk_ref_enter_moving): no restart, so it reaches no
- * farther than that profile's stopping point or the entry point, both inside the limits. */
+ * farther than that profile's stopping point or the entry point, both inside the limits. Checked
+ * here; set up at the end of the next tick (SERVO_SW_ENTER, servo_mode_switch_ref: the profile
+ * runs one tick more, issue 19), with this configuration (servo_isr takes none while a switch is
+ * pending). */
 static servo_err_t act_track(servo_isr_t *z, uint16_t bits, float target_mm)
 {
     (void)bits;
@@ -211,16 +228,40 @@ static servo_err_t act_track(servo_isr_t *z, uint16_t bits, float target_mm)
     if (q->ready == 0 || q->n != law->period_n || frac != law->period_frac) {
         return SERVO_E_STATE;
     }
-    const trk_path_t path = {q->offset_mm, q->amp_mm, q->n, q->frac_q8};
     servo_mode_limits_at_rest(z);
-    z->ref_next = trk_ref_enter_moving(&z->tref, &z->prof, &path);
-    z->ref_next_on_path = trk_ref_on_path(&z->tref) ? 1 : 0; /* at rest on the entry point: at once */
-    if (z->pp_on != 0) {
-        smrc_pp_mark(&z->trk_pp);
-    } else {
-        smrc_arx_mark(&z->trk); /* lag N only on a period recorded on the path (servo_isr_control) */
-    }
+    z->sw_pending |= SERVO_SW_ENTER;
     return SERVO_OK;
+}
+
+void servo_mode_switch_ref(servo_isr_t *z)
+{
+    const int32_t p = z->sw_pending;
+    z->sw_pending = 0;
+    if ((p & SERVO_SW_LEAVE) != 0) {
+        /* The event gave the present profile its target or its stop (act_move, act_position,
+         * act_hold, act_quick_stop); the fresh one from the path takes the same. */
+        const float target = z->prof.target_mm;
+        const bool stopping = z->prof.stopping;
+        servo_mode_profile_from_ref(z);
+        if (stopping) {
+            move_profile_stop(&z->prof);
+        } else {
+            move_profile_set_target(&z->prof, target);
+        }
+        z->ref_trk = 0;
+    }
+    if ((p & SERVO_SW_ENTER) != 0) {
+        const servo_trk_req_t *q = &z->act.trk_req; /* act_track's, checked */
+        const trk_path_t path = {q->offset_mm, q->amp_mm, q->n, q->frac_q8};
+        z->ref_next = trk_ref_enter_moving(&z->tref, &z->prof, &path);
+        z->ref_next_on_path = trk_ref_on_path(&z->tref) ? 1 : 0; /* at rest on the entry point: at once */
+        if (z->pp_on != 0) {
+            smrc_pp_mark(&z->trk_pp);
+        } else {
+            smrc_arx_mark(&z->trk); /* lag N only on a period recorded on the path (servo_isr_control) */
+        }
+        z->ref_trk = 1;
+    }
 }
 
 /* The fault reaction of CiA 402: decelerate to rest, then FAULT with the bits. */

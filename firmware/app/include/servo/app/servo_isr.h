@@ -37,10 +37,17 @@ typedef struct {
     uint32_t tick;
     int32_t pp_on;           /**< the form bound to the rings: 1 smrc_pp, 0 law (18) */
     int32_t laws_need_cfg;   /**< the swap's gains are not yet in the laws */
-    int32_t rec_trk;         /**< law (18): the instance of the present role (1 tracking, 0 SMC),
-                                  the one whose ring the control records; the other's ring is
-                                  seeded from it at the end of the tick that changes the role
-                                  (servo_isr_seed_next, smrc_arx_seed) */
+    int32_t rec_trk;         /**< the law's role (1 the tracking instance, 0 the SMC one), the
+                                  instance the control runs and, for law (18), the one whose ring
+                                  it records; it follows ref_trk at the end of a tick with a
+                                  switch pending (servo_isr_switch: law (18)'s other instance is
+                                  seeded then, smrc_arx_seed) */
+    int32_t ref_trk;         /**< the reference's source: 1 trk_ref (TRACKING's approach and path),
+                                  0 the move profile. Outside a pending switch ref_trk == rec_trk ==
+                                  (state == TRACKING) */
+    int32_t sw_pending;      /**< SERVO_SW_* bits: a switch of the reference or the role that a
+                                  mode event accepted, completed at the end of the next tick
+                                  (servo_mode_switch_ref, servo_isr_switch); 0 almost always */
     int32_t band_key;        /**< 2 lag + law_id band_mm was chosen for; -1: to be chosen again
                                   (a swap; boot): servo_isr_monitors */
     float stall_thr_mm;      /**< act.stall_travel_mm, +Inf when it is off (not > 0) */
@@ -86,6 +93,15 @@ typedef struct {
     move_profile_t prof;     /**< HOLD, POSITIONING, STOPPING reference; runs TRACKING's approach */
 } servo_isr_t;
 
+/** servo_isr_t.sw_pending (issue 19: the two heavy switches take two ticks). SERVO_SW_ENTER:
+ *  TRACK was accepted; the approach (or the path) starts at the end of the next tick, the profile
+ *  running meanwhile. SERVO_SW_LEAVE: the tracking path was left on it; the move profile starts
+ *  from the path's last two samples at the end of the next tick, the path running meanwhile.
+ *  SERVO_SW_ROLE: the state changed; the law's role follows the reference's source then. */
+#define SERVO_SW_ENTER 1
+#define SERVO_SW_LEAVE 2
+#define SERVO_SW_ROLE 4
+
 /** Events of the mode state machine (servo_mode.c). */
 typedef enum {
     SERVO_EV_ENABLE = 0,
@@ -130,6 +146,15 @@ static inline const smrc_gains_t *servo_isr_trk_gains(const servo_isr_t *z)
  *  differ from those the profile was started with, so that a mode command compares them only
  *  then (servo_mode.c). Interrupt context (boot: before the timer starts). */
 void servo_mode_limits_taken(servo_isr_t *z);
+
+/**
+ * The reference's part of a pending switch (sw_pending's ENTER and LEAVE bits, cleared): the
+ * approach set up from the profile's last output, or the profile started from the path's last two
+ * samples with the target or stop the accepted event gave it. At the end of the tick after the
+ * one whose event set the bits, in an enabled state without the feedback-loss stop (the caller's
+ * check). Interrupt context, O(1).
+ */
+void servo_mode_switch_ref(servo_isr_t *z);
 
 /** Restart the stall monitor's history at the present reading (ENABLE). Interrupt context. */
 void servo_isr_stall_reset(servo_isr_t *z);

@@ -219,6 +219,12 @@ static inline bool servo_link_cmd_take(mailbox_msg_t *m)
     return mailbox_take(&g_servo_link.cmd, m);
 }
 
+/** A command waits in the ring (not taken yet). Interrupt context (inline). */
+static inline bool servo_link_cmd_waiting(void)
+{
+    return g_servo_link.cmd.tail != g_servo_link.cmd.head;
+}
+
 /** Answer a command (room: the background keeps fewer than MAILBOX_DEPTH in flight). Interrupt context. */
 static inline void servo_link_result_post(const mailbox_msg_t *m)
 {
