@@ -242,6 +242,7 @@ TEST_F(MutationKills, TheTrackingInstanceIsSeededAfreshWhenItRunsAgain)
     step(150);
     ASSERT_EQ(status().state, SERVO_STATE_TRACKING);
     ASSERT_EQ(status().trk_history, 101);
+    ASSERT_NE(status().flags & SERVO_FLAG_SMRC, 0u) << "the premise: lag N engaged";
     ASSERT_EQ(reply_reason(move_to(0.5f), 2), SERVO_OK);
     step(20);
     ASSERT_EQ(status().state, SERVO_STATE_POSITIONING);
@@ -255,6 +256,7 @@ TEST_F(MutationKills, TheTrackingInstanceIsSeededAfreshWhenItRunsAgain)
     // The command's tick ends in TRACKING with the switch pending; the next tick ends it (the
     // ring seeded), and the first tracking tick is the one after (issue 19).
     EXPECT_EQ(status().trk_history, 101) << "not yet: the switch is pending";
+    EXPECT_EQ(status().flags & SERVO_FLAG_SMRC, 0u) << "not the last tracking's lag N: the instance does not run yet";
     step(1);
     EXPECT_EQ(status().trk_history, 2) << "two seeded samples";
     step(1);

@@ -474,7 +474,9 @@ static uint16_t servo_isr_flags(const servo_isr_t *z)
         f |= SERVO_FLAG_BAND;
     }
     const int32_t trk_lag = (z->pp_on != 0) ? z->trk_pp.tick.lag : z->trk.tick.lag;
-    if (z->state == SERVO_STATE_TRACKING && trk_lag > 1) {
+    /* The tracking instance's lag as of its last step: only while it runs (not while a TRACK's
+     * switch is pending, when its tick state is the last tracking's). */
+    if (z->state == SERVO_STATE_TRACKING && z->rec_trk != 0 && trk_lag > 1) {
         f |= SERVO_FLAG_SMRC;
     }
     /* Done when the published r[k] rests on the target too, not only the planned r[k+1]. */

@@ -59,9 +59,11 @@ static void servo_mode_profile_from_ref(servo_isr_t *z)
  * takes (servo_mode_switch_ref). During the approach the running profile already is the reference
  * (trk_ref runs the approach on z->prof) and continues, so its stopping point stays where it was:
  * the source switches now and the law's role at the end of the next tick (SERVO_SW_ROLE). No
- * command sees a switch pending (servo_isr takes none after one until it completes); the one event
- * that can is the watchdog's quick stop in a leave's second tick: ref_trk is still 1 then, so it
- * sets the same bit, and its stop replaces the target the fresh profile takes. */
+ * event that acts on the reference sees a switch pending: servo_isr takes no command after one
+ * until it completes, and the watchdog cannot trip meanwhile (the command that began it fed it,
+ * timeouts are >= 1 tick and a switch completes before the watchdog looks; a quick stop that began
+ * one is in STOPPING, where it does not trip again); faults, the stall and DISABLE drop it. So
+ * ref_trk is TRACKING's own here. */
 static void servo_mode_leave_tracking(servo_isr_t *z)
 {
     if (z->ref_trk != 0) {
