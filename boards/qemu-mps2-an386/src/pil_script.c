@@ -17,14 +17,16 @@ typedef struct {
     float f0, f1;
 } pil_step_t;
 
-/* Enable, move, track (SMRC engages after a period on the path), switch back, disable. Tracking
- * 2 mm at 1 Hz (N = 100) around 10 mm: path velocity 12.6 mm/s, acceleration 79 mm/s^2, inside
- * the default move limits (100 mm/s, 200 mm/s^2). */
+/* Enable, move (retargeted half way: a command taken on a moving tick), track (SMRC engages after
+ * a period on the path; the approach from 11 mm to the crest at 12 mm), switch back, disable.
+ * Tracking 2 mm at 1 Hz (N = 100) around 10 mm: path velocity 12.6 mm/s, acceleration 79 mm/s^2,
+ * inside the default move limits (100 mm/s, 200 mm/s^2). */
 static const pil_step_t k_steps[] = {
     {5, CAN_CMD_SET_TRACKING, 0u, 2.0f, 1.0f},
     {6, CAN_CMD_SET_TRACKING_OFFSET, 0u, 10.0f, 0.0f},
     {10, CAN_CMD_ENABLE, 0u, 0.0f, 0.0f},
     {30, CAN_CMD_MOVE_TO, 0u, 10.0f, 0.0f},
+    {50, CAN_CMD_MOVE_TO, 0u, 11.0f, 0.0f},
     {130, CAN_CMD_SET_MODE, 3u, 0.0f, 0.0f},
     {470, CAN_CMD_MOVE_TO, 0u, 0.0f, 0.0f},
     {600, CAN_CMD_DISABLE, 0u, 0.0f, 0.0f},
