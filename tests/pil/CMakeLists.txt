@@ -65,6 +65,13 @@ add_test(NAME pil.instruction_counts
           --image ${PIL_M4}/pil_paper.elf --nm ${PIL_ARM_NM} --count $<TARGET_FILE:pil_count>
           --expected ${CMAKE_CURRENT_SOURCE_DIR}/counts.txt --out ${CMAKE_CURRENT_BINARY_DIR}/counts)
 set_tests_properties(pil.instruction_counts PROPERTIES LABELS "pil" TIMEOUT 900 FIXTURES_REQUIRED pil_images)
+# The same session with the capture recorder running every tick (issue 19: "the recorder
+# running"), against its own stored counts and waive lines.
+add_test(NAME pil.instruction_counts_capture
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/pil_counts.py --qemu "${PIL_QEMU_LINE}"
+          --image ${PIL_M4}/pil_paper_capture.elf --nm ${PIL_ARM_NM} --count $<TARGET_FILE:pil_count>
+          --expected ${CMAKE_CURRENT_SOURCE_DIR}/counts_capture.txt --out ${CMAKE_CURRENT_BINARY_DIR}/counts_capture)
+set_tests_properties(pil.instruction_counts_capture PROPERTIES LABELS "pil" TIMEOUT 900 FIXTURES_REQUIRED pil_images)
 
 # Issue 19: no soft double, no float <-> int64 conversion and no 64-bit division reachable from
 # servo_isr in the PIL image (tests/cross/check_isr_callgraph.py; its fixtures and the STM32G474

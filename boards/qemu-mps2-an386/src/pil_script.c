@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "servo/app/can_codec.h"
+#include "servo/app/recorder.h"
 
 #define PIL_NODE 1u
 #define PIL_KEEPALIVE_TICKS 20 /* the watchdog (host_timeout_s 0.5 s) wants one every 50 ticks */
@@ -17,13 +18,18 @@ typedef struct {
     float f0, f1;
 } pil_step_t;
 
-/* Enable, move (retargeted half way: a command taken on a moving tick), track (SMRC engages after
- * a period on the path; the approach from 11 mm to the crest at 12 mm), switch back, disable.
- * Tracking 2 mm at 1 Hz (N = 100) around 10 mm: path velocity 12.6 mm/s, acceleration 79 mm/s^2,
- * inside the default move limits (100 mm/s, 200 mm/s^2). */
+/* (The capture image, PIL_CAPTURE: the recorder armed first, trigger NOW, every tick kept: the
+ * session's 640 ticks fit its 1365 records.) Enable, move (retargeted half way: a command taken
+ * on a moving tick), track (SMRC engages after a period on the path; the approach from 11 mm to
+ * the crest at 12 mm), switch back, disable. Tracking 2 mm at 1 Hz (N = 100) around 10 mm: path
+ * velocity 12.6 mm/s, acceleration 79 mm/s^2, inside the default move limits (100 mm/s,
+ * 200 mm/s^2). */
 static const pil_step_t k_steps[] = {
     {5, CAN_CMD_SET_TRACKING, 0u, 2.0f, 1.0f},
     {6, CAN_CMD_SET_TRACKING_OFFSET, 0u, 10.0f, 0.0f},
+#ifdef PIL_CAPTURE
+    {8, CAN_CMD_REC_ARM, 0u, 0.0f, 0.0f}, /* the capture image: every tick recorded */
+#endif
     {10, CAN_CMD_ENABLE, 0u, 0.0f, 0.0f},
     {30, CAN_CMD_MOVE_TO, 0u, 10.0f, 0.0f},
     {50, CAN_CMD_MOVE_TO, 0u, 11.0f, 0.0f},
@@ -72,6 +78,10 @@ bool pil_script_frame(int32_t k, int32_t i, hal_can_frame_t *out)
         c.mode = k_steps[j].mode;
         c.f0 = k_steps[j].f0;
         c.f1 = k_steps[j].f1;
+        if (c.cmd == (uint16_t)CAN_CMD_REC_ARM) {
+            c.rec.trigger = (uint16_t)RECORDER_TRIG_NOW; /* every tick from now on, the whole session */
+            c.rec.decimation = 1u;
+        }
         can_codec_encode_cmd(PIL_NODE, &c, out);
         return true;
     }
