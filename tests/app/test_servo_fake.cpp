@@ -1197,3 +1197,49 @@ TEST_F(ServoFake, APendingSwitchShowsNeitherRestNorOnPath)
     EXPECT_EQ(rows[0].on_path, 0u) << "the enter pending";
     EXPECT_EQ(rows[1].on_path, 1u) << "set up: on the path at once again";
 }
+
+// Two mode commands in one burst, the first leaving a switch pending: the second waits for it
+// (no command sees a switch pending) and then acts on what it left. TRACK then HOLD: the approach
+// is set up at the end of the next tick, HOLD is taken after it (a leave of the approach: the
+// source at once, the law's role a tick later) and the reference comes to rest; TRACK then
+// DISABLE: DISABLE is taken at once (the stop requests are not held back) and the switch is
+// dropped; the next ENABLE starts afresh in HOLD under the SMC instance, and TRACK works again.
+TEST_F(ServoFake, ACommandBehindAPendingSwitchWaitsForIt)
+{
+    free_fake_axis();
+    ASSERT_EQ(reply_reason(set_tracking(1.0f, 1.0f)), SERVO_OK);
+    enable();
+    hal_can_frame_t f = set_mode(SERVO_STATE_TRACKING);
+    ASSERT_TRUE(hal_fake_rx(&f));
+    f = set_mode(SERVO_STATE_HOLD);
+    ASSERT_TRUE(hal_fake_rx(&f));
+    servo_poll(); // both handed over
+    auto rows = run_rows(3);
+    EXPECT_EQ(rows[0].state, SERVO_STATE_TRACKING) << "TRACK taken, HOLD held back";
+    EXPECT_EQ(rows[1].state, SERVO_STATE_HOLD) << "HOLD taken after the approach was set up";
+    EXPECT_EQ(rows[1].law, 1u) << "the approach's law until the role switches";
+    EXPECT_EQ(rows[2].law, 0u);
+    step(200);
+    EXPECT_EQ(status().state, SERVO_STATE_HOLD);
+    EXPECT_EQ(status().ref_rest, 1u) << "the stopped approach came to rest";
+    EXPECT_EQ(status().faults, 0u);
+
+    f = set_mode(SERVO_STATE_TRACKING);
+    ASSERT_TRUE(hal_fake_rx(&f));
+    f = simple(CAN_CMD_DISABLE);
+    ASSERT_TRUE(hal_fake_rx(&f));
+    servo_poll();
+    rows = run_rows(2);
+    EXPECT_EQ(rows[0].state, SERVO_STATE_DISABLED) << "DISABLE in the same tick as TRACK";
+    EXPECT_FALSE(hal_fake.enabled);
+    EXPECT_EQ(rows[1].state, SERVO_STATE_DISABLED) << "the pending switch dropped, nothing moved";
+    enable();
+    EXPECT_EQ(status().state, SERVO_STATE_HOLD);
+    EXPECT_EQ(status().law, 0u);
+    EXPECT_EQ(status().on_path, 0u);
+    ASSERT_EQ(reply_reason(set_mode(SERVO_STATE_TRACKING), 2), SERVO_OK);
+    step(300);
+    EXPECT_EQ(status().state, SERVO_STATE_TRACKING);
+    EXPECT_EQ(status().on_path, 1u) << "TRACK works after the dropped one";
+    EXPECT_EQ(status().law, 1u);
+}
