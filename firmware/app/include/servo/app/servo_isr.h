@@ -86,7 +86,7 @@ typedef struct {
     servo_rt_t act;          /**< configuration in use (from the last swap) */
     smrc_arx_t smc, trk;     /**< the SMC (N = 1) and the tracking law; the running one records every
                                   enabled tick, the other is seeded with its last two samples when
-                                  it runs next (smrc_arx_seed) */
+                                  its role starts (servo_isr_switch, smrc_arx_seed) */
     smrc_pp_t smc_pp, trk_pp;/**< the same two roles in the smrc_pp form; each shares its ring
                                   with the smrc_arx instance of its role: only the form of pp_on
                                   computes and records */
@@ -150,9 +150,10 @@ void servo_mode_limits_taken(servo_isr_t *z);
 /**
  * The reference's part of a pending switch (sw_pending's ENTER and LEAVE bits, cleared): the
  * approach set up from the profile's last output, or the profile started from the path's last two
- * samples with the target or stop the accepted event gave it. At the end of the tick after the
- * one whose event set the bits, in an enabled state without the feedback-loss stop (the caller's
- * check). Interrupt context, O(1).
+ * samples with the target or stop the accepted event gave it. Called by servo_isr_switch when it
+ * completes the switch (ENTER: at the end of the tick after the one whose event set the bit;
+ * LEAVE: at the end of the tick after that, once the SMC instance has the law), in an enabled
+ * state without the feedback-loss stop (the caller's check). Interrupt context, O(1).
  */
 void servo_mode_switch_ref(servo_isr_t *z);
 
