@@ -434,7 +434,7 @@ static void servo_isr_control(servo_isr_t *z)
             smrc_pp_mark(&z->trk_pp); /* the repetitive law engages only on a full period on the path */
         }
     } else {
-        smrc_arx_t *law = (tracking != 0) ? &z->trk : &z->smc; /* seeded when it changed (above) */
+        smrc_arx_t *law = (tracking != 0) ? &z->trk : &z->smc; /* seeded when its role began */
         if (smrc_arx_compute(law, y, z->ref_k, z->ref_next, &u_req) != SERVO_OK) {
             servo_isr_fault(z, SERVO_FAULT_NOT_FINITE);
             return;
@@ -444,7 +444,7 @@ static void servo_isr_control(servo_isr_t *z)
         hal_drive_set_command(u);
         z->u_v = u;
         /* The applied (clamped) u: no wind-up of the period memory. The running instance only:
-         * the other is seeded when it runs next (smrc_arx_seed). */
+         * the other is seeded when its role begins (servo_isr_switch). */
         smrc_arx_record_inline(law, z->y_mm, z->ref_k, u); /* no call: every tick */
         if (tracking != 0 && z->ref_k_on_path == 0) {
             /* The repetitive law engages only on a full period recorded on the path. */
@@ -527,7 +527,8 @@ static void servo_isr_status_fill(const servo_isr_t *z, servo_status_t *s)
     s->band_events = z->band.events;
     const bool profile_state = z->state == SERVO_STATE_HOLD || z->state == SERVO_STATE_POSITIONING ||
                                z->state == SERVO_STATE_STOPPING;
-    /* A pending switch (one tick) shows neither: the reference is still the other source's. */
+    /* A pending switch (one tick, two for a leave of the path) shows neither: the reference is
+     * still the other source's. */
     const bool rest = profile_state && z->ref_trk == 0 && z->brake_left == 0 && move_profile_done(&z->prof) &&
                       z->ref_k == z->ref_next;
     const bool on_path = z->state == SERVO_STATE_TRACKING && z->ref_trk != 0 && trk_ref_on_path(&z->tref);
