@@ -141,7 +141,7 @@ static void recorder_isr_start(recorder_t *r, const recorder_record_t *x)
 
 /* A pending request, after this tick's record: an arm starts a new capture with the next tick;
  * a stop ends a running capture and is a no-op on one that ended first. Bounded. */
-static void recorder_isr_take(recorder_t *r, const recorder_record_t *x)
+void recorder_isr_take(recorder_t *r, const recorder_record_t *x)
 {
     const uint32_t seq = r->req_seq;
     hal_board_barrier(); /* read the request only after the seq that published it */
@@ -157,17 +157,19 @@ static void recorder_isr_take(recorder_t *r, const recorder_record_t *x)
     r->ack_seq = seq;
 }
 
-/* A kept tick of a running capture: store, advance, then count down or test the trigger. */
-static inline void recorder_isr_keep(recorder_t *r, const recorder_record_t *x, int32_t phase)
+/* A kept tick of a running capture, its record in the slot at w: advance, then count down or
+ * test the trigger on it. */
+void recorder_isr_kept(recorder_t *r)
 {
     const int32_t slot = r->w;
-    r->store[slot] = *x;
+    const int32_t phase = r->phase;
     int32_t next = slot + 1;
     if (next >= r->run.length) {
         next = 0;
         r->laps += 1u;
     }
     r->w = next;
+    const recorder_record_t *x = &r->store[slot];
     if (phase == RECORDER_PH_POST) {
         r->post_left -= 1;
         if (r->post_left <= 0) {
@@ -189,17 +191,12 @@ static inline void recorder_isr_keep(recorder_t *r, const recorder_record_t *x, 
 
 void recorder_isr_sample(recorder_t *r, const recorder_record_t *x)
 {
-    const int32_t phase = r->phase;
-    if (phase != RECORDER_PH_OFF) {
-        const int32_t left = r->dec_left - 1;
-        if (left == 0) {
-            r->dec_left = r->run.decimation;
-            recorder_isr_keep(r, x, phase);
-        } else {
-            r->dec_left = left;
-        }
+    recorder_record_t *slot = recorder_isr_slot(r);
+    if (slot != NULL) {
+        *slot = *x;
+        recorder_isr_kept(r);
     }
-    if (r->req_seq != r->ack_seq) {
+    if (recorder_isr_request(r)) {
         recorder_isr_take(r, x);
     }
 }

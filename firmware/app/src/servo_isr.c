@@ -465,35 +465,54 @@ static void servo_isr_control(servo_isr_t *z)
     }
 }
 
-/* Heartbeat flags the interrupt knows. */
+/* Heartbeat flags the interrupt knows (the status's, and each kept record's while a capture runs:
+ * the enabled states' flags under one test, the profile's rest flag before the full test of its
+ * rest, which it implies). */
 static uint16_t servo_isr_flags(const servo_isr_t *z)
 {
     uint32_t f = 0u;
-    const bool on = servo_mode_enabled(z->state);
-    if (on && z->band.flag) {
-        f |= SERVO_FLAG_BAND;
-    }
-    const int32_t trk_lag = (z->pp_on != 0) ? z->trk_pp.tick.lag : z->trk.tick.lag;
-    /* The tracking instance's lag as of its last step: only while it runs (not while a TRACK's
-     * switch is pending, when its tick state is the last tracking's). */
-    if (z->state == SERVO_STATE_TRACKING && z->rec_trk != 0 && trk_lag > 1) {
-        f |= SERVO_FLAG_SMRC;
-    }
-    /* Done when the published r[k] rests on the target too, not only the planned r[k+1]. */
-    if ((z->state == SERVO_STATE_HOLD || z->state == SERVO_STATE_POSITIONING) && z->ref_trk == 0 &&
-        move_profile_done(&z->prof) && z->ref_k == z->ref_next) {
-        f |= SERVO_FLAG_MOVE_DONE;
+    const servo_state_t st = z->state;
+    if (servo_mode_enabled(st)) {
+        if (z->band.flag) {
+            f |= SERVO_FLAG_BAND;
+        }
+        if (z->act.host_timeout_ticks > 0) {
+            f |= SERVO_FLAG_WATCHDOG;
+        }
+        if (st == SERVO_STATE_TRACKING) {
+            /* The tracking instance's lag as of its last step: only while it runs (not while a
+             * TRACK's switch is pending, when its tick state is the last tracking's). */
+            const int32_t trk_lag = (z->pp_on != 0) ? z->trk_pp.tick.lag : z->trk.tick.lag;
+            if (z->rec_trk != 0 && trk_lag > 1) {
+                f |= SERVO_FLAG_SMRC;
+            }
+        } else if ((st == SERVO_STATE_HOLD || st == SERVO_STATE_POSITIONING) && z->ref_trk == 0 &&
+                   z->ref_k == z->ref_next && (z->prof.rest || move_profile_done(&z->prof))) {
+            /* Done when the published r[k] rests on the target too, not only the planned r[k+1]. */
+            f |= SERVO_FLAG_MOVE_DONE;
+        } else {
+            /* STOPPING, or moving */
+        }
     }
     if (z->act.trk_req.ready != 0) {
         f |= SERVO_FLAG_TRK_READY;
-    }
-    if (on && z->act.host_timeout_ticks > 0) {
-        f |= SERVO_FLAG_WATCHDOG;
     }
     if (servo_link_meter_has_result()) { /* the status's own: servo_link_meter_status */
         f |= SERVO_FLAG_METER;
     }
     return (uint16_t)f;
+}
+
+/* This tick's record for the capture recorder, into *x (its slot, or a record a request takes). */
+static void servo_isr_record(const servo_isr_t *z, recorder_record_t *x)
+{
+    x->pos_counts = z->counts;
+    x->ref_mm = z->ref_k;
+    x->err_mm = z->e_mm;
+    x->cmd_v = z->u_v;
+    x->s_mm = z->s_mm;
+    x->status = recorder_status((uint16_t)z->state, servo_isr_flags(z),
+                                (uint16_t)(z->faults | z->pending_faults));
 }
 
 /*
@@ -641,13 +660,17 @@ void servo_isr(void)
     if (handover) {
         servo_isr_commands(z);
     }
-    /* The recorder's record of this tick, in every state (a fault's last records stay readable);
-     * built only while the recorder has something to do. */
-    if (recorder_isr_busy(&g_rec)) {
-        const recorder_record_t x = {z->counts, z->ref_k, z->e_mm, z->u_v, z->s_mm,
-                                     recorder_status((uint16_t)z->state, servo_isr_flags(z),
-                                                     (uint16_t)(z->faults | z->pending_faults))};
-        recorder_isr_sample(&g_rec, &x);
+    /* The recorder's record of this tick, in every state (a fault's last records stay readable),
+     * written in place on a kept tick; a request (rare) is taken with a record of its own. */
+    recorder_record_t *slot = recorder_isr_slot(&g_rec);
+    if (slot != NULL) {
+        servo_isr_record(z, slot);
+        recorder_isr_kept(&g_rec);
+    }
+    if (recorder_isr_request(&g_rec)) {
+        recorder_record_t x;
+        servo_isr_record(z, &x);
+        recorder_isr_take(&g_rec, &x);
     }
     /* No status write: the background computes it from this state (servo_isr_status_copy). */
 }

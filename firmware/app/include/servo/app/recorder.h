@@ -23,6 +23,7 @@
 #define SERVO_APP_RECORDER_H
 
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
 
 #include "servo/servo_config.h"
@@ -187,17 +188,46 @@ bool recorder_pending(const recorder_t *r);
  * One control tick. While ARMED or TRIGGERED, counts the decimation down and on a kept tick
  * stores x (one struct copy), then tests the trigger (ARMED) or counts down the post-trigger
  * records (TRIGGERED; DONE at the last). Then takes a pending request. Bounded: no loop, no
- * division. Interrupt context (once per tick, after the command is applied).
+ * division. Interrupt context (once per tick, after the command is applied). The same as
+ * recorder_isr_slot, filling the slot, recorder_isr_kept, then recorder_isr_take if
+ * recorder_isr_request (the drive's interrupt uses those to write its record in place).
  */
 void recorder_isr_sample(recorder_t *r, const recorder_record_t *x);
 
-/** Whether this tick's recorder_isr_sample has anything to do (running, or a request pending):
- *  the interrupt builds the record only then, so an idle recorder costs a few instructions.
- *  Interrupt context. */
-static inline bool recorder_isr_busy(const recorder_t *r)
+/**
+ * This tick's slot: counts the decimation down and returns the slot of a kept tick, which the
+ * caller fills whole and then passes to recorder_isr_kept in the same tick; NULL when nothing is
+ * kept (not running, or decimated out). Interrupt context, O(1), inline (an idle recorder costs a
+ * load and a branch).
+ */
+static inline recorder_record_t *recorder_isr_slot(recorder_t *r)
 {
-    return (r->phase != 0) || (r->req_seq != r->ack_seq);
+    if (r->phase == 0) {
+        return NULL;
+    }
+    const int32_t left = r->dec_left - 1;
+    if (left != 0) {
+        r->dec_left = left;
+        return NULL;
+    }
+    r->dec_left = r->run.decimation;
+    return &r->store[r->w];
 }
+
+/** The slot recorder_isr_slot gave, filled: advance, then count down (TRIGGERED) or test the
+ *  trigger on it (ARMED). Interrupt context, O(1). */
+void recorder_isr_kept(recorder_t *r);
+
+/** Whether a request of the background waits (recorder_isr_take's work). Interrupt context. */
+static inline bool recorder_isr_request(const recorder_t *r)
+{
+    return r->req_seq != r->ack_seq;
+}
+
+/** Take the pending request after this tick's record (x: this tick's record, the edge triggers'
+ *  previous value): an arm starts a capture with the next tick, a stop ends a running one.
+ *  Interrupt context, O(1); only when recorder_isr_request. */
+void recorder_isr_take(recorder_t *r, const recorder_record_t *x);
 
 /** The header of a DONE or STOPPED capture (computes the CRC once per capture: O(words)).
  *  SERVO_E_BUSY: a request pending; SERVO_E_STATE: IDLE or a capture running. Background context. */
