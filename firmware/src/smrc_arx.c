@@ -136,35 +136,8 @@ void smrc_arx_seed(smrc_arx_t *dst, const smrc_arx_t *src)
      * length >= 2 >= n: the count is n, no saturation, the head n or, on a ring of 2, 0 again),
      * fresh n, r_prev src's when n > 0, each tick state left as reset leaves it (a record after
      * no compute: target_valid 0, computed 0); the mark: fresh 0. Without the calls (issue 19:
-     * the tick that switches instances): the slots of delays 1 and 2 in src, each one wrap back
-     * from its head (head < length), copied straight. */
-    const int32_t n = (src->hist.count < 2) ? src->hist.count : 2;
-    const int32_t len = src->hist.length;
-    int32_t s1 = src->hist.head - 1; /* delay 1 */
-    if (s1 < 0) {
-        s1 += len;
-    }
-    const float *b = src->hist.buf;
-    float *d = dst->hist.buf;
-    const int32_t o1 = 2 * s1; /* width 2: (y, u) */
-    if (n == 2) {
-        int32_t s2 = s1 - 1; /* delay 2 */
-        if (s2 < 0) {
-            s2 += len;
-        }
-        const int32_t o2 = 2 * s2;
-        d[0] = b[o2];
-        d[1] = b[o2 + 1];
-        d[2] = b[o1];
-        d[3] = b[o1 + 1];
-    } else if (n == 1) {
-        d[0] = b[o1];
-        d[1] = b[o1 + 1];
-    } else {
-        /* nothing recorded: an empty ring */
-    }
-    dst->hist.head = (n < dst->hist.length) ? n : 0;
-    dst->hist.count = n;
+     * the tick that switches instances): the ring by delay_line_seed2. */
+    const int32_t n = delay_line_seed2(&dst->hist, &src->hist);
     dst->fresh = 0;
     dst->r_prev = (n > 0) ? src->r_prev : 0.0f;
     dst->e = 0.0f;

@@ -141,6 +141,9 @@ static void smrc_pp_derive(smrc_pp_t *st, const smrc_pp_config_t *cfg, bool new_
      * d_N value the step reads was taken against that period. */
     st->fresh_lag_n = (cfg->gains.period_n > 1) ? (smrc_pp_ring_length(cfg) + SMRC_PP_HIST) : INT32_MAX;
     st->fresh_sat = smrc_pp_ring_length(cfg) + SMRC_PP_HIST;
+    /* d_N recorded from a full ring since the mark on (smrc_pp_record_dn); never for N = 1 */
+    st->fresh_dn = (cfg->gains.period_n > 1) ? smrc_pp_ring_length(cfg) : INT32_MAX;
+    st->pk_ok = 0; /* the read may have changed */
 }
 
 servo_err_t smrc_pp_init(smrc_pp_t *st, const smrc_pp_config_t *cfg, float *storage,
@@ -192,19 +195,45 @@ void smrc_pp_reset(smrc_pp_t *st)
     delay_line_reset(&st->hist);
     st->fresh = 0;
     st->sh = 0;
-    for (int32_t i = 0; i < 2 * SMRC_PP_HIST * SMRC_PP_PAST_STRIDE; ++i) {
-        st->past[i] = 0.0f;
-    }
+    /* past: written whole by the first record (nothing reads it before: compute_first) */
     st->y_last = 0.0f;
     st->u_last = 0.0f;
     st->py_k_n = 0.0f;
     st->pu_k_n = 0.0f;
+    st->pk_ok = 0;
     smrc_tick_reset(&st->tick);
 }
 
 void smrc_pp_mark(smrc_pp_t *st)
 {
     st->fresh = 0;
+    st->pk_ok = 0;
+}
+
+void smrc_pp_seed(smrc_pp_t *dst, const smrc_pp_t *src)
+{
+    (void)delay_line_seed2(&dst->hist, &src->hist); /* as smrc_arx_seed's ring */
+    /* The short history's lag-1 fields, into both copies (src's two copies are equal). */
+    const int32_t copy = SMRC_PP_HIST * SMRC_PP_PAST_STRIDE;
+    for (int32_t i = 0; i < copy; i += SMRC_PP_PAST_STRIDE) {
+        const float *ps = &src->past[i];
+        float *pd = &dst->past[i];
+        float *pd2 = &pd[copy];
+        pd[SMRC_PP_PAST_E] = ps[SMRC_PP_PAST_E];
+        pd[SMRC_PP_PAST_D1Y] = ps[SMRC_PP_PAST_D1Y];
+        pd[SMRC_PP_PAST_D1U] = ps[SMRC_PP_PAST_D1U];
+        pd2[SMRC_PP_PAST_E] = ps[SMRC_PP_PAST_E];
+        pd2[SMRC_PP_PAST_D1Y] = ps[SMRC_PP_PAST_D1Y];
+        pd2[SMRC_PP_PAST_D1U] = ps[SMRC_PP_PAST_D1U];
+    }
+    dst->sh = src->sh;
+    dst->y_last = src->y_last;
+    dst->u_last = src->u_last;
+    dst->py_k_n = 0.0f;
+    dst->pu_k_n = 0.0f;
+    dst->pk_ok = 0;
+    dst->fresh = 0;
+    smrc_tick_reset(&dst->tick);
 }
 
 /* (P v)[delay0 ..]: sum_j h_j v[k - (delay0 + j)] of component comp (0: y, 1: u); the ring is
@@ -253,11 +282,11 @@ typedef struct {
 
 /*
  * Lag N through the kernel, one walk: the taps + 1 samples from delay N - 1 - lead back; sample i
- * (delay N - 1 - lead + i) weighs h_i in (P y)[k+1-N] and h_{i-1} in (P y)[k-N], (P u)[k-N]
- * (hz[i + 2], hz[i + 1]: zero outside the kernel). The walk runs in at most two stretches of
- * consecutive slots (the ring wraps once at most), so no per-sample wrap test.
+ * (delay N - 1 - lead + i) weighs h_i in (P y)[k+1-N], (P u)[k+1-N] and h_{i-1} in (P y)[k-N],
+ * (P u)[k-N] (hz[i + 2], hz[i + 1]: zero outside the kernel). The walk runs in at most two
+ * stretches of consecutive slots (the ring wraps once at most), so no per-sample wrap test.
  */
-static void smrc_pp_now_filtered(const smrc_pp_t *st, smrc_pp_now_t *now)
+static void smrc_pp_now_walk4(smrc_pp_t *st, smrc_pp_now_t *now)
 {
     const float *buf = st->hist.buf;
     const float *hz = st->per.hz;
@@ -266,6 +295,7 @@ static void smrc_pp_now_filtered(const smrc_pp_t *st, smrc_pp_now_t *now)
         idx += st->hist.length;
     }
     float base = 0.0f;
+    float bu = 0.0f;
     float py = 0.0f;
     float pu = 0.0f;
     float h_prev = 0.0f; /* hz[i + 1] */
@@ -279,6 +309,7 @@ static void smrc_pp_now_filtered(const smrc_pp_t *st, smrc_pp_now_t *now)
         for (; i < end; ++i) {
             const float h_next = hz[i + 2];
             base += h_next * buf[o];
+            bu += h_next * buf[o + 1];
             py += h_prev * buf[o];
             pu += h_prev * buf[o + 1];
             h_prev = h_next;
@@ -289,10 +320,59 @@ static void smrc_pp_now_filtered(const smrc_pp_t *st, smrc_pp_now_t *now)
     now->base = base;
     now->py = py;
     now->pu = pu;
+    st->pk_y = base;
+    st->pk_u = bu;
+}
+
+/*
+ * Lag N's filtered read. With the last step's reads one tick ahead (pk_ok: the last tick stepped
+ * at lag N and recorded), (P y)[k-N] and (P u)[k-N] are them, and the walk is the taps samples
+ * from delay N - 1 - lead back, weighing h_i, for (P y)[k+1-N] and (P u)[k+1-N] alone: bit for
+ * bit what smrc_pp_now_walk4 gives (its (P y)[k-N] at this tick sums the same products in the
+ * same order as its (P y)[k+1-N] did at the last; its first product, 0 times the newest sample,
+ * is +0, and both sums start from +0). Either way this tick's (P y)[k+1-N], (P u)[k+1-N] are
+ * kept for the next, and pk_ok is cleared until the record re-arms it: a refused step leaves
+ * only that (the next step walks the whole kernel, to the same result).
+ */
+static void smrc_pp_now_filtered(smrc_pp_t *st, smrc_pp_now_t *now)
+{
+    if (st->pk_ok == 0) {
+        smrc_pp_now_walk4(st, now);
+        return;
+    }
+    st->pk_ok = 0;
+    const float *buf = st->hist.buf;
+    const float *h = st->per.h;
+    int32_t idx = st->hist.head - (st->cfg.gains.period_n - 1 - st->per.lead);
+    if (idx < 0) {
+        idx += st->hist.length;
+    }
+    float base = 0.0f;
+    float bu = 0.0f;
+    int32_t i = 0;
+    const int32_t taps = st->per.taps;
+    while (i < taps) {
+        const int32_t left = taps - i;
+        const int32_t run = (idx + 1 < left) ? (idx + 1) : left; /* slots idx .. 0 at most */
+        int32_t o = 2 * idx;
+        const int32_t end = i + run;
+        for (; i < end; ++i) {
+            const float hi = h[i];
+            base += hi * buf[o];
+            bu += hi * buf[o + 1];
+            o -= 2;
+        }
+        idx = st->hist.length - 1; /* wrapped */
+    }
+    now->base = base;
+    now->py = st->pk_y;
+    now->pu = st->pk_u;
+    st->pk_y = base;
+    st->pk_u = bu;
 }
 
 /* Lag N, the paper's read: y and u at delay N and y at delay N - 1 (the ring is full). */
-static inline void smrc_pp_now_n(const smrc_pp_t *st, smrc_pp_now_t *now)
+static inline void smrc_pp_now_n(smrc_pp_t *st, smrc_pp_now_t *now)
 {
     if (st->per.identity == 0) {
         smrc_pp_now_filtered(st, now);
@@ -458,18 +538,28 @@ servo_err_t smrc_pp_compute(smrc_pp_t *st, float y, float r, float r_next, float
     return err;
 }
 
-/* d_N y[k], d_N u[k] of the tick being recorded (0 until the ring is full). */
-static inline void smrc_pp_record_dn(const smrc_pp_t *st, float y, float u_applied, float *dn)
+/* d_N y[k], d_N u[k] of the tick being recorded: 0 unless a lag-N step can read them, i.e. they
+ * are recorded with a full ring since the mark (fresh >= the ring's length; lag N engages at
+ * length + SMRC_PP_HIST, so every d_N it reads was taken then; the ring is full then too; N = 1
+ * never reads them); from the compute's reads when it ran at lag N (which needs the same), else
+ * read here. */
+static inline void smrc_pp_record_dn(smrc_pp_t *st, float y, float u_applied, float *dn)
 {
-    float py = st->py_k_n;
-    float pu = st->pu_k_n;
-    if (st->tick.computed == 0 || st->tick.lag < 2) {
-        if (st->cfg.gains.period_n < 2 || st->hist.count < st->hist.length) {
-            dn[0] = 0.0f;
-            dn[1] = 0.0f;
-            return;
-        }
+    float py;
+    float pu;
+    if (st->tick.lag > 1 && st->tick.computed != 0) {
+        py = st->py_k_n; /* this tick stepped at lag N: its reads, and the next step's ahead */
+        pu = st->pu_k_n;
+        st->pk_ok = st->tick.lag; /* nonzero (> 1); read by the filtered read only */
+    } else if (st->fresh < st->fresh_dn) { /* one test: INT32_MAX for N = 1 */
+        /* pk_ok is 0 here already: set only at lag N (fresh >= the ring's length +
+         * SMRC_PP_HIST), and whatever lowers fresh (mark, reset, seed) clears it */
+        dn[0] = 0.0f;
+        dn[1] = 0.0f;
+        return;
+    } else {
         smrc_pp_reads_n(st, &py, &pu);
+        st->pk_ok = 0; /* a tick without a lag-N step: the next walks whole */
     }
     dn[0] = y - py;
     dn[1] = u_applied - pu;
@@ -481,11 +571,15 @@ void smrc_pp_record(smrc_pp_t *st, float y, float r, float u_applied)
     float y1 = st->y_last;
     float u1 = st->u_last;
     if (st->hist.count < 1) {
-        y1 = y; /* at rest before the first sample */
+        y1 = y; /* at rest before the first sample: e[k-i] = e[k], every difference 0 */
         u1 = 0.0f;
-        for (int32_t i = SMRC_PP_PAST_E; i < 2 * SMRC_PP_HIST * SMRC_PP_PAST_STRIDE;
-             i += SMRC_PP_PAST_STRIDE) {
-            st->past[i] = e;
+        for (int32_t i = 0; i < 2 * SMRC_PP_HIST * SMRC_PP_PAST_STRIDE; i += SMRC_PP_PAST_STRIDE) {
+            float *q = &st->past[i];
+            q[SMRC_PP_PAST_E] = e;
+            q[SMRC_PP_PAST_D1Y] = 0.0f;
+            q[SMRC_PP_PAST_D1U] = 0.0f;
+            q[SMRC_PP_PAST_DNY] = 0.0f;
+            q[SMRC_PP_PAST_DNU] = 0.0f;
         }
     }
     float dn[2];

@@ -80,6 +80,18 @@ protected:
         ASSERT_EQ(set_f("b2", b2), SERVO_OK);
     }
 
+    /** The pmslm axis with a 6 kg carriage and its identified ARX(2,2) model (smrc_pp). */
+    void boot_heavy_axis()
+    {
+        pmslm_params_t axis;
+        pmslm_params_default(&axis);
+        char err[256] = "";
+        ASSERT_EQ(0, pmslm_params_set(&axis, "mass_kg=6", err, sizeof err)) << err;
+        sim_plant_pmslm_params(&axis);
+        boot("pmslm");
+        set_model(kA1, kA2, kB1, kB2);
+        run(2);
+    }
     /** The form the interrupt runs (the configuration it took at its last swap). */
     int32_t use_pp() const { return g_servo_bg.rt.use_pp; }
 
@@ -219,14 +231,7 @@ TEST(DrivePpForm, Law18VerdictAgreesWithTheDesign)
 // tracking run on the pmslm plant with that mass complete with the SMRC engaged and no fault.
 TEST_F(DrivePp, HeavyAxisRunsSmrcPp)
 {
-    pmslm_params_t axis;
-    pmslm_params_default(&axis);
-    char err[256] = "";
-    ASSERT_EQ(0, pmslm_params_set(&axis, "mass_kg=6", err, sizeof err)) << err;
-    sim_plant_pmslm_params(&axis);
-    boot("pmslm");
-    set_model(kA1, kA2, kB1, kB2);
-    run(2);
+    boot_heavy_axis();
     EXPECT_EQ(use_pp(), 1);
     servo_form_t form{};
     ASSERT_EQ(servo_derive_form(servo_get_params(), 100, &form), SERVO_OK);
@@ -243,6 +248,60 @@ TEST_F(DrivePp, HeavyAxisRunsSmrcPp)
     EXPECT_EQ(r.lag, 200);
     EXPECT_LT(r.e_max, 0.5f);
     EXPECT_EQ(trace_.back().trk_n, 200);
+}
+
+// Issue 19: smrc_pp's two instances, as law (18)'s, record only while they run; the tracking
+// instance is seeded when TRACKING begins again (two samples and its short history), marked, and
+// engages lag N after a full period on the path and its history, tracking as well as the first
+// time. The 6 kg axis (smrc_pp, the design's Q filter), 10 mm at 0.5 Hz (N = 200).
+TEST_F(DrivePp, TheTrackingInstanceRecordsOnlyWhileItRunsAndIsSeededWhenItRunsAgain)
+{
+    boot_heavy_axis();
+    ASSERT_EQ(use_pp(), 1);
+    move_and_settle(20.0f, 800);
+    const TrackResult first = track(10.0f, 0.5f, 200 * 6, 200);
+    ASSERT_TRUE(first.smrc);
+    servo_form_t form{};
+    ASSERT_EQ(servo_derive_form(servo_get_params(), 100, &form), SERVO_OK);
+    int32_t min_n = 0;
+    int32_t extra = 0;
+    ASSERT_EQ(smrc_period_check(form.design.q_filter, 0.0f, SMRC_INTERP_CUBIC, &min_n, &extra), SERVO_OK);
+    ASSERT_EQ(trace_.back().trk_history, 200 + 1 + extra) << "the ring full (N + 1 + the Q filter's reach)";
+    const int32_t full = trace_.back().trk_history;
+    ASSERT_EQ(reason(move_to(20.0f)), SERVO_OK);
+    run(100);
+    ASSERT_EQ(trace_.back().state, SERVO_STATE_POSITIONING);
+    EXPECT_EQ(trace_.back().trk_history, full) << "not recorded while it does not run, nor cleared";
+    const hal_can_frame_t f = set_mode(SERVO_STATE_TRACKING);
+    host_hal_can_inject(&f);
+    const size_t mark = trace_.size();
+    run(5);
+    // Tick mark runs before the poll that posts the command; tick mark + 1 takes it (TRACKING,
+    // the switch pending), mark + 2 completes it with the seed, mark + 3 is the instance's first
+    // step (issue 19's two-tick TRACK).
+    const size_t j = mark + 1;
+    EXPECT_EQ(trace_[j - 1].state, SERVO_STATE_POSITIONING);
+    EXPECT_EQ(trace_[j].state, SERVO_STATE_TRACKING);
+    EXPECT_EQ(trace_[j].trk_history, full) << "not yet: the switch is pending";
+    EXPECT_EQ(trace_[j + 1].trk_history, 2) << "two seeded samples";
+    EXPECT_EQ(trace_[j + 2].trk_history, 3) << "and the first tracking tick's own";
+    run(200 * 6);
+    double sum = 0.0;
+    float e_max = 0.0f;
+    for (size_t k = trace_.size() - 200; k < trace_.size(); ++k) {
+        e_max = std::max(e_max, std::fabs(trace_[k].err_mm));
+        sum += (double)trace_[k].err_mm * trace_[k].err_mm;
+    }
+    const float e_rms = (float)std::sqrt(sum / 200.0);
+    std::printf("smrc_pp, 6 kg, tracking again: |e| max %.4f mm, RMS %.4f mm (first time %.4f, %.4f)\n",
+                (double)e_max, (double)e_rms, (double)first.e_max, (double)first.e_rms);
+    EXPECT_NE(trace_.back().flags & SERVO_FLAG_SMRC, 0u);
+    EXPECT_EQ(trace_.back().lag, 200);
+    EXPECT_EQ(trace_.back().faults, 0u);
+    // As well as the first time: within 10 % (+ one count) of its last period's error, which the
+    // same ring length and the same period memory rebuilt from the path give.
+    EXPECT_LT(e_max, 1.1f * first.e_max + 0.005f);
+    EXPECT_LT(e_rms, 1.1f * first.e_rms + 0.005f);
 }
 
 // law_form 1 forces (18): refused for the zero outside the unit circle (u would diverge), and

@@ -41,7 +41,8 @@ set_tests_properties(pil.build_images PROPERTIES LABELS "pil" TIMEOUT 900 FIXTUR
 # host's load: the tick is 10 ms = 10^7 instructions, the background always finishes first.
 set(PIL_QEMU ${QEMU_SYSTEM_ARM} -M mps2-an386 -semihosting-config enable=on,target=native
              -icount shift=0,sleep=off)
-foreach(plant paper pmslm)
+# paper_pp: the paper plant on the smrc_pp form (the any-axis law, law_form 2 derived at boot).
+foreach(plant paper pmslm paper_pp)
   add_test(NAME pil.session_${plant}
     COMMAND ${CMAKE_COMMAND} "-DQEMU=${PIL_QEMU}" -DIMAGE=${PIL_M4}/pil_${plant}.elf
             -DHOST=$<TARGET_FILE:pil_host> -DPLANT=${plant} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/${plant}
@@ -72,6 +73,13 @@ add_test(NAME pil.instruction_counts_capture
           --image ${PIL_M4}/pil_paper_capture.elf --nm ${PIL_ARM_NM} --count $<TARGET_FILE:pil_count>
           --expected ${CMAKE_CURRENT_SOURCE_DIR}/counts_capture.txt --out ${CMAKE_CURRENT_BINARY_DIR}/counts_capture)
 set_tests_properties(pil.instruction_counts_capture PROPERTIES LABELS "pil" TIMEOUT 900 FIXTURES_REQUIRED pil_images)
+# The same session on the smrc_pp form (issue 19: "with the any-axis issue's law"; the design
+# step's Q filter included), against its own stored counts and waive lines.
+add_test(NAME pil.instruction_counts_pp
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/pil_counts.py --qemu "${PIL_QEMU_LINE}"
+          --image ${PIL_M4}/pil_paper_pp.elf --nm ${PIL_ARM_NM} --count $<TARGET_FILE:pil_count>
+          --expected ${CMAKE_CURRENT_SOURCE_DIR}/counts_pp.txt --out ${CMAKE_CURRENT_BINARY_DIR}/counts_pp)
+set_tests_properties(pil.instruction_counts_pp PROPERTIES LABELS "pil" TIMEOUT 900 FIXTURES_REQUIRED pil_images)
 
 # Issue 19: no soft double, no float <-> int64 conversion and no 64-bit division reachable from
 # servo_isr in the PIL image (tests/cross/check_isr_callgraph.py; its fixtures and the STM32G474

@@ -159,7 +159,9 @@ def main():
                 bad.append("%s: %d > the ceiling %d (issue 19)" % (k, got[k], lim))
     if a.update:
         with open(a.expected, "w", encoding="ascii") as f:
-            f.write("# Instructions executed on QEMU mps2-an386 (tests/pil/pil_counts.py; --update rewrites).\n"
+            f.write("# Instructions executed on QEMU mps2-an386 by %s (tests/pil/pil_counts.py; --update\n"
+                    "# rewrites).\n" % os.path.basename(a.image))
+            f.write(
                     "# pil.instruction_counts fails when a measurement exceeds its value here by more than 5 %,\n"
                     "# or a servo_isr count its ceiling (pil_counts.py CEILINGS: median 400, max 600) unless\n"
                     "# a 'waive KEY reason' line below names it (a target not met yet; --update keeps them).\n")

@@ -8,7 +8,9 @@
 //   designed for it learns a periodic disturbance away.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <complex>
 #include <vector>
 
@@ -47,6 +49,22 @@ smrc_gains_t gains(int32_t n, int32_t q)
     g.q_filter = q;
     g.interp = SMRC_INTERP_CUBIC;
     return g;
+}
+
+// smrc_pp on model m with design d's surfaces (lag N's only when n > 1) at period n, Q filter q.
+smrc_pp_config_t designed_config(const smrc_pp_model_t &m, const smrc_pp_design_t &d, int32_t n, int32_t q)
+{
+    smrc_pp_config_t pc{};
+    pc.na = 2;
+    pc.nb = 2;
+    for (int i = 0; i < 4; ++i) {
+        pc.a[i] = m.a[i];
+        pc.b[i] = m.b[i];
+    }
+    pc.lag1 = d.lag1;
+    pc.lagn = (n > 1) ? d.lagn : d.lag1;
+    pc.gains = gains(n, q);
+    return pc;
 }
 
 // Run smrc_arx and smrc_pp (R = 0, S = 1 - 0.5 q^-1) on the same ARX plant with a periodic
@@ -308,16 +326,7 @@ TEST(SmrcPp, LearnsWhereLaw18Diverges)
     ASSERT_EQ(SERVO_OK, smrc_pp_design(&m, 0.01f, &sp, &d));
     ASSERT_EQ(0, d.use_arx);
     auto run = [&](bool use_pp, double *first, double *last) {
-        smrc_pp_config_t pc{};
-        pc.na = 2;
-        pc.nb = 2;
-        for (int i = 0; i < 4; ++i) {
-            pc.a[i] = m.a[i];
-            pc.b[i] = m.b[i];
-        }
-        pc.lag1 = d.lag1;
-        pc.lagn = d.lagn;
-        pc.gains = gains(kN, d.q_filter);
+        smrc_pp_config_t pc = designed_config(m, d, kN, d.q_filter);
         pc.gains.law.eps = 0.0f; // linear reaching: the learning alone
         smrc_arx_config_t ac{};
         ac.a1 = m.a[0];
@@ -537,4 +546,119 @@ TEST(SmrcPp, EngagesLagNAfterAPeriodAndTheHistory)
     }
     smrc_pp_mark(&pp);
     EXPECT_EQ(n + 1 + SMRC_PP_HIST, first_lag_n(100));
+}
+
+// Issue 19: the drive records only the instance that runs and seeds the other when its role
+// begins. An instance seeded from another that recorded the same ticks steps exactly as one that
+// recorded them itself (and was then marked, as the seed marks): every u bit for bit and every
+// lag, through lag N's engagement (a full ring and SMRC_PP_HIST ticks after the seed), with the
+// design's Q filter on the tracking instance, in both directions and for any history held.
+TEST(SmrcPpSeed, StepsAsAnInstanceThatRecordedEveryTick)
+{
+    smrc_pp_model_t m = paper_model();
+    m.b[1] = 1.5f * m.b[0]; // a zero outside the unit circle: R != 0, the design's own Q filter
+    smrc_pp_spec_t sp;
+    smrc_pp_spec_default(&sp);
+    smrc_pp_design_t d{};
+    ASSERT_EQ(SERVO_OK, smrc_pp_design(&m, 0.01f, &sp, &d));
+    ASSERT_NE(SMRC_Q_OFF, d.q_filter);
+    auto config = [&](int32_t n) { return designed_config(m, d, n, (n > 1) ? d.q_filter : (int32_t)SMRC_Q_OFF); };
+    const int32_t n_trk = 12;
+    static std::vector<float> st_src(2 * (kN + 1 + SMRC_PERIOD_EXTRA_MAX));
+    static std::vector<float> st_ref(2 * (kN + 1 + SMRC_PERIOD_EXTRA_MAX));
+    static std::vector<float> st_dst(2 * (kN + 1 + SMRC_PERIOD_EXTRA_MAX));
+    auto y_at = [](int k) { return 0.02f * std::sin(0.37f * (float)k) + 0.004f * (float)(k % 5); };
+    auto r_at = [](int k) { return 0.2f * std::sin(0.05f * (float)k); };
+    for (const int32_t dst_n : {n_trk, 1}) {
+        const int32_t src_n = (dst_n == 1) ? n_trk : 1;
+        for (const int held : {0, 1, 2, 5, 40}) {
+            SCOPED_TRACE(testing::Message() << "dst N " << dst_n << ", held " << held);
+            const smrc_pp_config_t cs = config(src_n);
+            const smrc_pp_config_t cd = config(dst_n);
+            smrc_pp_t src{};
+            smrc_pp_t ref{};
+            smrc_pp_t dst{};
+            ASSERT_EQ(SERVO_OK, smrc_pp_init(&src, &cs, st_src.data(), (int32_t)st_src.size()));
+            ASSERT_EQ(SERVO_OK, smrc_pp_init(&ref, &cd, st_ref.data(), (int32_t)st_ref.size()));
+            ASSERT_EQ(SERVO_OK, smrc_pp_init(&dst, &cd, st_dst.data(), (int32_t)st_dst.size()));
+            for (int k = 0; k < 60; ++k) { // stale history and tick state in the destination
+                float u = 0.0f;
+                ASSERT_EQ(SERVO_OK, smrc_pp_compute(&dst, 0.1f * (float)(k % 7), 0.0f, 0.0f, &u));
+                smrc_pp_record(&dst, 0.1f * (float)(k % 7), 0.0f, std::max(-1.0f, std::min(1.0f, u)));
+            }
+            for (int k = 0; k < held; ++k) { // src runs; ref only records, as both did before
+                float u = 0.0f;
+                ASSERT_EQ(SERVO_OK, smrc_pp_compute(&src, y_at(k), r_at(k), r_at(k + 1), &u));
+                u = std::max(-1.0f, std::min(1.0f, u));
+                smrc_pp_record(&src, y_at(k), r_at(k), u);
+                smrc_pp_record(&ref, y_at(k), r_at(k), u);
+            }
+            smrc_pp_mark(&ref);
+            smrc_pp_seed(&dst, &src);
+            EXPECT_EQ(ref.hist.count >= 1, dst.hist.count >= 1);
+            bool lag_n_seen = false;
+            for (int k = held; k < held + 3 * (n_trk + 1 + SMRC_PERIOD_EXTRA_MAX + SMRC_PP_HIST); ++k) {
+                float ur = 0.0f;
+                float ud = 0.0f;
+                ASSERT_EQ(SERVO_OK, smrc_pp_compute(&ref, y_at(k), r_at(k), r_at(k + 1), &ur));
+                ASSERT_EQ(SERVO_OK, smrc_pp_compute(&dst, y_at(k), r_at(k), r_at(k + 1), &ud));
+                ASSERT_EQ(0, std::memcmp(&ur, &ud, sizeof ur)) << "tick " << k << ": " << ur << " vs " << ud;
+                ASSERT_EQ(ref.tick.lag, dst.tick.lag) << "tick " << k;
+                lag_n_seen = lag_n_seen || (dst_n > 1 && dst.tick.lag == dst_n);
+                const float u = std::max(-1.0f, std::min(1.0f, ur));
+                smrc_pp_record(&ref, y_at(k), r_at(k), u);
+                smrc_pp_record(&dst, y_at(k), r_at(k), u);
+            }
+            EXPECT_EQ(dst_n > 1, lag_n_seen) << "lag N engaged on the tracking instance";
+        }
+    }
+}
+
+// Issue 19: a filtered lag-N step takes (P y)[k-N] and (P u)[k-N] from the last step's reads one
+// tick ahead (pk_ok) instead of walking the kernel for them. Bit for bit the whole walk: the same
+// run with the read-ahead cleared before every step gives every u identically, for every Q
+// filter, with and without a fractional period (the cubic read), through ticks that record
+// without a step (the read-ahead must not survive them) and a refused step (NaN: refused, and
+// the next step is the same as with no refusal).
+TEST(SmrcPp, TheReadAheadIsTheWholeWalkBitForBit)
+{
+    for (const int32_t q : {(int32_t)SMRC_Q_FIR3, (int32_t)SMRC_Q_FIR5, (int32_t)SMRC_Q_FIR9, (int32_t)SMRC_Q_FIR13}) {
+        for (const float frac : {0.0f, 0.37f}) {
+            SCOPED_TRACE(testing::Message() << "q " << q << ", frac " << frac);
+            smrc_pp_config_t c = direct_config(3, 3, 30);
+            c.gains.q_filter = q;
+            c.gains.period_frac = frac;
+            smrc_pp_t a{};
+            smrc_pp_t b{};
+            ASSERT_EQ(SERVO_OK, smrc_pp_init(&a, &c, g_store.data(), (int32_t)g_store.size()));
+            ASSERT_EQ(SERVO_OK, smrc_pp_init(&b, &c, g_store2.data(), (int32_t)g_store2.size()));
+            int ahead = 0;
+            for (int k = 0; k < 400; ++k) {
+                const float y = 0.03f * std::sin(0.21f * (float)k) + 0.002f * (float)(k % 3);
+                const float r = 0.05f * std::sin(0.2f * (float)k);
+                const float rn = 0.05f * std::sin(0.2f * (float)(k + 1));
+                if (k % 97 == 50) { // a tick that records without a step
+                    smrc_pp_record(&a, y, r, 0.1f);
+                    smrc_pp_record(&b, y, r, 0.1f);
+                    continue;
+                }
+                if (k % 89 == 60) { // a refused step (NaN), then the tick's own
+                    float u_nan = 0.0f;
+                    EXPECT_EQ(SERVO_E_NOT_FINITE, smrc_pp_compute(&a, NAN, r, rn, &u_nan));
+                }
+                ahead += (a.pk_ok != 0) ? 1 : 0;
+                b.pk_ok = 0; // b walks the whole kernel every tick
+                float ua = 0.0f;
+                float ub = 0.0f;
+                ASSERT_EQ(SERVO_OK, smrc_pp_compute(&a, y, r, rn, &ua));
+                ASSERT_EQ(SERVO_OK, smrc_pp_compute(&b, y, r, rn, &ub));
+                ASSERT_EQ(0, std::memcmp(&ua, &ub, sizeof ua)) << "tick " << k << ": " << ua << " vs " << ub;
+                ASSERT_EQ(a.tick.lag, b.tick.lag);
+                const float u = std::max(-1.0f, std::min(1.0f, ua));
+                smrc_pp_record(&a, y, r, u);
+                smrc_pp_record(&b, y, r, u);
+            }
+            EXPECT_GT(ahead, 250) << "the read-ahead ran (lag N from tick ~40 on)";
+        }
+    }
 }

@@ -60,6 +60,12 @@ int main(void)
     qemu_board_uart_init();
     qemu_board_plant_init();
     pil_script_reset();
+#ifdef PIL_LAW_PP
+    if (pil_script_boot_smrc_pp() != SERVO_OK) { /* the smrc_pp image: the form derived at boot */
+        put_line("pil: the smrc_pp parameters were not saved\n");
+        return PIL_EXIT_BOOT_PARAMS;
+    }
+#endif
     servo_init(); /* starts the control timer last */
     for (int32_t done = 0; done < PIL_TICKS; ++done) {
         if (wait_tick(done) != done + 1) {

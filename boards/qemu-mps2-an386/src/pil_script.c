@@ -6,6 +6,8 @@
 #include <string.h>
 
 #include "servo/app/can_codec.h"
+#include "servo/app/nvm_block.h"
+#include "servo/app/params.h"
 #include "servo/app/recorder.h"
 
 #define PIL_NODE 1u
@@ -55,6 +57,14 @@ static struct {
     int32_t faults;      /* a fault bit was latched */
     int32_t replies, refused;
 } g_pil;
+
+servo_err_t pil_script_boot_smrc_pp(void)
+{
+    servo_params_t p;
+    params_defaults(&p);
+    p.law_form = 2;
+    return nvm_block_save(&p);
+}
 
 void pil_script_reset(void)
 {

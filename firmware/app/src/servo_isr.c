@@ -371,18 +371,19 @@ static void servo_isr_brake(servo_isr_t *z)
 /*
  * Reference, law, clamp, command, record, monitors (servo_isr_control, below).
  *
- * Law (18)'s two instances share the work of recording (issue 19): only the one that runs records
- * its ring, and the other, before it runs next (at the end of the tick that completes the switch
- * of the role: servo_isr_switch), is seeded from the ring of the one that ran with
- * all its step can read of the history then, as if it had recorded every tick: the samples of
- * delays 1 and 2 and r[k-1]. The first step of an instance after the hand-over is at lag 1
- * (smrc_arx_read reads no further back): the SMC instance has N = 1, and the tracking instance is
- * marked here (its seeded samples come from another regime, smrc_arx_mark: lag N engages only on
- * N + 1 samples recorded after it, as act_track's mark gave before). Its tick state starts clear
- * (no d measured on the first step), as the ticks it only recorded left it. Both rings are cleared
- * at ENABLE and recorded the same samples since, so the source holds two samples exactly when the
- * seeded ring would have (a tracking ring restarted by a new N just before TRACK now gets the real
- * samples instead of the rest-before-start rule). smrc_arx_seed does it (O(1)). Interrupt context.
+ * The two instances of the form bound (law (18)'s, or smrc_pp's) share the work of recording
+ * (issue 19): only the one that runs records its ring, and the other, before it runs next (at the
+ * end of the tick that completes the switch of the role: servo_isr_switch), is seeded from the
+ * ring of the one that ran with all its step can read of the history then, as if it had recorded
+ * every tick: the samples of delays 1 and 2 and r[k-1] (smrc_pp: its last sample and the short
+ * history of e, d_1 y, d_1 u). The first step of an instance after the hand-over is at lag 1: the
+ * SMC instance has N = 1, and the tracking instance is marked by the seed (its seeded samples
+ * come from another regime: lag N engages only on a full ring recorded after it, as act_track's
+ * mark gave before). Its tick state starts clear (no d measured on the first step), as the ticks
+ * it only recorded left it. Both rings are cleared at ENABLE and recorded the same samples since,
+ * so the source holds two samples exactly when the seeded ring would have (a tracking ring
+ * restarted by a new N just before TRACK now gets the real samples instead of the
+ * rest-before-start rule). smrc_arx_seed and smrc_pp_seed do it (O(1)). Interrupt context.
  */
 static void servo_isr_control(servo_isr_t *z)
 {
@@ -427,9 +428,9 @@ static void servo_isr_control(servo_isr_t *z)
         const float u = servo_isr_cmd(z, u_req);
         hal_drive_set_command(u);
         z->u_v = u;
-        /* Both rings hold what was applied (the clamped u): no wind-up of the period memory. */
-        smrc_pp_record(&z->smc_pp, z->y_mm, z->ref_k, u);
-        smrc_pp_record(&z->trk_pp, z->y_mm, z->ref_k, u);
+        /* The applied (clamped) u: no wind-up of the period memory. The running instance only,
+         * as law (18)'s: the other is seeded when its role begins (servo_isr_switch). */
+        smrc_pp_record(law, z->y_mm, z->ref_k, u);
         if (tracking != 0 && z->ref_k_on_path == 0) {
             smrc_pp_mark(&z->trk_pp); /* the repetitive law engages only on a full period on the path */
         }
@@ -578,7 +579,7 @@ bool servo_isr_status_copy(servo_status_t *out)
  * The end of a pending switch (issue 19): the reference's part (servo_mode_switch_ref), then the
  * law's role follows the reference's source; a leave of the path in two ticks, the law first (the
  * SMC instance takes the path's next tick, the leave stays pending), then the profile's start
- * (the path's samples of that tick). Law (18)'s instance of the new role is seeded from
+ * (the path's samples of that tick). The instance of the new role (either form) is seeded from
  * the ring the other recorded this tick (see servo_isr_control): its delays 1 and 2 are what its
  * first step reads next tick, as a seed at the start of that step would give. The band and the
  * meter's window are chosen for that step here, as servo_isr_monitors would choose them then: a
@@ -600,12 +601,16 @@ static void servo_isr_switch(servo_isr_t *z)
         role = z->ref_trk;
     }
     if (role != z->rec_trk) {
-        if (z->pp_on == 0) {
+        if (z->pp_on != 0) {
             if (role != 0) {
-                smrc_arx_seed(&z->trk, &z->smc);
+                smrc_pp_seed(&z->trk_pp, &z->smc_pp);
             } else {
-                smrc_arx_seed(&z->smc, &z->trk);
+                smrc_pp_seed(&z->smc_pp, &z->trk_pp);
             }
+        } else if (role != 0) {
+            smrc_arx_seed(&z->trk, &z->smc);
+        } else {
+            smrc_arx_seed(&z->smc, &z->trk);
         }
         z->rec_trk = role;
         band_monitor_reset(&z->band);

@@ -74,6 +74,14 @@ static inline void delay_line_push2(delay_line_t *dl, float a, float b)
     }
 }
 
+/**
+ * Start dst (width 2, length >= 2) afresh from another ring of width 2: what delay_line_reset(dst)
+ * then delay_line_push2 of src's samples of delays 2 and 1 (those src holds, n = min(count, 2))
+ * leave, without the calls: the samples straight into slots 0 and 1, count n, head n (0 again on a
+ * ring of 2 holding 2). Returns n. dst != src. Interrupt context, O(1) (the laws' seeds).
+ */
+int32_t delay_line_seed2(delay_line_t *dst, const delay_line_t *src);
+
 /** Samples held (0..length). Interrupt context; inline: it sits on the control path. */
 static inline int32_t delay_line_count(const delay_line_t *dl)
 {

@@ -111,6 +111,7 @@ typedef struct {
     int32_t fresh;          /**< samples recorded since the last mark (saturating) */
     int32_t fresh_lag_n;    /**< lag N once fresh reaches this; INT32_MAX for N = 1 */
     int32_t fresh_sat;      /**< where fresh saturates: the ring length + SMRC_PP_HIST */
+    int32_t fresh_dn;       /**< d_N taken once fresh reaches this: the ring length; INT32_MAX for N = 1 */
     /* Short rings, stored twice so the last SMRC_PP_HIST ticks are contiguous: the tick of age i
      * (0 = the latest recorded tick, k-1 at compute time) at past[sh + i * SMRC_PP_PAST_STRIDE];
      * sh is a multiple of SMRC_PP_PAST_STRIDE below SMRC_PP_HIST * SMRC_PP_PAST_STRIDE; a push
@@ -123,6 +124,14 @@ typedef struct {
      * tick.lag > 1 (a compute at lag N since the last record). */
     float py_k_n;           /**< (P y)[k-N] */
     float pu_k_n;           /**< (P u)[k-N] */
+    /* A filtered lag-N step's reads one tick ahead (issue 19): (P y)[k+1-N] and (P u)[k+1-N] of
+     * the last step are the next step's (P y)[k-N] and (P u)[k-N], bit for bit (the same samples
+     * and weights, summed in the same order); pk_ok nonzero: the last tick stepped at lag N and
+     * was recorded (the record sets it; the step that uses it, a record without a lag-N step,
+     * reset, configure, seed and mark clear it). */
+    float pk_y;
+    float pk_u;
+    int32_t pk_ok;
     smrc_tick_t tick;       /**< s, lag, target, u_req of the last compute; the measured d */
 } smrc_pp_t;
 
@@ -143,11 +152,24 @@ servo_err_t smrc_pp_init(smrc_pp_t *st, const smrc_pp_config_t *cfg, float *stor
  */
 servo_err_t smrc_pp_configure(smrc_pp_t *st, const smrc_pp_config_t *cfg);
 
-/** Forget the history. O(SMRC_PP_HIST). */
+/** Forget the history: O(1) (the short history is written whole by the first record after it,
+ *  and nothing reads it before). */
 void smrc_pp_reset(smrc_pp_t *st);
 
 /** Keep the history but engage lag N only after a period recorded from now (smrc_arx_mark). */
 void smrc_pp_mark(smrc_pp_t *st);
+
+/**
+ * Start dst afresh from another instance's history, for two instances of which only the running
+ * one records (the drive's SMC and tracking instances, issue 19; smrc_arx_seed for law (18)):
+ * dst's ring holds src's samples of delays 2 and 1 (those src holds) from slot 0 on, its short
+ * history src's e, d_1 y and d_1 u of the last SMRC_PP_HIST ticks and src's last y and u, so its
+ * lag-1 step reads what it would have had it recorded every tick; then it is marked (fresh 0: lag
+ * N only after a full ring and SMRC_PP_HIST more ticks recorded from now, which rewrite every d_N
+ * value it reads, so src's are not copied) and its tick state reset (a record after no compute
+ * leaves it so). dst != src, both configured. Interrupt context; O(SMRC_PP_HIST).
+ */
+void smrc_pp_seed(smrc_pp_t *dst, const smrc_pp_t *src);
 
 /**
  * u[k] from the measured y[k], r[k] and r[k+1]. Refuses a non-finite input or result
@@ -155,7 +177,10 @@ void smrc_pp_mark(smrc_pp_t *st);
  */
 servo_err_t smrc_pp_compute(smrc_pp_t *st, float y, float r, float r_next, float *u_req);
 
-/** Record y[k], r[k] and the command applied this tick (every tick, every mode). Interrupt. */
+/** Record y[k], r[k] and the command applied this tick (every tick the instance runs, or every
+ *  tick of every mode; smrc_pp_seed for an instance that did not). d_N y and d_N u are taken only
+ *  on a tick a lag-N step can read them at (a full ring recorded since the mark), 0 otherwise.
+ *  Interrupt context. */
 void smrc_pp_record(smrc_pp_t *st, float y, float r, float u_applied);
 
 /** Samples of history held. Interrupt context. */

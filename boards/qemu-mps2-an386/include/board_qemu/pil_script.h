@@ -32,6 +32,15 @@ extern "C" {
 /** Longest trace line including the newline and the terminating NUL. */
 #define PIL_TRACE_LINE_MAX 64
 
+/**
+ * Before servo_init, for a session on the smrc_pp form (the any-axis law: the paper plant's model
+ * with law_form 2): the defaults with law_form 2 saved in the drive's NVM, which servo_init loads
+ * and derives, its design step included, before it starts the control timer (a SET_PARAM of
+ * law_form would run that step in one background poll, longer than a tick). SERVO_OK, or the
+ * save's refusal. Background context, before servo_init.
+ */
+servo_err_t pil_script_boot_smrc_pp(void);
+
 /** Reset the script and its checks. */
 void pil_script_reset(void);
 

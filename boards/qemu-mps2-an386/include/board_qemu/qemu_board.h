@@ -18,6 +18,7 @@
 #define PIL_EXIT_FAULT 5       /**< a processor fault (HardFault, MemManage, BusFault, UsageFault) */
 #define PIL_EXIT_LAW_BENCH 6   /**< the law bench was refused a configuration or a step */
 #define PIL_EXIT_PLANT 7       /**< the plant's constants were refused */
+#define PIL_EXIT_BOOT_PARAMS 8 /**< the smrc_pp image could not save its parameters (PIL_LAW_PP) */
 
 /** Bind the plant (paper, or pmslm when built with PIL_PLANT_PMSLM) at rest at 0 mm, amplifier off. */
 void qemu_board_plant_init(void);
