@@ -41,6 +41,12 @@ PP_WARM = 120   # PIL_PP_WARM there: the smrc_pp bench's steps before the measur
 # Every tick of HOLD, POSITIONING or TRACKING (the approach included) that does not enter its
 # state: the ticks without a mode change (issue 19's max, short of the mode changes themselves).
 CEILINGS["isr_steady_max"] = 600
+# Every tick of the three states, the entering ones too, but the one that takes the session's
+# retarget (boards/qemu-mps2-an386/src/pil_script.c: MOVE_TO 11 mm at script tick 50, posted by
+# the poll after the 51st tick and taken by the next, the trace's k = 52: k counts ticks from 1):
+# what a waive of the retarget on isr_steady_max would otherwise hide.
+RETARGET_K = 52
+CEILINGS["isr_max_but_retarget"] = 600
 # Issue 17: smrc_pp's step (compute + record) within 1.5 x law (18)'s 137 instructions.
 CEILINGS["pp_step_lagN"] = 205
 STATES = (("hold", "HOLD", lambda st, fl: st == 1),
@@ -120,6 +126,10 @@ def main():
     got["isr_steady_max"] = max(steady)
     rows.append("| servo_isr, every tick of HOLD, POSITIONING, TRACKING (approach included) but the entering ones (%d ticks) | %d | %d |" %
                 (len(steady), sorted(steady)[len(steady) // 2], got["isr_steady_max"]))
+    others = [n for j, n in enumerate(isr) if enabled[j] and int(ticks[j][0], 16) != RETARGET_K]
+    got["isr_max_but_retarget"] = max(others)
+    rows.append("| servo_isr, every tick of HOLD, POSITIONING, TRACKING but the retarget's (k = %d; %d ticks) | %d | %d |" %
+                (RETARGET_K, len(others), sorted(others)[len(others) // 2], got["isr_max_but_retarget"]))
     got["law_compute_lagN"] = max(comp)
     got["law_record"] = max(rec)
     got["law_step_lagN"] = max(x + y for x, y in zip(comp, rec))

@@ -662,3 +662,34 @@ TEST(SmrcPp, TheReadAheadIsTheWholeWalkBitForBit)
         }
     }
 }
+
+// Issue 19: smrc_pp_reset is O(1) and leaves the short history to the first record after it,
+// which writes all of it (e at every age, every difference 0: at rest before the first sample).
+// An instance reset after a run steps exactly as a new one from there on, every u bit for bit.
+TEST(SmrcPp, AResetInstanceStepsAsANewOne)
+{
+    const smrc_pp_config_t c = direct_config(4, 4, 20);
+    smrc_pp_t used{};
+    smrc_pp_t fresh{};
+    ASSERT_EQ(SERVO_OK, smrc_pp_init(&used, &c, g_store.data(), (int32_t)g_store.size()));
+    for (int k = 0; k < 80; ++k) { // a history of its own in every field of the short rings
+        float u = 0.0f;
+        const float y = 0.07f * std::sin(0.4f * (float)k) - 0.01f;
+        ASSERT_EQ(SERVO_OK, smrc_pp_compute(&used, y, 0.0f, 0.0f, &u));
+        smrc_pp_record(&used, y, 0.0f, std::max(-1.0f, std::min(1.0f, u)));
+    }
+    smrc_pp_reset(&used);
+    ASSERT_EQ(SERVO_OK, smrc_pp_init(&fresh, &c, g_store2.data(), (int32_t)g_store2.size()));
+    for (int k = 0; k < 60; ++k) {
+        const float y = 0.02f * std::cos(0.3f * (float)k);
+        const float r = 0.01f * (float)(k % 4);
+        float ua = 0.0f;
+        float ub = 0.0f;
+        ASSERT_EQ(SERVO_OK, smrc_pp_compute(&used, y, r, r, &ua));
+        ASSERT_EQ(SERVO_OK, smrc_pp_compute(&fresh, y, r, r, &ub));
+        ASSERT_EQ(0, std::memcmp(&ua, &ub, sizeof ua)) << "tick " << k << ": " << ua << " vs " << ub;
+        const float u = std::max(-1.0f, std::min(1.0f, ua));
+        smrc_pp_record(&used, y, r, u);
+        smrc_pp_record(&fresh, y, r, u);
+    }
+}

@@ -78,9 +78,41 @@ static inline void delay_line_push2(delay_line_t *dl, float a, float b)
  * Start dst (width 2, length >= 2) afresh from another ring of width 2: what delay_line_reset(dst)
  * then delay_line_push2 of src's samples of delays 2 and 1 (those src holds, n = min(count, 2))
  * leave, without the calls: the samples straight into slots 0 and 1, count n, head n (0 again on a
- * ring of 2 holding 2). Returns n. dst != src. Interrupt context, O(1) (the laws' seeds).
+ * ring of 2 holding 2). Returns n. dst != src. Interrupt context, O(1) (the laws' seeds, on the
+ * tick that switches the role: inline, as the straight copies they were).
  */
-int32_t delay_line_seed2(delay_line_t *dst, const delay_line_t *src);
+static inline int32_t delay_line_seed2(delay_line_t *dst, const delay_line_t *src)
+{
+    /* The slots of delays 1 and 2 in src, each one wrap back from its head (head < length). */
+    const int32_t n = (src->count < 2) ? src->count : 2;
+    const int32_t len = src->length;
+    int32_t s1 = src->head - 1; /* delay 1 */
+    if (s1 < 0) {
+        s1 += len;
+    }
+    const float *b = src->buf;
+    float *d = dst->buf;
+    const int32_t o1 = 2 * s1; /* width 2 */
+    if (n == 2) {
+        int32_t s2 = s1 - 1; /* delay 2 */
+        if (s2 < 0) {
+            s2 += len;
+        }
+        const int32_t o2 = 2 * s2;
+        d[0] = b[o2];
+        d[1] = b[o2 + 1];
+        d[2] = b[o1];
+        d[3] = b[o1 + 1];
+    } else if (n == 1) {
+        d[0] = b[o1];
+        d[1] = b[o1 + 1];
+    } else {
+        /* nothing recorded: an empty ring */
+    }
+    dst->head = (n < dst->length) ? n : 0;
+    dst->count = n;
+    return n;
+}
 
 /** Samples held (0..length). Interrupt context; inline: it sits on the control path. */
 static inline int32_t delay_line_count(const delay_line_t *dl)
