@@ -127,7 +127,8 @@ servo_err_t smrc_arx_compute(smrc_arx_t *st, float y, float r, float r_next, flo
  */
 void smrc_arx_record(smrc_arx_t *st, float y, float r, float u_applied);
 
-/** smrc_arx_record, inline (the drive's interrupt records both rings every tick: no call).
+/** smrc_arx_record, inline (the drive's interrupt records the running instance every tick: no
+ *  call).
  *  The same operations: smrc_arx_record is this. Interrupt context.
  *  The push (delay_line_push2) with its count folded into fresh's update: both saturate at the
  *  ring length, and fresh <= count always (a mark zeroes fresh alone, a reset both, a record

@@ -111,7 +111,8 @@ typedef struct {
     int32_t fresh;          /**< samples recorded since the last mark (saturating) */
     int32_t fresh_lag_n;    /**< lag N once fresh reaches this; INT32_MAX for N = 1 */
     int32_t fresh_sat;      /**< where fresh saturates: the ring length + SMRC_PP_HIST */
-    int32_t fresh_dn;       /**< d_N taken once fresh reaches this: the ring length; INT32_MAX for N = 1 */
+    int32_t fresh_dn;       /**< d_N taken once fresh reaches this: the ring length (INT32_MAX
+                                 for N = 1) */
     /* Short rings, stored twice so the last SMRC_PP_HIST ticks are contiguous: the tick of age i
      * (0 = the latest recorded tick, k-1 at compute time) at past[sh + i * SMRC_PP_PAST_STRIDE];
      * sh is a multiple of SMRC_PP_PAST_STRIDE below SMRC_PP_HIST * SMRC_PP_PAST_STRIDE; a push
