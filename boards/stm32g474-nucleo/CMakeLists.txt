@@ -31,6 +31,16 @@ target_compile_options(servo_g474 PRIVATE -Wall -Wextra -Wconversion -Wdouble-pr
 target_link_options(servo_g474 PRIVATE -nostartfiles -T${G474_LD}
   -Wl,-Map=$<TARGET_FILE_DIR:servo_g474>/servo_g474.map -Wl,--print-memory-usage)
 
+set(G474_CI_DIR ${CMAKE_BINARY_DIR}) # the call graphs stack_depth.py reads: every object's
+if(G474_LTRANS_DIR)
+  set(G474_CI_DIR ${G474_LTRANS_DIR}) # or the link's partitions'
+  # The last link's partitions only (a link with fewer would leave stale call graphs behind).
+  add_custom_command(TARGET servo_g474 PRE_LINK
+    COMMAND ${CMAKE_COMMAND} -E rm -rf ${G474_LTRANS_DIR}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${G474_LTRANS_DIR}
+    VERBATIM)
+endif()
+
 # Flash/RAM use and the control interrupt's stack depth, printed after every link and written to
 # servo_g474.report (tests/cross/stm32g474.cmake bounds them).
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
@@ -43,5 +53,5 @@ add_custom_command(TARGET servo_g474 POST_BUILD
           --indirect "block_xfer_poll=*/block_xfer.c:block_xfer_rec_read"
           --indirect "block_xfer_poll=*/servo_bg.c:servo_bg_xfer_send"
           --vector 0x4=Reset_Handler --vector 0x118=TIM6_DAC_IRQHandler --vector 0x8=Default_Handler
-          --out $<TARGET_FILE_DIR:servo_g474>/servo_g474.report ${CMAKE_BINARY_DIR}
+          --out $<TARGET_FILE_DIR:servo_g474>/servo_g474.report ${G474_CI_DIR}
   VERBATIM)

@@ -11,4 +11,13 @@ if(NOT CMAKE_C_COMPILER_ID STREQUAL "GNU" OR CMAKE_C_COMPILER_VERSION VERSION_LE
   message(FATAL_ERROR "stm32g474: arm-none-eabi-gcc 12 or newer is needed (-fcallgraph-info)")
 endif()
 add_compile_options(-fstack-usage -fcallgraph-info=su)
+# With whole-program optimisation (the preset's CMAKE_INTERPROCEDURAL_OPTIMIZATION) the code is
+# generated at the link, in partitions: the link writes their call graphs (ltrans/*.ltrans.ci,
+# -dumpdir; boards/stm32g474-nucleo/CMakeLists.txt clears them before each link), and the
+# compile writes none.
+if(CMAKE_INTERPROCEDURAL_OPTIMIZATION)
+  set(G474_LTRANS_DIR ${CMAKE_BINARY_DIR}/ltrans)
+  file(MAKE_DIRECTORY ${G474_LTRANS_DIR})
+  add_link_options(-fstack-usage -fcallgraph-info=su "SHELL:-dumpdir ${G474_LTRANS_DIR}/")
+endif()
 add_subdirectory(${CMAKE_CURRENT_LIST_DIR} ${CMAKE_BINARY_DIR}/boards/stm32g474-nucleo)

@@ -20,6 +20,14 @@ callee found neither in the DIRs nor in the image. A callee with no .ci file (li
 newlib's routines: __aeabi_ldivmod, __aeabi_f2lz and the soft double code behind it, memcpy) is
 read from the image's disassembly (--elf): its pushes (push, stmdb sp!, vpush, strd/str
 [sp, #-n]!, sub sp) plus its deepest bl/b target, recursively.
+
+Whole-program optimisation (-flto) generates the code at the link, in partitions whose call
+graphs (*.ltrans.ci, the link's -fcallgraph-info and -dumpdir) title every function
+"PARTITION.ltransN.o:name": the partition is dropped, and a function is also matched by GLOB as
+"file:name" with the file its label gives (so "*/servo_mode.c:act_*" finds the table's actions
+either way). GCC's copies of a function (name.constprop.0, name.isra.0, name.lto_priv.0,
+name.part.0) hold its calls: --indirect CALLER, --root and --background name them too (a root
+by its plain name when that is not defined, provided one copy only is).
 """
 import argparse
 import fnmatch
@@ -82,10 +90,19 @@ def disassembly(objdump, elf):
 NODE = re.compile(r'node:\s*\{\s*title:\s*"([^"]+)"\s*label:\s*"([^"]*)"')
 EDGE = re.compile(r'edge:\s*\{\s*sourcename:\s*"([^"]+)"\s*targetname:\s*"([^"]+)"')
 FRAME = re.compile(r"\\n(\d+) bytes \(([a-z,]+)\)")
+LTRANS = re.compile(r"^.*\.ltrans\d+\.o:")
+WHERE = re.compile(r"^([^\\]+)\\n([^\\:]+):\d+:\d+")
+
+
+def base(name):
+    """A function's name without GCC's copy suffixes (name.constprop.0 -> name)."""
+    return name.split(".")[0]
 
 
 def load(dirs):
-    frames, kinds, edges = {}, {}, {}
+    """frames, kinds, edges, and where: a function's other title for GLOB ("file:name", from the
+    label of a link-time partition's node; the title itself otherwise)."""
+    frames, kinds, edges, where = {}, {}, {}, {}
     for d in dirs:
         for root, _, files in os.walk(d):
             for f in files:
@@ -93,17 +110,30 @@ def load(dirs):
                     continue
                 text = open(os.path.join(root, f), encoding="utf-8", errors="replace").read()
                 for title, label in NODE.findall(text):
+                    if LTRANS.match(title):
+                        title = LTRANS.sub("", title)
+                        w = WHERE.match(label)
+                        if w:
+                            where[title] = "%s:%s" % (w.group(2), base(w.group(1)))
                     m = FRAME.search(label)
                     if m:
                         n = int(m.group(1))
                         if n >= frames.get(title, -1):
                             frames[title], kinds[title] = n, m.group(2)
                 for src, dst in EDGE.findall(text):
-                    edges.setdefault(src, set()).add(dst)
-    return frames, kinds, edges
+                    edges.setdefault(LTRANS.sub("", src), set()).add(LTRANS.sub("", dst))
+    return frames, kinds, edges, where
 
 
-def worst(root, frames, kinds, edges, problems, indirect, lib):
+def resolve(name, frames):
+    """name itself, or its one copy (main -> main.isra.0) when only that is defined."""
+    if name in frames:
+        return name
+    copies = [t for t in frames if base(t) == name]
+    return copies[0] if len(copies) == 1 else name
+
+
+def worst(root, frames, kinds, edges, problems, indirect, lib, where):
     memo = {}
 
     def depth(fn, stack):
@@ -114,7 +144,9 @@ def worst(root, frames, kinds, edges, problems, indirect, lib):
             return memo[fn]
         if fn == "__indirect_call":
             caller = stack[-1]
-            targets = sorted(t for t in frames for g in indirect.get(caller, ()) if fnmatch.fnmatchcase(t, g))
+            globs = indirect.get(caller) or indirect.get(base(caller), ())
+            targets = sorted(t for t in frames for g in globs
+                             if fnmatch.fnmatchcase(t, g) or fnmatch.fnmatchcase(where.get(t, t), g))
             if not targets:
                 problems.append("indirect call from " + caller)
                 return 0, [fn]
@@ -201,7 +233,10 @@ def main():
     ap.add_argument("--background", help="the background's root (main): its depth + the ISR's = the stack need")
     ap.add_argument("dirs", nargs="+")
     a = ap.parse_args()
-    frames, kinds, edges = load(a.dirs)
+    frames, kinds, edges, where = load(a.dirs)
+    a.root = resolve(a.root, frames)
+    if a.background:
+        a.background = resolve(a.background, frames)
     indirect = {}
     for spec in a.indirect:
         caller, _, glob_ = spec.partition("=")
@@ -213,7 +248,7 @@ def main():
         d, path = 0, []
     else:
         lib = disassembly(a.objdump, a.elf) if a.elf else {}
-        d, path = worst(a.root, frames, kinds, edges, problems, indirect, lib)
+        d, path = worst(a.root, frames, kinds, edges, problems, indirect, lib, where)
     lines = []
     if a.elf:
         flash, ram, sec = sizes(a.size, a.elf)
@@ -227,7 +262,7 @@ def main():
               "isr_stack_bytes=%d" % (d + a.frame), "isr_path=" + " > ".join(path),
               "functions=%d" % len(frames)]
     if a.background:
-        bd, bpath = worst(a.background, frames, kinds, edges, problems, indirect, lib)
+        bd, bpath = worst(a.background, frames, kinds, edges, problems, indirect, lib, where)
         lines += ["background_stack_bytes=%d" % bd, "background_path=" + " > ".join(bpath),
                   "stack_need_bytes=%d" % (bd + d + a.frame)]
     lines.append("problems=%d" % len(problems))

@@ -19,7 +19,11 @@ include(${CMAKE_CURRENT_LIST_DIR}/cpu/${SERVO_CPU}.cmake)
 set(CMAKE_C_FLAGS_INIT "${SERVO_CPU_FLAGS} -ffunction-sections -fdata-sections")
 set(CMAKE_CXX_FLAGS_INIT "${SERVO_CPU_FLAGS} -ffunction-sections -fdata-sections")
 set(CMAKE_ASM_FLAGS_INIT "${SERVO_CPU_FLAGS}")
-set(CMAKE_EXE_LINKER_FLAGS_INIT "${SERVO_CPU_FLAGS} -Wl,--gc-sections -specs=nano.specs -specs=nosys.specs")
+# -ffp-contract=off at the link too: the images link with whole-program optimisation
+# (CMAKE_INTERPROCEDURAL_OPTIMIZATION, -flto: the cortex-m4-qemu and stm32g474 presets, the PIL
+# tree), where the code is generated at the link; the same rule as the compile's (CMakeLists.txt;
+# GCC also keeps it per function). Without -flto the link ignores it.
+set(CMAKE_EXE_LINKER_FLAGS_INIT "${SERVO_CPU_FLAGS} -ffp-contract=off -Wl,--gc-sections -specs=nano.specs -specs=nosys.specs")
 
 set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
 set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)

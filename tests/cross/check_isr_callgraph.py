@@ -11,6 +11,8 @@ symbol: tail calls included). An indirect call or jump through a register (blx r
 than bx lr, ldr pc / mov pc / pop {..., pc} are returns) is resolved only by --indirect
 CALLER=GLOB: its targets are every function whose name matches GLOB (e.g. the mode table's
 actions, servo_mode_event=act_*); an unresolved one is a failure, since it could reach anything.
+CALLER also names GCC's copies of that function (CALLER.constprop.0, CALLER.isra.0,
+CALLER.lto_priv.0, ...: whole-program optimisation makes them), which hold its indirect call.
 
 Fails (exit status 1) on any reachable libgcc helper of these kinds, with the path to it:
   soft double     __aeabi_d*, __aeabi_f2d, __aeabi_i2d, __aeabi_ui2d, __aeabi_l2d, __aeabi_ul2d,
@@ -107,7 +109,7 @@ def main():
         f = todo.pop()
         for c in sorted(calls.get(f, ())):
             if c == "__indirect":
-                targets = indirect.get(f)
+                targets = indirect.get(f) or indirect.get(f.split(".")[0])
                 if not targets:
                     problems.append("unresolved indirect call in %s (path %s)" % (f, " > ".join(seen[f])))
                     continue

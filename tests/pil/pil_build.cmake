@@ -1,7 +1,9 @@
 # SPDX-License-Identifier: MIT
-# Configure and build the mps2-an386 PIL images in a Cortex-M4F cross tree of their own (-O2).
+# Configure and build the mps2-an386 PIL images in a Cortex-M4F cross tree of their own (-O2, and
+# whole-program optimisation as the board images: CMAKE_INTERPROCEDURAL_OPTIMIZATION, -flto).
 execute_process(COMMAND ${CMAKE_COMMAND} -S ${SRC} -B ${BIN} -DCMAKE_TOOLCHAIN_FILE=${TOOLCHAIN}
                         -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSERVO_BUILD_TESTS=OFF
+                        -DCMAKE_INTERPROCEDURAL_OPTIMIZATION=ON
                         -DCMAKE_PROJECT_INCLUDE=${HOOK}
                 RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)

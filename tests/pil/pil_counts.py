@@ -147,7 +147,7 @@ def main():
     rows.append("| law (18) step alone: smrc_arx_record | %d | %d |" % (sorted(rec)[LAW_STEPS // 2], max(rec)))
     rows.append("| law (18) step alone: compute + record | %d | %d |" %
                 (sorted(x + y for x, y in zip(comp, rec))[LAW_STEPS // 2], got["law_step_lagN"]))
-    table = "| Cortex-M4F (QEMU mps2-an386, -O2) | median | max |\n|---|---|---|\n" + "\n".join(rows) + "\n"
+    table = "| Cortex-M4F (QEMU mps2-an386, -O2 -flto) | median | max |\n|---|---|---|\n" + "\n".join(rows) + "\n"
     print(table)
     with open(os.path.join(a.out, "counts.md"), "w", encoding="ascii") as f:
         f.write(table)

@@ -4,7 +4,10 @@
  * N = 100 (the session's tracking period), N + 2 warm-up steps so the law runs at lag N, then
  * PIL_LAW_STEPS measured steps. A step is what the interrupt does with the law: compute, clamp,
  * record. The counter (tests/pil/pil_count.c) counts smrc_arx_compute and smrc_arx_record from
- * entry to return, callees included.
+ * entry to return, callees included. The bench calls the law through pointers it reads at each
+ * call (k_bench): under the image's whole-program optimisation (-flto) a direct call could be
+ * inlined into the bench or made to a copy specialised for its constant arguments, and the count
+ * would not be of the law's own function.
  */
 #include <stdint.h>
 
@@ -22,6 +25,15 @@ static float g_law_hist[SMRC_ARX_HIST_FLOATS(PIL_LAW_N) + (2 * SMRC_PERIOD_EXTRA
 static smrc_arx_t g_law;
 static volatile float g_law_sink;
 
+typedef struct {
+    servo_err_t (*arx_compute)(smrc_arx_t *st, float y, float r, float r_next, float *u_req);
+    void (*arx_record)(smrc_arx_t *st, float y, float r, float u_applied);
+    servo_err_t (*pp_compute)(smrc_pp_t *st, float y, float r, float r_next, float *u_req);
+    void (*pp_record)(smrc_pp_t *st, float y, float r, float u_applied);
+} pil_bench_fns_t;
+static const volatile pil_bench_fns_t k_bench = {smrc_arx_compute, smrc_arx_record, smrc_pp_compute,
+                                                 smrc_pp_record};
+
 static float law_input(int32_t k)
 {
     return 0.01f * fmath_sin_turns((float)(k % 97) / 97.0f);
@@ -31,9 +43,9 @@ __attribute__((noinline)) static int32_t pil_law_step(int32_t k)
 {
     const float y = law_input(k);
     float u = 0.0f;
-    const servo_err_t err = smrc_arx_compute(&g_law, y, 0.0f, 0.0f, &u);
+    const servo_err_t err = k_bench.arx_compute(&g_law, y, 0.0f, 0.0f, &u);
     u = fmath_clamp(u, -10.0f, 10.0f);
-    smrc_arx_record(&g_law, y, 0.0f, u);
+    k_bench.arx_record(&g_law, y, 0.0f, u);
     g_law_sink = u;
     return (err == SERVO_OK) ? 0 : 1;
 }
@@ -50,9 +62,9 @@ __attribute__((noinline)) static int32_t pil_pp_step(int32_t k)
 {
     const float y = law_input(k);
     float u = 0.0f;
-    const servo_err_t err = smrc_pp_compute(&g_pp, y, 0.0f, 0.0f, &u);
+    const servo_err_t err = k_bench.pp_compute(&g_pp, y, 0.0f, 0.0f, &u);
     u = fmath_clamp(u, -10.0f, 10.0f);
-    smrc_pp_record(&g_pp, y, 0.0f, u);
+    k_bench.pp_record(&g_pp, y, 0.0f, u);
     g_law_sink = u;
     return (err == SERVO_OK) ? 0 : 1;
 }

@@ -20,6 +20,7 @@
 #include "hal/hal_nvm.h"
 #include "hal/hal_timer.h"
 #include "servo/app/servo.h"
+#include "servo/servo_config.h"
 #include "sim/plant.h"
 #include "sim/plant_pmslm.h"
 
@@ -184,7 +185,8 @@ hal_encoder_status_t hal_encoder_read(int32_t *counts)
 
 void hal_drive_set_command(float cmd_v) { g_qb.cmd_v = cmd_v; }
 
-void hal_drive_enable(bool on)
+/* Out of line: the plant's hook is the indirect call the call-graph check resolves by this name. */
+SERVO_NOINLINE void hal_drive_enable(bool on)
 {
     g_qb.enabled = on;
     if (g_plant.ops != NULL && g_plant.ops->set_enable != NULL) {

@@ -9,6 +9,8 @@
 
 #include <stddef.h>
 
+#include "servo/servo_config.h"
+
 #define BLOCK_XFER_SEG_WORDS_MAX 3 /* 7 bytes starting anywhere in a word span at most 3 words */
 
 servo_err_t block_xfer_init(block_xfer_t *x, uint32_t timeout_ticks)
@@ -208,8 +210,10 @@ static block_xfer_ans_kind_t block_xfer_ack(block_xfer_t *x, uint16_t node, cons
     return ans->kind;
 }
 
-block_xfer_ans_kind_t block_xfer_command(block_xfer_t *x, uint16_t node, const can_upload_t *req,
-                                         uint32_t now_ticks, block_xfer_answer_t *ans)
+/* Out of line: its source's open is the indirect call the stack check resolves by this name. */
+SERVO_NOINLINE block_xfer_ans_kind_t block_xfer_command(block_xfer_t *x, uint16_t node,
+                                                        const can_upload_t *req, uint32_t now_ticks,
+                                                        block_xfer_answer_t *ans)
 {
     switch (req->cs) {
     case CAN_UPLOAD_INITIATE:
@@ -264,8 +268,11 @@ static servo_err_t block_xfer_segment(const block_xfer_t *x, int32_t seg, can_up
     return SERVO_OK;
 }
 
-servo_err_t block_xfer_poll(block_xfer_t *x, uint16_t node, uint32_t now_ticks, int32_t max_frames,
-                            block_xfer_send_fn send, void *send_ctx)
+/* Out of line: its source's read and send are the indirect calls the stack check resolves by
+ * this name. */
+SERVO_NOINLINE servo_err_t block_xfer_poll(block_xfer_t *x, uint16_t node, uint32_t now_ticks,
+                                           int32_t max_frames, block_xfer_send_fn send,
+                                           void *send_ctx)
 {
     if (x->phase == BLOCK_XFER_IDLE) {
         return SERVO_OK;

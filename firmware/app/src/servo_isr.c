@@ -622,7 +622,9 @@ static void servo_isr_switch(servo_isr_t *z)
     }
 }
 
-void servo_isr(void)
+/* Out of line (SERVO_NOINLINE): the entry the instruction counts and the call-graph checks start
+ * from, whatever the board's interrupt handler and the link inline. */
+SERVO_NOINLINE void servo_isr(void)
 {
     servo_isr_t *z = &g_isr;
     z->tick += 1u;

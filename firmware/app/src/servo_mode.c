@@ -15,6 +15,7 @@
 #include "hal/hal_drive.h"
 #include "servo/app/servo_isr.h"
 #include "servo/app/servo_link.h"
+#include "servo/servo_config.h"
 
 /* Interrupt context: an action checks before it changes anything; a non-OK result refuses. */
 typedef servo_err_t (*servo_action_t)(servo_isr_t *z, uint16_t bits, float target_mm);
@@ -386,7 +387,10 @@ servo_state_t servo_mode_next(servo_state_t st, servo_event_t ev)
     return (t->allowed == 0u || t->next == SERVO_STAY) ? st : (servo_state_t)t->next;
 }
 
-servo_err_t servo_mode_event(servo_isr_t *z, servo_event_t ev, uint16_t fault_bits, float target_mm)
+/* Out of line: the table's action is the indirect call the call-graph checks resolve by this
+ * name (SERVO_NOINLINE). */
+SERVO_NOINLINE servo_err_t servo_mode_event(servo_isr_t *z, servo_event_t ev, uint16_t fault_bits,
+                                            float target_mm)
 {
     if ((uint32_t)ev >= (uint32_t)SERVO_EV_COUNT) {
         return SERVO_E_UNKNOWN;

@@ -23,6 +23,17 @@ extern "C" {
 #define SMRC_NX_MAX 6
 #endif
 
+/* Keeps a function out of line under whole-program optimisation (-flto: the Cortex-M4F images,
+ * boards/toolchain/arm_gcc.cmake): the control interrupt's entry (servo_isr, the root the
+ * instruction counts and the call-graph checks start from) and every function that makes an
+ * indirect call (the checks resolve such a call by the name of the function it is in). GCC and
+ * Clang only; other compilers (C28x) inline across files only when told to, and get nothing. */
+#if defined(__GNUC__) || defined(__clang__)
+#define SERVO_NOINLINE __attribute__((noinline))
+#else
+#define SERVO_NOINLINE
+#endif
+
 /* C99-compatible compile-time assertion (C28x compilers in C99 mode lack _Static_assert). */
 #define SERVO_STATIC_ASSERT(cond, name) typedef char servo_static_assert_##name[(cond) ? 1 : -1]
 
