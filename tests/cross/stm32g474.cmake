@@ -50,6 +50,30 @@ add_test(NAME cross.stm32g474_stack_depth_worst_path
 # isr 16 + mid 8 + act_big 64 = 88 (the other branch, leaf, is 16 + 40 = 56)
 set_tests_properties(cross.stm32g474_stack_depth_worst_path PROPERTIES LABELS "cross"
   PASS_REGULAR_EXPRESSION "isr_stack_bytes=88\nisr_path=isr > mid > \\(indirect\\) > a.c:act_big\nfunctions=5\nproblems=0\n")
+# The same graph as the link writes it under -flto: two partitions (titles "PART.ltransN.o:name",
+# an edge across them by the plain name), the caller's copy mid.constprop.0 holding the indirect
+# call (--indirect mid= names it), the actions matched as file:name from their labels, and the
+# root given by its plain name though only its copy isr.isra.0 is defined.
+file(WRITE ${fx}/lto/ltrans0.ltrans.ci [[graph: { title: "/tmp/cc1.ltrans0.o"
+node: { title: "/tmp/cc1.ltrans0.o:isr.isra.0" label: "isr\nsrc/a.c:1:6\n16 bytes (static)" }
+node: { title: "/tmp/cc1.ltrans0.o:leaf.lto_priv.0" label: "leaf\nsrc/a.c:2:13\n40 bytes (static)" }
+node: { title: "mid.constprop.0" label: "mid.constprop.0\nsrc/a.c:3:6" }
+edge: { sourcename: "/tmp/cc1.ltrans0.o:isr.isra.0" targetname: "mid.constprop.0" label: "src/a.c:1:20" }
+edge: { sourcename: "/tmp/cc1.ltrans0.o:isr.isra.0" targetname: "/tmp/cc1.ltrans0.o:leaf.lto_priv.0" label: "src/a.c:1:30" }
+}
+]])
+file(WRITE ${fx}/lto/ltrans1.ltrans.ci [[graph: { title: "/tmp/cc1.ltrans1.o"
+node: { title: "/tmp/cc1.ltrans1.o:mid.constprop.0" label: "mid\nsrc/a.c:3:6\n8 bytes (static)" }
+edge: { sourcename: "/tmp/cc1.ltrans1.o:mid.constprop.0" targetname: "__indirect_call" label: "src/a.c:3:20" }
+node: { title: "/tmp/cc1.ltrans1.o:act_big.lto_priv.0" label: "act_big\nsrc/a.c:4:13\n64 bytes (static)" }
+node: { title: "/tmp/cc1.ltrans1.o:act_small" label: "act_small\nsrc/a.c:5:13\n4 bytes (static)" }
+}
+]])
+add_test(NAME cross.stm32g474_stack_depth_reads_link_partitions
+  COMMAND ${Python3_EXECUTABLE} ${G474_BOARD}/stack_depth.py --root isr --frame 0
+          --indirect "mid=*/a.c:act_*" ${fx}/lto)
+set_tests_properties(cross.stm32g474_stack_depth_reads_link_partitions PROPERTIES LABELS "cross"
+  PASS_REGULAR_EXPRESSION "isr_stack_bytes=88\nisr_path=isr.isra.0 > mid.constprop.0 > \\(indirect\\) > act_big.lto_priv.0\nfunctions=5\nproblems=0\n")
 add_test(NAME cross.stm32g474_stack_depth_rejects_indirect
   COMMAND ${Python3_EXECUTABLE} ${G474_BOARD}/stack_depth.py --root isr ${fx}/ok)
 set_tests_properties(cross.stm32g474_stack_depth_rejects_indirect PROPERTIES LABELS "cross" WILL_FAIL TRUE)
