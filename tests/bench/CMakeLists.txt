@@ -36,6 +36,23 @@ add_custom_target(mutation
           "$<$<BOOL:${SERVO_MUTATION_REV}>:--rev=${SERVO_MUTATION_REV}>"
   USES_TERMINAL VERBATIM COMMAND_EXPAND_LISTS)
 
+# The mutant list is current: every mutant's snippet occurs exactly once in the sources (a stale
+# one would be reported, not run, by the campaign above; this keeps the list in step with edits).
+add_test(NAME bench.mutation_list_current
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mutation/run_mutation.py --check-anchors
+          --source ${PROJECT_SOURCE_DIR} --mutants ${CMAKE_CURRENT_SOURCE_DIR}/mutation/mutants.json)
+set_tests_properties(bench.mutation_list_current PROPERTIES LABELS "bench" PASS_REGULAR_EXPRESSION "stale=0\n")
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/mutants_stale.json [[[
+ {"id": "fx.gone", "file": "firmware/src/smrc.c", "from": "no such snippet in smrc.c", "to": "x", "what": "stale"},
+ {"id": "fx.file", "file": "firmware/src/no_such_file.c", "from": "x", "to": "y", "what": "stale"}
+]
+]])
+add_test(NAME bench.mutation_list_check_names_stale_mutants
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mutation/run_mutation.py --check-anchors
+          --source ${PROJECT_SOURCE_DIR} --mutants ${CMAKE_CURRENT_BINARY_DIR}/mutants_stale.json)
+set_tests_properties(bench.mutation_list_check_names_stale_mutants PROPERTIES LABELS "bench"
+  PASS_REGULAR_EXPRESSION "stale: fx.gone: firmware/src/smrc.c: snippet found 0 times\nstale: fx.file: firmware/src/no_such_file.c: no such file\nmutants=2 stale=2\n")
+
 # The any-axis table (issue 17; not in the default test run, about 2 min): every axis of the
 # table identified from the plant, then SMRC, SMC and the tuned PID with that model and the
 # design step's defaults. Prints the markdown table the README shows; writes it, the JSON and the

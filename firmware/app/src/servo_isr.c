@@ -100,14 +100,17 @@ static const smrc_gains_t *servo_isr_act_trk_gains(const servo_rt_t *act)
 
 /* What the tick derives from a configuration, derived once when one is taken (the swap; boot)
  * instead of every tick: the motion limits' change (servo_mode_limits_taken), the band (chosen
- * again at the next control tick: band_key) and the stall threshold (off: +Inf, which no travel
- * exceeds, as no travel trips a stall_travel_mm that is not > 0). */
+ * again at the next control tick: band_key), the stall threshold (off: +Inf, which no travel
+ * exceeds, as no travel trips a stall_travel_mm that is not > 0) and the heartbeat flags it
+ * decides alone (servo_isr_flags). */
 static void servo_isr_config_taken(servo_isr_t *z)
 {
     servo_mode_limits_taken(z);
     z->band_key = -1;
     z->meter_win = (uint32_t)z->act.meter_window << 1; /* >= 1 (servo_derive), < 2^31 */
     z->stall_thr_mm = (z->act.stall_travel_mm > 0.0f) ? z->act.stall_travel_mm : INFINITY;
+    z->flags_cfg = (z->act.trk_req.ready != 0) ? (uint32_t)SERVO_FLAG_TRK_READY : 0u;
+    z->flags_cfg_on = (z->act.host_timeout_ticks > 0) ? (uint32_t)SERVO_FLAG_WATCHDOG : 0u;
 }
 
 /* The safe point: a new configuration is taken whole at the start of a tick; its gains are
@@ -471,14 +474,12 @@ static void servo_isr_control(servo_isr_t *z)
  * rest, which it implies). */
 static uint16_t servo_isr_flags(const servo_isr_t *z)
 {
-    uint32_t f = 0u;
+    uint32_t f = z->flags_cfg; /* TRK_READY: the configuration's (servo_isr_config_taken) */
     const servo_state_t st = z->state;
     if (servo_mode_enabled(st)) {
+        f |= z->flags_cfg_on; /* WATCHDOG: a host timeout is configured */
         if (z->band.flag) {
             f |= SERVO_FLAG_BAND;
-        }
-        if (z->act.host_timeout_ticks > 0) {
-            f |= SERVO_FLAG_WATCHDOG;
         }
         if (st == SERVO_STATE_TRACKING) {
             /* The tracking instance's lag as of its last step: only while it runs (not while a
@@ -494,9 +495,6 @@ static uint16_t servo_isr_flags(const servo_isr_t *z)
         } else {
             /* STOPPING, or moving */
         }
-    }
-    if (z->act.trk_req.ready != 0) {
-        f |= SERVO_FLAG_TRK_READY;
     }
     if (servo_link_meter_has_result()) { /* the status's own: servo_link_meter_status */
         f |= SERVO_FLAG_METER;

@@ -270,7 +270,10 @@ def main():
     here = os.path.dirname(os.path.abspath(__file__))
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--source", default=os.path.normpath(os.path.join(here, "..", "..", "..")))
-    ap.add_argument("--work", required=True)
+    ap.add_argument("--work", help="where the copy is built (required unless --check-anchors)")
+    ap.add_argument("--check-anchors", action="store_true",
+                    help="only check that every mutant's snippet occurs exactly once in --source "
+                         "(the list is current: exit status 1 and the stale ones named otherwise)")
     ap.add_argument("--mutants", default=os.path.join(here, "mutants.json"))
     ap.add_argument("--only", default="", help="comma-separated mutant ids")
     ap.add_argument("--jobs", type=int, default=2)
@@ -288,6 +291,23 @@ def main():
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
 
     src_root = os.path.realpath(a.source)
+    if a.check_anchors:
+        stale = []
+        for m in load_mutants(a.mutants):
+            try:
+                with open(os.path.join(src_root, m["file"])) as f:
+                    hits = f.read().count(m["from"])
+            except FileNotFoundError:
+                hits = -1
+            if hits != 1:
+                stale.append("%s: %s: %s" % (m["id"], m["file"], "no such file" if hits < 0 else
+                                             "snippet found %d times" % hits))
+        for line in stale:
+            print("stale: " + line)
+        print("mutants=%d stale=%d" % (len(load_mutants(a.mutants)), len(stale)))
+        return 1 if stale else 0
+    if not a.work:
+        raise SystemExit("--work is required")
     work = os.path.realpath(a.work)
     if work == src_root or work.startswith(src_root + os.sep) and \
             not os.path.relpath(work, src_root).split(os.sep)[0] == "build":

@@ -51,6 +51,8 @@ typedef struct {
     int32_t band_key;        /**< 2 lag + law_id band_mm was chosen for; -1: to be chosen again
                                   (a swap; boot): servo_isr_monitors */
     float stall_thr_mm;      /**< act.stall_travel_mm, +Inf when it is off (not > 0) */
+    uint32_t flags_cfg;      /**< the heartbeat flags the configuration alone sets: TRK_READY */
+    uint32_t flags_cfg_on;   /**< ... and those it sets while enabled: WATCHDOG */
     int32_t prof_lim_new;    /**< act.prof differs from prof_lim (servo_mode_limits_taken) */
     float ref_prev, ref_k, ref_next; /**< r[k-1], r[k], r[k+1] (mm) */
     int32_t ref_k_on_path;   /**< r[k] is a sample of the tracking path */

@@ -209,13 +209,11 @@ static inline bool servo_link_disable_take(void)
     return true;
 }
 
-/** The next command; false when none (the empty ring is seen inline: no call on a tick without
- *  a command). Interrupt context. */
+/** The next command; false when none. Called only on a tick with a hand-over (servo_isr_commands);
+ *  mailbox_take's own test of the empty ring (inlined in the images: -flto) is the only one.
+ *  Interrupt context. */
 static inline bool servo_link_cmd_take(mailbox_msg_t *m)
 {
-    if (g_servo_link.cmd.tail == g_servo_link.cmd.head) {
-        return false;
-    }
     return mailbox_take(&g_servo_link.cmd, m);
 }
 
