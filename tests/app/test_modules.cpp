@@ -182,12 +182,63 @@ TEST(Mailbox, DeliversInOrderAndRefusesWhenFull)
     EXPECT_FALSE(mailbox_post(&mb, &extra));
     EXPECT_EQ(mailbox_count(&mb), MAILBOX_DEPTH - 1);
     for (uint16_t i = 0; i < MAILBOX_DEPTH - 1; ++i) {
+        ASSERT_GT(mailbox_count(&mb), 0);
+        mailbox_msg_t *m = mailbox_oldest(&mb);
+        EXPECT_EQ(m->op, i);
+        mailbox_answer(&mb, m, (i % 2u == 0u) ? SERVO_OK : SERVO_E_RANGE);
+    }
+    EXPECT_EQ(mailbox_count(&mb), 0);
+    for (uint16_t i = 0; i < MAILBOX_DEPTH - 1; ++i) {
         mailbox_msg_t m;
-        ASSERT_TRUE(mailbox_take(&mb, &m));
+        ASSERT_TRUE(mailbox_answer_take(&mb, &m));
         EXPECT_EQ(m.op, i);
+        EXPECT_EQ(m.result, (i % 2u == 0u) ? SERVO_OK : SERVO_E_RANGE);
     }
     mailbox_msg_t m;
-    EXPECT_FALSE(mailbox_take(&mb, &m));
+    EXPECT_FALSE(mailbox_answer_take(&mb, &m));
+}
+
+// Answered in place: a slot is free for a post only once its answer is read back, so the ring
+// holds MAILBOX_DEPTH - 1 requests waiting or answered; mailbox_oldest shows the oldest waiting
+// one, the same slot until it is answered, and answers come back in the order of the posts.
+TEST(Mailbox, AnswersInPlaceAndFreesASlotOnlyWhenItsAnswerIsRead)
+{
+    hal_fake_reset();
+    mailbox_t mb;
+    mailbox_init(&mb);
+    mailbox_msg_t out;
+    EXPECT_EQ(mailbox_count(&mb), 0);
+    EXPECT_FALSE(mailbox_answer_take(&mb, &out)) << "nothing answered";
+    for (uint16_t i = 0; i < MAILBOX_DEPTH - 1; ++i) {
+        const mailbox_msg_t m = {i, 7, 1.5f, SERVO_OK, 3};
+        ASSERT_TRUE(mailbox_post(&mb, &m));
+    }
+    mailbox_msg_t *first = mailbox_oldest(&mb);
+    EXPECT_EQ(first->op, 0);
+    EXPECT_EQ(mailbox_oldest(&mb), first) << "the same request until it is answered";
+    mailbox_answer(&mb, first, SERVO_E_STATE);
+    const mailbox_msg_t more = {50, 0, 0.0f, SERVO_OK};
+    EXPECT_FALSE(mailbox_post(&mb, &more)) << "answered, not read back: the slot is not free";
+    EXPECT_EQ(mailbox_count(&mb), MAILBOX_DEPTH - 2) << "waiting requests";
+    ASSERT_TRUE(mailbox_answer_take(&mb, &out));
+    EXPECT_EQ(out.op, 0);
+    EXPECT_EQ(out.arg, 7);
+    EXPECT_EQ(out.value, 1.5f);
+    EXPECT_EQ(out.arg2, 3);
+    EXPECT_EQ(out.result, SERVO_E_STATE);
+    EXPECT_FALSE(mailbox_answer_take(&mb, &out)) << "the next is not answered yet";
+    EXPECT_TRUE(mailbox_post(&mb, &more)) << "read back: its slot is free";
+    EXPECT_FALSE(mailbox_post(&mb, &more));
+    // Around the ring: the wrapped post comes after the older ones.
+    for (uint16_t i = 1; i < MAILBOX_DEPTH; ++i) {
+        ASSERT_GT(mailbox_count(&mb), 0);
+        mailbox_msg_t *m = mailbox_oldest(&mb);
+        EXPECT_EQ(m->op, (i < MAILBOX_DEPTH - 1) ? i : 50);
+        mailbox_answer(&mb, m, SERVO_OK);
+        ASSERT_TRUE(mailbox_answer_take(&mb, &out));
+        EXPECT_EQ(out.op, (i < MAILBOX_DEPTH - 1) ? i : 50);
+    }
+    EXPECT_EQ(mailbox_count(&mb), 0);
 }
 
 TEST(NvmBlock, CrcIsTheStandardCrc32)

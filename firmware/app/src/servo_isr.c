@@ -239,13 +239,14 @@ static servo_err_t servo_isr_command(servo_isr_t *z, const mailbox_msg_t *m)
  * still holds and hands none over until these are taken). */
 static void servo_isr_commands(servo_isr_t *z)
 {
-    mailbox_msg_t m;
-    for (int32_t i = 0; i < MAILBOX_DEPTH && z->sw_pending == 0 && servo_link_cmd_take(&m); ++i) {
-        m.result = servo_isr_command(z, &m);
-        if (m.result == SERVO_OK) {
+    const int32_t n = servo_link_cmd_count(); /* < MAILBOX_DEPTH (none is posted during a tick) */
+    for (int32_t i = 0; i < n && z->sw_pending == 0; ++i) {
+        mailbox_msg_t *m = servo_link_cmd_oldest(); /* read in its slot, answered there */
+        const servo_err_t result = servo_isr_command(z, m);
+        if (result == SERVO_OK) {
             z->fed_tick = z->tick; /* an accepted command feeds the watchdog; a refused one does not */
         }
-        servo_link_result_post(&m);
+        servo_link_cmd_answer(m, result);
     }
     if (servo_link_disable_take()) {
         if (servo_mode_event(z, SERVO_EV_DISABLE, 0u, 0.0f) == SERVO_OK) {

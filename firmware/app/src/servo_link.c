@@ -31,7 +31,6 @@ void servo_link_init(void)
     g_servo_link.snap_valid = 0;
     g_servo_link.gains_seq = 0u;
     mailbox_init(&g_servo_link.cmd);
-    mailbox_init(&g_servo_link.res);
     g_servo_meter_head = 0u;
     g_servo_link.meter_tail = 0u;
     g_servo_link.meter_gen = 0u;
@@ -80,7 +79,7 @@ bool servo_link_cmd_post(const mailbox_msg_t *m)
 
 bool servo_link_result_take(mailbox_msg_t *m)
 {
-    return mailbox_take(&g_servo_link.res, m);
+    return mailbox_answer_take(&g_servo_link.cmd, m);
 }
 
 void servo_link_feed(void)

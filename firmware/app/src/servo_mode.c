@@ -399,6 +399,7 @@ SERVO_NOINLINE servo_err_t servo_mode_event(servo_isr_t *z, servo_event_t ev, ui
     if (t->allowed == 0u) {
         return SERVO_E_STATE;
     }
+    const int16_t next = t->next; /* read before the action: one look at the entry */
     if (t->action != NULL) {
         const servo_err_t err = t->action(z, fault_bits, target_mm);
         if (err != SERVO_OK) {
@@ -410,8 +411,8 @@ SERVO_NOINLINE servo_err_t servo_mode_event(servo_isr_t *z, servo_event_t ev, ui
     if (z->ex.state == (int32_t)EXCITE_RUNNING) {
         excite_abort(&z->ex); /* its own test, inline: the call only when one runs */
     }
-    if (t->next != SERVO_STAY) {
-        z->state = (servo_state_t)t->next;
+    if (next != SERVO_STAY) {
+        z->state = (servo_state_t)next;
     }
     return SERVO_OK;
 }

@@ -74,8 +74,7 @@ typedef struct {
                                         count is unchanged has none to take (one look, not four) */
     volatile int32_t estop;        /**< background sets, interrupt clears */
     volatile int32_t disable;      /**< background sets, interrupt clears */
-    mailbox_t cmd;                 /**< background -> interrupt */
-    mailbox_t res;                 /**< interrupt -> background */
+    mailbox_t cmd;                 /**< background -> interrupt, answered in place */
     volatile uint32_t snap_seq;    /**< odd while snap is written */
     servo_status_t snap;           /**< the status: the background computes it from the
                                         interrupt's state when a tick has run since (the
@@ -209,12 +208,17 @@ static inline bool servo_link_disable_take(void)
     return true;
 }
 
-/** The next command; false when none. Called only on a tick with a hand-over (servo_isr_commands);
- *  mailbox_take's own test of the empty ring (inlined in the images: -flto) is the only one.
- *  Interrupt context. */
-static inline bool servo_link_cmd_take(mailbox_msg_t *m)
+/** Commands waiting (posted, not answered): what the tick may take. Interrupt context. */
+static inline int32_t servo_link_cmd_count(void)
 {
-    return mailbox_take(&g_servo_link.cmd, m);
+    return mailbox_count(&g_servo_link.cmd);
+}
+
+/** The oldest command waiting, in its slot, until servo_link_cmd_answer; only when
+ *  servo_link_cmd_count said one waits. Interrupt context. */
+static inline mailbox_msg_t *servo_link_cmd_oldest(void)
+{
+    return mailbox_oldest(&g_servo_link.cmd);
 }
 
 /** A command waits in the ring (not taken yet). Interrupt context (inline). */
@@ -223,10 +227,11 @@ static inline bool servo_link_cmd_waiting(void)
     return g_servo_link.cmd.tail != g_servo_link.cmd.head;
 }
 
-/** Answer a command (room: the background keeps fewer than MAILBOX_DEPTH in flight). Interrupt context. */
-static inline void servo_link_result_post(const mailbox_msg_t *m)
+/** Answer m, the command servo_link_cmd_oldest gave, in its slot (the background reads it back:
+ *  servo_link_result_take). Interrupt context. */
+static inline void servo_link_cmd_answer(mailbox_msg_t *m, servo_err_t result)
 {
-    (void)mailbox_post(&g_servo_link.res, m);
+    mailbox_answer(&g_servo_link.cmd, m, result);
 }
 
 /** Append this control tick's meter sample (lag_gen, win_law: servo_meter_sample_t). No barrier:
