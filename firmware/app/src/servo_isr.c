@@ -232,7 +232,8 @@ static servo_err_t servo_isr_command(servo_isr_t *z, const mailbox_msg_t *m)
     }
 }
 
-/* At most MAILBOX_DEPTH commands per tick, each answered, none after one that leaves a switch
+/* The commands waiting at this point (fewer than MAILBOX_DEPTH), each read in its slot and
+ * answered there (the background reads the answers back), none after one that leaves a switch
  * pending (TRACK; leaving the path: the next one waits for the next tick, after the switch
  * completes, so no event sees one pending); then the DISABLE and ESTOP requests, last, so that no
  * command handed over before them undoes them in this tick (the background refuses the ones it

@@ -221,7 +221,7 @@ static inline mailbox_msg_t *servo_link_cmd_oldest(void)
     return mailbox_oldest(&g_servo_link.cmd);
 }
 
-/** A command waits in the ring (not taken yet). Interrupt context (inline). */
+/** A command waits in the ring (posted, not answered yet). Interrupt context (inline). */
 static inline bool servo_link_cmd_waiting(void)
 {
     return g_servo_link.cmd.tail != g_servo_link.cmd.head;
