@@ -474,7 +474,7 @@ static void servo_isr_control(servo_isr_t *z)
 /* Heartbeat flags the interrupt knows (the status's, and each kept record's while a capture runs:
  * the enabled states' flags under one test, the profile's rest flag before the full test of its
  * rest, which it implies). */
-static uint16_t servo_isr_flags(const servo_isr_t *z)
+static SERVO_ALWAYS_INLINE uint16_t servo_isr_flags(const servo_isr_t *z)
 {
     uint32_t f = z->flags_cfg; /* TRK_READY: the configuration's (servo_isr_config_taken) */
     const servo_state_t st = z->state;

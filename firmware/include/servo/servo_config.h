@@ -34,6 +34,15 @@ extern "C" {
 #define SERVO_NOINLINE
 #endif
 
+/* Inlines a small function into each caller where the compiler's size rule would keep one copy
+ * out of line for several callers (the heartbeat flags: the interrupt's record of a kept tick and
+ * the background's status). GCC and Clang only; elsewhere the compiler decides. */
+#if defined(__GNUC__) || defined(__clang__)
+#define SERVO_ALWAYS_INLINE __attribute__((always_inline)) inline
+#else
+#define SERVO_ALWAYS_INLINE inline
+#endif
+
 /* C99-compatible compile-time assertion (C28x compilers in C99 mode lack _Static_assert). */
 #define SERVO_STATIC_ASSERT(cond, name) typedef char servo_static_assert_##name[(cond) ? 1 : -1]
 
