@@ -236,22 +236,39 @@ void smrc_pp_seed(smrc_pp_t *dst, const smrc_pp_t *src)
     smrc_tick_reset(&dst->tick);
 }
 
-/* (P v)[delay0 ..]: sum_j h_j v[k - (delay0 + j)] of component comp (0: y, 1: u); the ring is
- * full. */
-static float smrc_pp_read_filtered(const smrc_pp_t *st, int32_t delay0, int32_t comp)
+/*
+ * The period read of both components from delay0 back: (P y), (P u) = sum_j h_j v[k - (delay0 +
+ * j)], j = 0 .. taps - 1, newest first (the ring is full). The walk runs in at most two stretches
+ * of consecutive slots (the ring wraps once at most), so no per-sample wrap test. Interrupt
+ * context, O(taps).
+ */
+static inline void smrc_pp_read2(const smrc_pp_t *st, int32_t delay0, float *py, float *pu)
 {
     const float *buf = st->hist.buf;
-    const int32_t len = st->hist.length;
+    const float *h = st->per.h;
     int32_t idx = st->hist.head - delay0;
     if (idx < 0) {
-        idx += len;
+        idx += st->hist.length;
     }
-    float acc = 0.0f;
-    for (int32_t j = 0; j < st->per.taps; ++j) {
-        acc += st->per.h[j] * buf[(2 * idx) + comp];
-        idx = (idx > 0) ? (idx - 1) : (len - 1); /* one tick further back */
+    float y = 0.0f;
+    float u = 0.0f;
+    int32_t i = 0;
+    const int32_t taps = st->per.taps;
+    while (i < taps) {
+        const int32_t left = taps - i;
+        const int32_t run = (idx + 1 < left) ? (idx + 1) : left; /* slots idx .. 0 at most */
+        int32_t o = 2 * idx;
+        const int32_t end = i + run;
+        for (; i < end; ++i) {
+            const float hi = h[i];
+            y += hi * buf[o];
+            u += hi * buf[o + 1];
+            o -= 2;
+        }
+        idx = st->hist.length - 1; /* wrapped */
     }
-    return acc;
+    *py = y;
+    *pu = u;
 }
 
 /* The period reads at delay N, (P y)[k-N] and (P u)[k-N] (record, when compute did not run). */
@@ -267,9 +284,7 @@ static void smrc_pp_reads_n(const smrc_pp_t *st, float *py, float *pu)
         *py = st->hist.buf[o];
         *pu = st->hist.buf[o + 1];
     } else {
-        const int32_t d0 = n - st->per.lead;
-        *py = smrc_pp_read_filtered(st, d0, 0);
-        *pu = smrc_pp_read_filtered(st, d0, 1);
+        smrc_pp_read2(st, n - st->per.lead, py, pu);
     }
 }
 
@@ -341,29 +356,9 @@ static void smrc_pp_now_filtered(smrc_pp_t *st, smrc_pp_now_t *now)
         return;
     }
     st->pk_ok = 0;
-    const float *buf = st->hist.buf;
-    const float *h = st->per.h;
-    int32_t idx = st->hist.head - (st->cfg.gains.period_n - 1 - st->per.lead);
-    if (idx < 0) {
-        idx += st->hist.length;
-    }
-    float base = 0.0f;
-    float bu = 0.0f;
-    int32_t i = 0;
-    const int32_t taps = st->per.taps;
-    while (i < taps) {
-        const int32_t left = taps - i;
-        const int32_t run = (idx + 1 < left) ? (idx + 1) : left; /* slots idx .. 0 at most */
-        int32_t o = 2 * idx;
-        const int32_t end = i + run;
-        for (; i < end; ++i) {
-            const float hi = h[i];
-            base += hi * buf[o];
-            bu += hi * buf[o + 1];
-            o -= 2;
-        }
-        idx = st->hist.length - 1; /* wrapped */
-    }
+    float base;
+    float bu;
+    smrc_pp_read2(st, st->cfg.gains.period_n - 1 - st->per.lead, &base, &bu);
     now->base = base;
     now->py = st->pk_y;
     now->pu = st->pk_u;
