@@ -213,20 +213,27 @@ void smrc_pp_mark(smrc_pp_t *st)
 void smrc_pp_seed(smrc_pp_t *dst, const smrc_pp_t *src)
 {
     (void)delay_line_seed2(&dst->hist, &src->hist); /* as smrc_arx_seed's ring */
-    /* The short history's lag-1 fields, into both copies (src's two copies are equal). */
+    /* The short history's lag-1 fields of the ages a step reads (0 .. SMRC_PP_ORDER_MAX - 1:
+     * smrc_pp_sums), into both copies of dst from its slot 0 on (sh 0; src's window from its sh
+     * is contiguous). The oldest slot (age SMRC_PP_ORDER_MAX) is not read before the next record
+     * overwrites it. */
     const int32_t copy = SMRC_PP_HIST * SMRC_PP_PAST_STRIDE;
-    for (int32_t i = 0; i < copy; i += SMRC_PP_PAST_STRIDE) {
-        const float *ps = &src->past[i];
+    const int32_t read = SMRC_PP_ORDER_MAX * SMRC_PP_PAST_STRIDE;
+    const float *ps = &src->past[src->sh];
+    for (int32_t i = 0; i < read; i += SMRC_PP_PAST_STRIDE) {
+        const float e = ps[i + SMRC_PP_PAST_E]; /* read once: dst's stores could alias */
+        const float d1y = ps[i + SMRC_PP_PAST_D1Y];
+        const float d1u = ps[i + SMRC_PP_PAST_D1U];
         float *pd = &dst->past[i];
         float *pd2 = &pd[copy];
-        pd[SMRC_PP_PAST_E] = ps[SMRC_PP_PAST_E];
-        pd[SMRC_PP_PAST_D1Y] = ps[SMRC_PP_PAST_D1Y];
-        pd[SMRC_PP_PAST_D1U] = ps[SMRC_PP_PAST_D1U];
-        pd2[SMRC_PP_PAST_E] = ps[SMRC_PP_PAST_E];
-        pd2[SMRC_PP_PAST_D1Y] = ps[SMRC_PP_PAST_D1Y];
-        pd2[SMRC_PP_PAST_D1U] = ps[SMRC_PP_PAST_D1U];
+        pd[SMRC_PP_PAST_E] = e;
+        pd[SMRC_PP_PAST_D1Y] = d1y;
+        pd[SMRC_PP_PAST_D1U] = d1u;
+        pd2[SMRC_PP_PAST_E] = e;
+        pd2[SMRC_PP_PAST_D1Y] = d1y;
+        pd2[SMRC_PP_PAST_D1U] = d1u;
     }
-    dst->sh = src->sh;
+    dst->sh = 0;
     dst->y_last = src->y_last;
     dst->u_last = src->u_last;
     dst->py_k_n = 0.0f;

@@ -552,7 +552,9 @@ TEST(SmrcPp, EngagesLagNAfterAPeriodAndTheHistory)
 // begins. An instance seeded from another that recorded the same ticks steps exactly as one that
 // recorded them itself (and was then marked, as the seed marks): every u bit for bit and every
 // lag, through lag N's engagement (a full ring and SMRC_PP_HIST ticks after the seed), with the
-// design's Q filter on the tracking instance, in both directions and for any history held.
+// design's Q filter on the tracking instance, in both directions and for any history held; and
+// with the largest orders (4, 4: the sums read the short history back to age
+// SMRC_PP_ORDER_MAX - 1, all the seed copies) and fir9.
 TEST(SmrcPpSeed, StepsAsAnInstanceThatRecordedEveryTick)
 {
     smrc_pp_model_t m = paper_model();
@@ -562,7 +564,16 @@ TEST(SmrcPpSeed, StepsAsAnInstanceThatRecordedEveryTick)
     smrc_pp_design_t d{};
     ASSERT_EQ(SERVO_OK, smrc_pp_design(&m, 0.01f, &sp, &d));
     ASSERT_NE(SMRC_Q_OFF, d.q_filter);
-    auto config = [&](int32_t n) { return designed_config(m, d, n, (n > 1) ? d.q_filter : (int32_t)SMRC_Q_OFF); };
+    for (const int32_t order : {2, SMRC_PP_ORDER_MAX}) {
+    SCOPED_TRACE(testing::Message() << "orders " << order);
+    auto config = [&](int32_t n) {
+        if (order == 2) {
+            return designed_config(m, d, n, (n > 1) ? d.q_filter : (int32_t)SMRC_Q_OFF);
+        }
+        smrc_pp_config_t c = direct_config(order, order, n); // not designed: no plant here
+        c.gains.q_filter = (n > 1) ? (int32_t)SMRC_Q_FIR9 : (int32_t)SMRC_Q_OFF;
+        return c;
+    };
     const int32_t n_trk = 12;
     static std::vector<float> st_src(2 * (kN + 1 + SMRC_PERIOD_EXTRA_MAX));
     static std::vector<float> st_ref(2 * (kN + 1 + SMRC_PERIOD_EXTRA_MAX));
@@ -611,6 +622,7 @@ TEST(SmrcPpSeed, StepsAsAnInstanceThatRecordedEveryTick)
             }
             EXPECT_EQ(dst_n > 1, lag_n_seen) << "lag N engaged on the tracking instance";
         }
+    }
     }
 }
 

@@ -164,8 +164,9 @@ void smrc_pp_mark(smrc_pp_t *st);
  * Start dst afresh from another instance's history, for two instances of which only the running
  * one records (the drive's SMC and tracking instances, issue 19; smrc_arx_seed for law (18)):
  * dst's ring holds src's samples of delays 2 and 1 (those src holds) from slot 0 on, its short
- * history src's e, d_1 y and d_1 u of the last SMRC_PP_HIST ticks and src's last y and u, so its
- * lag-1 step reads what it would have had it recorded every tick; then it is marked (fresh 0: lag
+ * history src's e, d_1 y and d_1 u of the last SMRC_PP_ORDER_MAX ticks (all a step reads; the
+ * oldest of the SMRC_PP_HIST slots is overwritten before it is read) and src's last y and u, so
+ * its lag-1 step reads what it would have had it recorded every tick; then it is marked (fresh 0: lag
  * N only after a full ring and SMRC_PP_HIST more ticks recorded from now, which rewrite every d_N
  * value it reads, so src's are not copied) and its tick state reset (a record after no compute
  * leaves it so). dst != src, both configured. Interrupt context; O(SMRC_PP_HIST).
