@@ -6,6 +6,7 @@
 #include <stddef.h>
 
 #include "servo/fmath.h"
+#include "servo/servo_config.h"
 
 /* |b1 + r1| below this is not invertible in float without amplifying noise into u. */
 #define SMRC_PP_GAIN_MIN 1.0e-6f
@@ -221,9 +222,10 @@ void smrc_pp_seed(smrc_pp_t *dst, const smrc_pp_t *src)
     const int32_t read = SMRC_PP_ORDER_MAX * SMRC_PP_PAST_STRIDE;
     const float *ps = &src->past[src->sh];
     for (int32_t i = 0; i < read; i += SMRC_PP_PAST_STRIDE) {
-        const float e = ps[i + SMRC_PP_PAST_E]; /* read once: dst's stores could alias */
-        const float d1y = ps[i + SMRC_PP_PAST_D1Y];
-        const float d1u = ps[i + SMRC_PP_PAST_D1U];
+        const float *pt = &ps[i];
+        const float e = pt[SMRC_PP_PAST_E]; /* each read once: dst's stores could alias */
+        const float d1y = pt[SMRC_PP_PAST_D1Y];
+        const float d1u = pt[SMRC_PP_PAST_D1U];
         float *pd = &dst->past[i];
         float *pd2 = &pd[copy];
         pd[SMRC_PP_PAST_E] = e;
@@ -243,13 +245,19 @@ void smrc_pp_seed(smrc_pp_t *dst, const smrc_pp_t *src)
     smrc_tick_reset(&dst->tick);
 }
 
+/* (P y), (P u) of one read (returned in registers: no stack slot in the interrupt). */
+typedef struct {
+    float y;
+    float u;
+} smrc_pp_pair_t;
+
 /*
  * The period read of both components from delay0 back: (P y), (P u) = sum_j h_j v[k - (delay0 +
  * j)], j = 0 .. taps - 1, newest first (the ring is full). The walk runs in at most two stretches
  * of consecutive slots (the ring wraps once at most), so no per-sample wrap test. Interrupt
  * context, O(taps).
  */
-static inline void smrc_pp_read2(const smrc_pp_t *st, int32_t delay0, float *py, float *pu)
+static inline smrc_pp_pair_t smrc_pp_read2(const smrc_pp_t *st, int32_t delay0)
 {
     const float *buf = st->hist.buf;
     const float *h = st->per.h;
@@ -274,12 +282,14 @@ static inline void smrc_pp_read2(const smrc_pp_t *st, int32_t delay0, float *py,
         }
         idx = st->hist.length - 1; /* wrapped */
     }
-    *py = y;
-    *pu = u;
+    const smrc_pp_pair_t p = {y, u};
+    return p;
 }
 
-/* The period reads at delay N, (P y)[k-N] and (P u)[k-N] (record, when compute did not run). */
-static void smrc_pp_reads_n(const smrc_pp_t *st, float *py, float *pu)
+/* The period reads at delay N, (P y)[k-N] and (P u)[k-N] (record, when compute did not run:
+ * the ticks before lag N engages). Out of line: the record is inlined into the interrupt on the
+ * G474, whose stack frame would otherwise hold this rare walk's registers on every tick. */
+static SERVO_NOINLINE smrc_pp_pair_t smrc_pp_reads_n(const smrc_pp_t *st)
 {
     const int32_t n = st->cfg.gains.period_n;
     if (st->per.identity != 0) {
@@ -288,11 +298,10 @@ static void smrc_pp_reads_n(const smrc_pp_t *st, float *py, float *pu)
             idx += st->hist.length;
         }
         const int32_t o = 2 * idx;
-        *py = st->hist.buf[o];
-        *pu = st->hist.buf[o + 1];
-    } else {
-        smrc_pp_read2(st, n - st->per.lead, py, pu);
+        const smrc_pp_pair_t p = {st->hist.buf[o], st->hist.buf[o + 1]};
+        return p;
     }
+    return smrc_pp_read2(st, n - st->per.lead);
 }
 
 /* What the step reads of the long ring (and the previous tick) at its lag. */
@@ -363,14 +372,12 @@ static void smrc_pp_now_filtered(smrc_pp_t *st, smrc_pp_now_t *now)
         return;
     }
     st->pk_ok = 0;
-    float base;
-    float bu;
-    smrc_pp_read2(st, st->cfg.gains.period_n - 1 - st->per.lead, &base, &bu);
-    now->base = base;
+    const smrc_pp_pair_t next = smrc_pp_read2(st, st->cfg.gains.period_n - 1 - st->per.lead);
+    now->base = next.y;
     now->py = st->pk_y;
     now->pu = st->pk_u;
-    st->pk_y = base;
-    st->pk_u = bu;
+    st->pk_y = next.y;
+    st->pk_u = next.u;
 }
 
 /* Lag N, the paper's read: y and u at delay N and y at delay N - 1 (the ring is full). */
@@ -560,7 +567,9 @@ static inline void smrc_pp_record_dn(smrc_pp_t *st, float y, float u_applied, fl
         dn[1] = 0.0f;
         return;
     } else {
-        smrc_pp_reads_n(st, &py, &pu);
+        const smrc_pp_pair_t p = smrc_pp_reads_n(st);
+        py = p.y;
+        pu = p.u;
         st->pk_ok = 0; /* a tick without a lag-N step: the next walks whole */
     }
     dn[0] = y - py;
