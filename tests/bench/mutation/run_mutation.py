@@ -5,8 +5,8 @@
     run_mutation.py --work <dir> [--source <repo>] [--rev COMMIT] [--mutants FILE]
                     [--only ID,ID,...] [--jobs 2] [--report FILE] [--strict-baseline]
 
-1. Copies the tree (firmware hal host_sim boards tests cmake CMakeLists.txt CMakePresets.json)
-   ONCE into <work>/src, rsync-like: a file is copied only when its content differs (stamped
+1. Copies the tree (firmware hal host_sim boards tests cmake docs .ci CMakeLists.txt
+   CMakePresets.json README.md CHANGELOG.md) ONCE into <work>/src, rsync-like: a file is copied only when its content differs (stamped
    with the present time, so make rebuilds exactly what changed). The source tree is never
    written (with --rev the sources come from `git archive`, which only reads).
 2. Configures <work>/build once (RelWithDebInfo, SERVO_SANITIZERS=OFF) and builds only the
@@ -36,8 +36,10 @@ import subprocess
 import sys
 import time
 
-COPY_ITEMS = ["firmware", "hal", "host_sim", "boards", "tests", "cmake", "CMakeLists.txt",
-              "CMakePresets.json"]
+# The docs too: the label suites check them (docs.links, which also finds .ci/run, and
+# docs.parameters_match_k_params).
+COPY_ITEMS = ["firmware", "hal", "host_sim", "boards", "tests", "cmake", "docs", ".ci",
+              "CMakeLists.txt", "CMakePresets.json", "README.md", "CHANGELOG.md"]
 SKIP_DIRS = {"build", ".git", "__pycache__"}
 SUITE_DIRS = ["tests/unit", "tests/paper", "tests/sim", "tests/app", "tests/fault"]
 LABEL_RE = "unit|app|sim"
@@ -185,6 +187,21 @@ def build(build_dir, targets, jobs):
 def not_built(build_dir):
     rc, out, _ = run(["ctest", "--test-dir", build_dir, "-N", "-L", LABEL_RE, "-E", r"^san[.]"])
     return sorted(set(re.findall(r"Test\s+#\d+:\s+(\w+?)_NOT_BUILT", out)))
+
+
+def missing_programs(build_dir):
+    """Programs of the label suites' tests that are not built yet, wherever their folder (a
+    test of the unit label outside SUITE_DIRS, e.g. cross.can_bit_timing): the test command's
+    executable under build_dir that does not exist, named by its file name (the target)."""
+    rc, out, _ = run(["ctest", "--test-dir", build_dir, "-N", "-V", "-L", LABEL_RE, "-E",
+                      r"^san[.]"])
+    root = os.path.realpath(build_dir) + os.sep
+    found = set()
+    for m in re.finditer(r"(?:Test command: |Could not find executable )(\S+)", out):
+        exe = m.group(1).strip('"')
+        if os.path.realpath(exe).startswith(root) and not os.path.exists(exe):
+            found.add(os.path.basename(exe))
+    return sorted(found)
 
 
 def cmake_re_literal(name):
@@ -348,8 +365,8 @@ def main():
         log(out[-6000:])
         raise SystemExit("mutation: the unmutated tree does not build (firmware being edited? "
                          "retry in a few minutes)")
-    missing = sorted((set(not_built(build_dir)) | set(folder_programs(build_dir, copy_root)))
-                     - set(targets))
+    missing = sorted((set(not_built(build_dir)) | set(folder_programs(build_dir, copy_root)) |
+                      set(missing_programs(build_dir))) - set(targets))
     if missing:
         targets = sorted(set(targets) | set(missing))
         rc, out, dt = build(build_dir, targets, a.jobs)
