@@ -142,7 +142,7 @@ static void smrc_pp_derive(smrc_pp_t *st, const smrc_pp_config_t *cfg, bool new_
      * d_N value the step reads was taken against that period. */
     st->fresh_lag_n = (cfg->gains.period_n > 1) ? (smrc_pp_ring_length(cfg) + SMRC_PP_HIST) : INT32_MAX;
     st->fresh_sat = smrc_pp_ring_length(cfg) + SMRC_PP_HIST;
-    /* d_N recorded from a full ring since the mark on (smrc_pp_record_dn); never for N = 1 */
+    /* d_N recorded from a full ring since the mark on (smrc_pp_record); never for N = 1 */
     st->fresh_dn = (cfg->gains.period_n > 1) ? smrc_pp_ring_length(cfg) : INT32_MAX;
     st->pk_ok = 0; /* the read may have changed */
 }
@@ -287,9 +287,8 @@ static inline smrc_pp_pair_t smrc_pp_read2(const smrc_pp_t *st, int32_t delay0)
 }
 
 /* The period reads at delay N, (P y)[k-N] and (P u)[k-N] (record, when compute did not run:
- * the ticks before lag N engages). Out of line: the record is inlined into the interrupt on the
- * G474, whose stack frame would otherwise hold this rare walk's registers on every tick. */
-static SERVO_NOINLINE smrc_pp_pair_t smrc_pp_reads_n(const smrc_pp_t *st)
+ * smrc_pp_record_read). */
+static inline smrc_pp_pair_t smrc_pp_reads_n(const smrc_pp_t *st)
 {
     const int32_t n = st->cfg.gains.period_n;
     if (st->per.identity != 0) {
@@ -547,36 +546,9 @@ servo_err_t smrc_pp_compute(smrc_pp_t *st, float y, float r, float r_next, float
     return err;
 }
 
-/* d_N y[k], d_N u[k] of the tick being recorded: 0 unless a lag-N step can read them, i.e. they
- * are recorded with a full ring since the mark (fresh >= the ring's length; lag N engages at
- * length + SMRC_PP_HIST, so every d_N it reads was taken then; the ring is full then too; N = 1
- * never reads them); from the compute's reads when it ran at lag N (which needs the same), else
- * read here. */
-static inline void smrc_pp_record_dn(smrc_pp_t *st, float y, float u_applied, float *dn)
-{
-    float py;
-    float pu;
-    if (st->tick.lag > 1 && st->tick.computed != 0) {
-        py = st->py_k_n; /* this tick stepped at lag N: its reads, and the next step's ahead */
-        pu = st->pu_k_n;
-        st->pk_ok = st->tick.lag; /* nonzero (> 1); read by the filtered read only */
-    } else if (st->fresh < st->fresh_dn) { /* one test: INT32_MAX for N = 1 */
-        /* pk_ok is 0 here already: set only at lag N (fresh >= the ring's length +
-         * SMRC_PP_HIST), and whatever lowers fresh (mark, reset, seed) clears it */
-        dn[0] = 0.0f;
-        dn[1] = 0.0f;
-        return;
-    } else {
-        const smrc_pp_pair_t p = smrc_pp_reads_n(st);
-        py = p.y;
-        pu = p.u;
-        st->pk_ok = 0; /* a tick without a lag-N step: the next walks whole */
-    }
-    dn[0] = y - py;
-    dn[1] = u_applied - pu;
-}
-
-void smrc_pp_record(smrc_pp_t *st, float y, float r, float u_applied)
+/* The record with this tick's d_N y and d_N u given (smrc_pp_record says which). */
+static inline void smrc_pp_record_with(smrc_pp_t *st, float y, float r, float u_applied, float dny,
+                                       float dnu)
 {
     const float e = y - r;
     float y1 = st->y_last;
@@ -593,8 +565,6 @@ void smrc_pp_record(smrc_pp_t *st, float y, float r, float u_applied)
             q[SMRC_PP_PAST_DNU] = 0.0f;
         }
     }
-    float dn[2];
-    smrc_pp_record_dn(st, y, u_applied, dn);
     const int32_t h = (st->sh > 0) ? (st->sh - SMRC_PP_PAST_STRIDE)
                                    : ((SMRC_PP_HIST - 1) * SMRC_PP_PAST_STRIDE);
     st->sh = h;
@@ -604,18 +574,55 @@ void smrc_pp_record(smrc_pp_t *st, float y, float r, float u_applied)
     p[SMRC_PP_PAST_E] = e;
     p[SMRC_PP_PAST_D1Y] = y - y1;
     p[SMRC_PP_PAST_D1U] = u_applied - u1;
-    p[SMRC_PP_PAST_DNY] = dn[0];
-    p[SMRC_PP_PAST_DNU] = dn[1];
+    p[SMRC_PP_PAST_DNY] = dny;
+    p[SMRC_PP_PAST_DNU] = dnu;
     p2[SMRC_PP_PAST_E] = e;
     p2[SMRC_PP_PAST_D1Y] = y - y1;
     p2[SMRC_PP_PAST_D1U] = u_applied - u1;
-    p2[SMRC_PP_PAST_DNY] = dn[0];
-    p2[SMRC_PP_PAST_DNU] = dn[1];
+    p2[SMRC_PP_PAST_DNY] = dny;
+    p2[SMRC_PP_PAST_DNU] = dnu;
     st->y_last = y;
     st->u_last = u_applied;
     delay_line_push2(&st->hist, y, u_applied);
     st->fresh = (st->fresh < st->fresh_sat) ? (st->fresh + 1) : st->fresh_sat;
     smrc_tick_recorded(&st->tick, u_applied);
+}
+
+/* A record that reads the period for d_N itself: the ticks with a full ring since the mark but no
+ * lag-N step (the SMRC_PP_HIST ticks before lag N engages, and a refused or skipped step after).
+ * Out of line, reached by a tail call: the usual record neither holds this walk's registers nor
+ * saves any for a call (on the G474 the record is inlined into the interrupt: its frame stays
+ * small). */
+static SERVO_NOINLINE void smrc_pp_record_read(smrc_pp_t *st, float y, float r, float u_applied)
+{
+    const smrc_pp_pair_t pn = smrc_pp_reads_n(st);
+    st->pk_ok = 0; /* a tick without a lag-N step: the next walks whole */
+    smrc_pp_record_with(st, y, r, u_applied, y - pn.y, u_applied - pn.u);
+}
+
+/*
+ * d_N y[k], d_N u[k] of the tick being recorded: 0 unless a lag-N step can read them, i.e. they
+ * are recorded with a full ring since the mark (fresh >= the ring's length; lag N engages at
+ * length + SMRC_PP_HIST, so every d_N it reads was taken then; the ring is full then too; N = 1
+ * never reads them); from the compute's reads when it ran at lag N (which needs the same), else
+ * read (smrc_pp_record_read).
+ */
+void smrc_pp_record(smrc_pp_t *st, float y, float r, float u_applied)
+{
+    float dny = 0.0f;
+    float dnu = 0.0f;
+    if (st->tick.lag > 1 && st->tick.computed != 0) {
+        dny = y - st->py_k_n; /* this tick stepped at lag N: its reads, and the next step's ahead */
+        dnu = u_applied - st->pu_k_n;
+        st->pk_ok = st->tick.lag; /* nonzero (> 1); read by the filtered read only */
+    } else if (st->fresh >= st->fresh_dn) { /* one test: INT32_MAX for N = 1 */
+        smrc_pp_record_read(st, y, r, u_applied);
+        return;
+    } else {
+        /* d_N 0. pk_ok is 0 here already: set only at lag N (fresh >= the ring's length +
+         * SMRC_PP_HIST), and whatever lowers fresh (mark, reset, seed) clears it */
+    }
+    smrc_pp_record_with(st, y, r, u_applied, dny, dnu);
 }
 
 int32_t smrc_pp_history(const smrc_pp_t *st)
