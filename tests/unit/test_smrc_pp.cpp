@@ -565,64 +565,70 @@ TEST(SmrcPpSeed, StepsAsAnInstanceThatRecordedEveryTick)
     ASSERT_EQ(SERVO_OK, smrc_pp_design(&m, 0.01f, &sp, &d));
     ASSERT_NE(SMRC_Q_OFF, d.q_filter);
     for (const int32_t order : {2, SMRC_PP_ORDER_MAX}) {
-    SCOPED_TRACE(testing::Message() << "orders " << order);
-    auto config = [&](int32_t n) {
-        if (order == 2) {
-            return designed_config(m, d, n, (n > 1) ? d.q_filter : (int32_t)SMRC_Q_OFF);
+        SCOPED_TRACE(testing::Message() << "orders " << order);
+        auto config = [&](int32_t n) {
+            if (order == 2) {
+                return designed_config(m, d, n, (n > 1) ? d.q_filter : (int32_t)SMRC_Q_OFF);
+            }
+            smrc_pp_config_t c = direct_config(order, order, n); // not designed: no plant here
+            c.gains.q_filter = (n > 1) ? (int32_t)SMRC_Q_FIR9 : (int32_t)SMRC_Q_OFF;
+            return c;
+        };
+        const int32_t n_trk = 12;
+        static std::vector<float> st_src(2 * (kN + 1 + SMRC_PERIOD_EXTRA_MAX));
+        static std::vector<float> st_ref(2 * (kN + 1 + SMRC_PERIOD_EXTRA_MAX));
+        static std::vector<float> st_dst(2 * (kN + 1 + SMRC_PERIOD_EXTRA_MAX));
+        auto y_at = [](int k) {
+            return 0.02f * std::sin(0.37f * (float)k) + 0.004f * (float)(k % 5);
+        };
+        auto r_at = [](int k) { return 0.2f * std::sin(0.05f * (float)k); };
+        for (const int32_t dst_n : {n_trk, 1}) {
+            const int32_t src_n = (dst_n == 1) ? n_trk : 1;
+            for (const int held : {0, 1, 2, 5, 40}) {
+                SCOPED_TRACE(testing::Message() << "dst N " << dst_n << ", held " << held);
+                const smrc_pp_config_t cs = config(src_n);
+                const smrc_pp_config_t cd = config(dst_n);
+                smrc_pp_t src{};
+                smrc_pp_t ref{};
+                smrc_pp_t dst{};
+                ASSERT_EQ(SERVO_OK, smrc_pp_init(&src, &cs, st_src.data(), (int32_t)st_src.size()));
+                ASSERT_EQ(SERVO_OK, smrc_pp_init(&ref, &cd, st_ref.data(), (int32_t)st_ref.size()));
+                ASSERT_EQ(SERVO_OK, smrc_pp_init(&dst, &cd, st_dst.data(), (int32_t)st_dst.size()));
+                for (int k = 0; k < 60; ++k) { // stale history and tick state in the destination
+                    float u = 0.0f;
+                    ASSERT_EQ(SERVO_OK,
+                              smrc_pp_compute(&dst, 0.1f * (float)(k % 7), 0.0f, 0.0f, &u));
+                    smrc_pp_record(&dst, 0.1f * (float)(k % 7), 0.0f,
+                                   std::max(-1.0f, std::min(1.0f, u)));
+                }
+                for (int k = 0; k < held; ++k) { // src runs; ref only records, as both did before
+                    float u = 0.0f;
+                    ASSERT_EQ(SERVO_OK, smrc_pp_compute(&src, y_at(k), r_at(k), r_at(k + 1), &u));
+                    u = std::max(-1.0f, std::min(1.0f, u));
+                    smrc_pp_record(&src, y_at(k), r_at(k), u);
+                    smrc_pp_record(&ref, y_at(k), r_at(k), u);
+                }
+                smrc_pp_mark(&ref);
+                smrc_pp_seed(&dst, &src);
+                EXPECT_EQ(ref.hist.count >= 1, dst.hist.count >= 1);
+                bool lag_n_seen = false;
+                for (int k = held;
+                     k < held + 3 * (n_trk + 1 + SMRC_PERIOD_EXTRA_MAX + SMRC_PP_HIST); ++k) {
+                    float ur = 0.0f;
+                    float ud = 0.0f;
+                    ASSERT_EQ(SERVO_OK, smrc_pp_compute(&ref, y_at(k), r_at(k), r_at(k + 1), &ur));
+                    ASSERT_EQ(SERVO_OK, smrc_pp_compute(&dst, y_at(k), r_at(k), r_at(k + 1), &ud));
+                    ASSERT_EQ(0, std::memcmp(&ur, &ud, sizeof ur))
+                        << "tick " << k << ": " << ur << " vs " << ud;
+                    ASSERT_EQ(ref.tick.lag, dst.tick.lag) << "tick " << k;
+                    lag_n_seen = lag_n_seen || (dst_n > 1 && dst.tick.lag == dst_n);
+                    const float u = std::max(-1.0f, std::min(1.0f, ur));
+                    smrc_pp_record(&ref, y_at(k), r_at(k), u);
+                    smrc_pp_record(&dst, y_at(k), r_at(k), u);
+                }
+                EXPECT_EQ(dst_n > 1, lag_n_seen) << "lag N engaged on the tracking instance";
+            }
         }
-        smrc_pp_config_t c = direct_config(order, order, n); // not designed: no plant here
-        c.gains.q_filter = (n > 1) ? (int32_t)SMRC_Q_FIR9 : (int32_t)SMRC_Q_OFF;
-        return c;
-    };
-    const int32_t n_trk = 12;
-    static std::vector<float> st_src(2 * (kN + 1 + SMRC_PERIOD_EXTRA_MAX));
-    static std::vector<float> st_ref(2 * (kN + 1 + SMRC_PERIOD_EXTRA_MAX));
-    static std::vector<float> st_dst(2 * (kN + 1 + SMRC_PERIOD_EXTRA_MAX));
-    auto y_at = [](int k) { return 0.02f * std::sin(0.37f * (float)k) + 0.004f * (float)(k % 5); };
-    auto r_at = [](int k) { return 0.2f * std::sin(0.05f * (float)k); };
-    for (const int32_t dst_n : {n_trk, 1}) {
-        const int32_t src_n = (dst_n == 1) ? n_trk : 1;
-        for (const int held : {0, 1, 2, 5, 40}) {
-            SCOPED_TRACE(testing::Message() << "dst N " << dst_n << ", held " << held);
-            const smrc_pp_config_t cs = config(src_n);
-            const smrc_pp_config_t cd = config(dst_n);
-            smrc_pp_t src{};
-            smrc_pp_t ref{};
-            smrc_pp_t dst{};
-            ASSERT_EQ(SERVO_OK, smrc_pp_init(&src, &cs, st_src.data(), (int32_t)st_src.size()));
-            ASSERT_EQ(SERVO_OK, smrc_pp_init(&ref, &cd, st_ref.data(), (int32_t)st_ref.size()));
-            ASSERT_EQ(SERVO_OK, smrc_pp_init(&dst, &cd, st_dst.data(), (int32_t)st_dst.size()));
-            for (int k = 0; k < 60; ++k) { // stale history and tick state in the destination
-                float u = 0.0f;
-                ASSERT_EQ(SERVO_OK, smrc_pp_compute(&dst, 0.1f * (float)(k % 7), 0.0f, 0.0f, &u));
-                smrc_pp_record(&dst, 0.1f * (float)(k % 7), 0.0f, std::max(-1.0f, std::min(1.0f, u)));
-            }
-            for (int k = 0; k < held; ++k) { // src runs; ref only records, as both did before
-                float u = 0.0f;
-                ASSERT_EQ(SERVO_OK, smrc_pp_compute(&src, y_at(k), r_at(k), r_at(k + 1), &u));
-                u = std::max(-1.0f, std::min(1.0f, u));
-                smrc_pp_record(&src, y_at(k), r_at(k), u);
-                smrc_pp_record(&ref, y_at(k), r_at(k), u);
-            }
-            smrc_pp_mark(&ref);
-            smrc_pp_seed(&dst, &src);
-            EXPECT_EQ(ref.hist.count >= 1, dst.hist.count >= 1);
-            bool lag_n_seen = false;
-            for (int k = held; k < held + 3 * (n_trk + 1 + SMRC_PERIOD_EXTRA_MAX + SMRC_PP_HIST); ++k) {
-                float ur = 0.0f;
-                float ud = 0.0f;
-                ASSERT_EQ(SERVO_OK, smrc_pp_compute(&ref, y_at(k), r_at(k), r_at(k + 1), &ur));
-                ASSERT_EQ(SERVO_OK, smrc_pp_compute(&dst, y_at(k), r_at(k), r_at(k + 1), &ud));
-                ASSERT_EQ(0, std::memcmp(&ur, &ud, sizeof ur)) << "tick " << k << ": " << ur << " vs " << ud;
-                ASSERT_EQ(ref.tick.lag, dst.tick.lag) << "tick " << k;
-                lag_n_seen = lag_n_seen || (dst_n > 1 && dst.tick.lag == dst_n);
-                const float u = std::max(-1.0f, std::min(1.0f, ur));
-                smrc_pp_record(&ref, y_at(k), r_at(k), u);
-                smrc_pp_record(&dst, y_at(k), r_at(k), u);
-            }
-            EXPECT_EQ(dst_n > 1, lag_n_seen) << "lag N engaged on the tracking instance";
-        }
-    }
     }
 }
 

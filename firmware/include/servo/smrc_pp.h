@@ -166,10 +166,10 @@ void smrc_pp_mark(smrc_pp_t *st);
  * dst's ring holds src's samples of delays 2 and 1 (those src holds) from slot 0 on, its short
  * history src's e, d_1 y and d_1 u of the last SMRC_PP_ORDER_MAX ticks (all a step reads; the
  * oldest of the SMRC_PP_HIST slots is overwritten before it is read) and src's last y and u, so
- * its lag-1 step reads what it would have had it recorded every tick; then it is marked (fresh 0: lag
- * N only after a full ring and SMRC_PP_HIST more ticks recorded from now, which rewrite every d_N
- * value it reads, so src's are not copied) and its tick state reset (a record after no compute
- * leaves it so). dst != src, both configured. Interrupt context; O(SMRC_PP_HIST).
+ * its lag-1 step reads what it would have had it recorded every tick; then it is marked (fresh 0:
+ * lag N only after a full ring and SMRC_PP_HIST more ticks recorded from now, which rewrite every
+ * d_N value it reads, so src's are not copied) and its tick state reset (a record after no
+ * compute leaves it so). dst != src, both configured. Interrupt context; O(SMRC_PP_ORDER_MAX).
  */
 void smrc_pp_seed(smrc_pp_t *dst, const smrc_pp_t *src);
 

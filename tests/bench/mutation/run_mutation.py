@@ -6,8 +6,9 @@
                     [--only ID,ID,...] [--jobs 2] [--report FILE] [--strict-baseline]
 
 1. Copies the tree (firmware hal host_sim boards tests cmake docs .ci CMakeLists.txt
-   CMakePresets.json README.md CHANGELOG.md) ONCE into <work>/src, rsync-like: a file is copied only when its content differs (stamped
-   with the present time, so make rebuilds exactly what changed). The source tree is never
+   CMakePresets.json README.md CHANGELOG.md) ONCE into <work>/src, rsync-like: a file is
+   copied only when its content differs (stamped with the present time, so make rebuilds
+   exactly what changed). The source tree is never
    written (with --rev the sources come from `git archive`, which only reads).
 2. Configures <work>/build once (RelWithDebInfo, SERVO_SANITIZERS=OFF) and builds only the
    programs the unit, app and sim suites run, then runs the suites unmutated. A test that
@@ -193,8 +194,8 @@ def missing_programs(build_dir):
     """Programs of the label suites' tests that are not built yet, wherever their folder (a
     test of the unit label outside SUITE_DIRS, e.g. cross.can_bit_timing): the test command's
     executable under build_dir that does not exist, named by its file name (the target)."""
-    rc, out, _ = run(["ctest", "--test-dir", build_dir, "-N", "-V", "-L", LABEL_RE, "-E",
-                      r"^san[.]"])
+    _, out, _ = run(["ctest", "--test-dir", build_dir, "-N", "-V", "-L", LABEL_RE, "-E",
+                     r"^san[.]"])
     root = os.path.realpath(build_dir) + os.sep
     found = set()
     for m in re.finditer(r"(?:Test command: |Could not find executable )(\S+)", out):
