@@ -16,7 +16,8 @@ MEMORY
   RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 128K
 }
 
-STACK_SIZE = 8K;   /* main stack (MSP): background + the control interrupt + exception frames */
+STACK_SIZE = 6K;   /* main stack (MSP): background + the control interrupt + exception frames;
+                      stack_depth.py bounds their nested need (3.7 kB) by it at each build */
 
 SECTIONS
 {

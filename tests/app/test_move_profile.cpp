@@ -413,7 +413,7 @@ TEST(MoveProfileMean, RunningMeanIsTheWindowsMeanAfterAMillionTicks)
         if (k >= m && k % 1009 == 0) {
             double sum = 0.0;
             for (int32_t j = 0; j < m; ++j) {
-                sum += static_cast<double>(g_mp.ring_mm[j]);
+                sum += std::ldexp(static_cast<double>(g_mp.ring_q[j]), -30); // q(): exact here
             }
             const double mean = sum / m;
             const double ulp = std::ldexp(1.0, std::ilogb(std::max(std::fabs(mean), 1e-30)) - 23);
@@ -468,7 +468,7 @@ static bool same_window(const move_profile_t &a, const move_profile_t &b)
 {
     const int32_t m = a.lim.ma_len;
     for (int32_t j = 0; j < m; ++j) {
-        if (!(a.ring_mm[(a.head + j) % m] == b.ring_mm[(b.head + j) % m])) {
+        if (!(a.ring_q[(a.head + j) % m] == b.ring_q[(b.head + j) % m])) {
             return false;
         }
     }
@@ -480,7 +480,7 @@ static move_profile_t without_window(const move_profile_t &a)
 {
     static move_profile_t c;
     std::memcpy(&c, &a, sizeof c);
-    std::memset(c.ring_mm, 0, sizeof c.ring_mm);
+    std::memset(c.ring_q, 0, sizeof c.ring_q);
     c.head = 0;
     return c;
 }

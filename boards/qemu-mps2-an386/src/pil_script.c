@@ -20,11 +20,11 @@ typedef struct {
     float f0, f1;
 } pil_step_t;
 
-/* (The capture image, PIL_CAPTURE: the recorder armed first, trigger NOW, every tick kept: the
- * session's 640 ticks fit its 1365 records.) Enable, move (retargeted half way: a command taken
- * on a moving tick), track (SMRC engages after a period on the path; the approach from 11 mm to
- * the crest at 12 mm), switch back, disable. Tracking 2 mm at 1 Hz (N = 100) around 10 mm: path
- * velocity 12.6 mm/s, acceleration 79 mm/s^2, inside the default move limits (100 mm/s,
+/* (The capture image, PIL_CAPTURE: the recorder armed first with a level trigger that never
+ * fires, every tick kept into its ring of 1365 records.) Enable, move (retargeted half way: a
+ * command taken on a moving tick), track (SMRC engages after a period on the path; the approach
+ * from 11 mm to the crest at 12 mm), switch back, disable. Tracking 2 mm at 1 Hz (N = 100) around
+ * 10 mm: path velocity 12.6 mm/s, acceleration 79 mm/s^2, inside the default move limits (100 mm/s,
  * 200 mm/s^2). */
 static const pil_step_t k_steps[] = {
     {5, CAN_CMD_SET_TRACKING, 0u, 2.0f, 1.0f},
@@ -89,7 +89,12 @@ bool pil_script_frame(int32_t k, int32_t i, hal_can_frame_t *out)
         c.f0 = k_steps[j].f0;
         c.f1 = k_steps[j].f1;
         if (c.cmd == (uint16_t)CAN_CMD_REC_ARM) {
-            c.rec.trigger = (uint16_t)RECORDER_TRIG_NOW; /* every tick from now on, the whole session */
+            /* A level trigger that the session never meets (|e| stays far below 1 m): ARMED with
+             * every tick kept, the recorder's dearest steady phase (the level test on each kept
+             * record; a triggered capture only counts down). */
+            c.rec.trigger = (uint16_t)RECORDER_TRIG_RISE;
+            c.rec.sel = (uint16_t)RECORDER_CH_ERR_MM;
+            c.rec.level = 1000.0f;
             c.rec.decimation = 1u;
         }
         can_codec_encode_cmd(PIL_NODE, &c, out);

@@ -13,10 +13,10 @@
  * |ramp_v| <= 2^39 (512 mm per tick), so |ramp_v (m-1)| < 2^50 for m <= 2048 = 2^11: every value
  * in the window is below 2^51 in magnitude and the sum of at most 2^11 of them below 2^62 < 2^63.
  * The initial sum m ramp_p - ramp_v m(m-1)/2 is within 2^61 + 2^60. No overflow, by these bounds.
- * q() is a pure function of the stored float's bits: the integer subtracted when a value leaves
- * the window is the one added when it entered, so the sum never drifts. (Storing q() itself,
- * int64_t, would save the second conversion, about 20 instructions a moving tick, for 8 KiB more
- * RAM per profile: the STM32G474's RAM does not have it. Measured, not kept: issue 19.)
+ * The window stores q() of each value (int64_t): the integer subtracted when a value leaves the
+ * window is the one added when it entered, so the sum never drifts, and a moving tick converts
+ * one float (the entering one) instead of two (issue 19: about 20 instructions a moving tick, for
+ * 8 KiB more RAM than a window of floats).
  */
 #define MP_Q_INV 1073741824.0f             /* 2^30 per mm */
 #define MP_RAMP_V_LIM 549755813888.0f      /* 2^39 */
@@ -400,7 +400,12 @@ static bool mp_step_at_rest(move_profile_t *mp)
     mp->step_lo_mm = 0.0f;
     mp->v_raw_mm_s = 0.0f;
     const float p = mp->p_raw_mm;
-    mp->ring_mm[mp->head] = p;
+    /* The full step would store q(p) where the same integer leaves: written, the slot holds q()
+     * of a float equal to p already; not yet written, the ramp's value ramp_p_q = q(p_raw) stands
+     * for it, and the slot takes it. */
+    if (mp->written < m) {
+        mp->ring_q[mp->head] = mp->ramp_p_q;
+    }
     mp->head = (mp->head + 1 >= m) ? 0 : mp->head + 1;
     mp->written = (mp->written < m) ? (mp->written + 1) : m;
     mp->run_len = m;
@@ -420,14 +425,15 @@ float move_profile_step_full(move_profile_t *mp)
     const float p = mp->p_raw_mm;
     int64_t leaving;
     if (mp->written >= m) {
-        leaving = mp_q(mp->ring_mm[mp->head]); /* the integer added when it entered */
+        leaving = mp->ring_q[mp->head]; /* the integer added when it entered */
     } else {
         /* Not written since the start (then head == written): the implicit ramp's value. */
         leaving = mp->ramp_p_q - mp->ramp_v_q * (int64_t)(m - 1 - mp->head);
         mp->written += 1;
     }
-    mp->sum_q += mp_q(p) - leaving;
-    mp->ring_mm[mp->head] = p;
+    const int64_t entering = mp_q(p);
+    mp->sum_q += entering - leaving;
+    mp->ring_q[mp->head] = entering;
     mp->head = (mp->head + 1 >= m) ? 0 : mp->head + 1;
     if (p == p_before) {
         mp->run_len = (mp->run_len < m) ? (mp->run_len + 1) : m;

@@ -170,19 +170,20 @@ void recorder_isr_kept(recorder_t *r)
     }
     r->w = next;
     const recorder_record_t *x = &r->store[slot];
-    if (phase == RECORDER_PH_POST) {
+    /* The dearest phase tested first (the level test), so that it pays the least for the tests. */
+    if (phase == RECORDER_PH_LEVEL) {
+        if (recorder_isr_level_cond(r, x)) {
+            recorder_isr_cond_true(r, slot);
+        } else {
+            r->prev_cond = 0;
+        }
+    } else if (phase == RECORDER_PH_POST) {
         r->post_left -= 1;
         if (r->post_left <= 0) {
             r->phase = RECORDER_PH_OFF;
             recorder_isr_publish(r, RECORDER_DONE);
         }
-    } else if (phase == RECORDER_PH_STATUS) {
-        if (recorder_isr_status_cond(r, x)) {
-            recorder_isr_cond_true(r, slot);
-        } else {
-            r->prev_cond = 0;
-        }
-    } else if (recorder_isr_level_cond(r, x)) {
+    } else if (recorder_isr_status_cond(r, x)) { /* RECORDER_PH_STATUS */
         recorder_isr_cond_true(r, slot);
     } else {
         r->prev_cond = 0;

@@ -36,6 +36,13 @@ static servo_isr_t g_isr;
 static recorder_t g_rec;
 static const servo_isr_t k_isr_zero;
 
+/* The form bound (pp_on) and the tick state its tracking instance keeps (trk_tick). */
+static void servo_isr_set_form(servo_isr_t *z, int32_t use_pp)
+{
+    z->pp_on = (use_pp != 0) ? 1 : 0;
+    z->trk_tick = (use_pp != 0) ? &z->trk_pp.tick : &z->trk.tick;
+}
+
 /* The form of the configuration in act (use_pp) bound to the rings: each role's ring is shared
  * by its smrc_arx and smrc_pp instance, and only one form computes and records. A form change
  * re-initialises the laws that take the rings (history cleared). The form follows model_na/nb,
@@ -56,7 +63,7 @@ static void servo_isr_bind_form(servo_isr_t *z)
     } else {
         /* law (18) bound */
     }
-    z->pp_on = (z->act.use_pp != 0) ? 1 : 0;
+    servo_isr_set_form(z, z->act.use_pp);
     if (bad != 0u) {
         servo_isr_fault(z, bad);
     }
@@ -486,8 +493,7 @@ static SERVO_ALWAYS_INLINE uint16_t servo_isr_flags(const servo_isr_t *z)
         if (st == SERVO_STATE_TRACKING) {
             /* The tracking instance's lag as of its last step: only while it runs (not while a
              * TRACK's switch is pending, when its tick state is the last tracking's). */
-            const int32_t trk_lag = (z->pp_on != 0) ? z->trk_pp.tick.lag : z->trk.tick.lag;
-            if (z->rec_trk != 0 && trk_lag > 1) {
+            if (z->rec_trk != 0 && z->trk_tick->lag > 1) {
                 f |= SERVO_FLAG_SMRC;
             }
         } else if ((st == SERVO_STATE_HOLD || st == SERVO_STATE_POSITIONING) && z->ref_trk == 0 &&
@@ -505,7 +511,7 @@ static SERVO_ALWAYS_INLINE uint16_t servo_isr_flags(const servo_isr_t *z)
 }
 
 /* This tick's record for the capture recorder, into *x (its slot, or a record a request takes). */
-static void servo_isr_record(const servo_isr_t *z, recorder_record_t *x)
+static SERVO_ALWAYS_INLINE void servo_isr_record(const servo_isr_t *z, recorder_record_t *x)
 {
     x->pos_counts = z->counts;
     x->ref_mm = z->ref_k;
@@ -514,6 +520,15 @@ static void servo_isr_record(const servo_isr_t *z, recorder_record_t *x)
     x->s_mm = z->s_mm;
     x->status = recorder_status((uint16_t)z->state, servo_isr_flags(z),
                                 (uint16_t)(z->faults | z->pending_faults));
+}
+
+/* A request of the background (rare: an arm or a stop), taken with a record of its own. Out of
+ * line: the tick's own record (inline, every kept tick) keeps the interrupt's registers. */
+static SERVO_NOINLINE void servo_isr_record_take(const servo_isr_t *z)
+{
+    recorder_record_t x;
+    servo_isr_record(z, &x);
+    recorder_isr_take(&g_rec, &x);
 }
 
 /*
@@ -675,9 +690,7 @@ SERVO_NOINLINE void servo_isr(void)
         recorder_isr_kept(&g_rec);
     }
     if (recorder_isr_request(&g_rec)) {
-        recorder_record_t x;
-        servo_isr_record(z, &x);
-        recorder_isr_take(&g_rec, &x);
+        servo_isr_record_take(z);
     }
     /* No status write: the background computes it from this state (servo_isr_status_copy). */
 }
@@ -712,7 +725,7 @@ void servo_isr_init(const servo_rt_t *rt, uint16_t boot_faults)
     } else {
         /* law (18) bound */
     }
-    z->pp_on = (rt->use_pp != 0) ? 1 : 0;
+    servo_isr_set_form(z, rt->use_pp);
     band_monitor_init(&z->band, z->act.band_m);
     z->lag = 1;
     z->state = SERVO_STATE_DISABLED;

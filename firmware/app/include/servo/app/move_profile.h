@@ -43,8 +43,8 @@ extern "C" {
 #endif
 
 /**
- * Longest moving average (ticks): 2048 floats (8 KiB) per profile. Covers a jerk time of 0.5 s
- * up to 4 kHz and 51 ms at 40 kHz; a longer one must be refused by the caller
+ * Longest moving average (ticks): 2048 64-bit integers (16 KiB) per profile. Covers a jerk time of
+ * 0.5 s up to 4 kHz and 51 ms at 40 kHz; a longer one must be refused by the caller
  * (move_profile_ma_len_for() > MOVE_PROFILE_MA_MAX), move_profile_start() only clamps.
  */
 #define MOVE_PROFILE_MA_MAX 2048
@@ -96,9 +96,10 @@ typedef struct {
                              (start, set_target and stop clear it): the next step returns out_mm
                              only (move_profile_step) */
     /* The window last: the scalars before it stay within a load's reach of the struct's start. */
-    float ring_mm[MOVE_PROFILE_MA_MAX]; /**< last ma_len inner positions (p_raw_mm); a slot not
-                                             yet written since the start stands for the start
-                                             ramp (ramp_p_q, ramp_v_q) */
+    int64_t ring_q[MOVE_PROFILE_MA_MAX]; /**< q() of the last ma_len inner positions (p_raw_mm,
+                                              units of MOVE_PROFILE_Q_MM: move_profile.c); a slot
+                                              not yet written since the start stands for the
+                                              start ramp (ramp_p_q, ramp_v_q) */
 } move_profile_t;
 
 /**

@@ -93,6 +93,9 @@ typedef struct {
                                   with the smrc_arx instance of its role: only the form of pp_on
                                   computes and records */
     move_profile_t prof;     /**< HOLD, POSITIONING, STOPPING reference; runs TRACKING's approach */
+    const smrc_tick_t *trk_tick; /**< the tick state of the tracking instance of the form bound
+                                      (&trk_pp.tick or &trk.tick, set with pp_on); last, so that
+                                      no field the tick reads moves out of a load's reach */
 } servo_isr_t;
 
 /** servo_isr_t.sw_pending (issue 19: the two heavy switches take two ticks). SERVO_SW_ENTER:
