@@ -40,5 +40,6 @@ if(SERVO_F021_API)
   target_link_options(servo_f28379d PRIVATE
     --library=${C2000WARE_ROOT}/libraries/flash_api/f2837xd/lib/F021_API_F2837xD_FPU32.lib)
 endif()
-# History capacity: the default SERVO_N_MAX = 10000. The firmware's .bss is 98.5 kB with it on
-# Cortex-M4 (arm-none-eabi-size), about 49 K words on C28x: it fits GS0..GS15 (64 K words).
+# History capacity: the default SERVO_N_MAX = 10000. The firmware's .bss is about 124 kB with it
+# and the 16 kB recorder on Cortex-M4 (the STM32G474's build), about 62 K words on C28x: it fits
+# GS0..GS15 (64 K words), about 2 K left (docs/boards/f28379d.md).

@@ -27,7 +27,7 @@ extern "C" {
 #endif
 
 /** The interrupt's state. The scalars the tick reads come first, the configuration next and the
- *  laws and the move profile (its 8 KiB window) last: on the Cortex-M4F a field within 1020 bytes
+ *  laws and the move profile (its 16 KiB window) last: on the Cortex-M4F a field within 1020 bytes
  *  of the start is one load or store (a float's VLDR/VSTR reaches no farther), one beyond it needs
  *  an address computed first (issue 19). */
 typedef struct {
