@@ -15,8 +15,8 @@
  * The initial sum m ramp_p - ramp_v m(m-1)/2 is within 2^61 + 2^60. No overflow, by these bounds.
  * The window stores q() of each value (int64_t): the integer subtracted when a value leaves the
  * window is the one added when it entered, so the sum never drifts, and a moving tick converts
- * one float (the entering one) instead of two (issue 19: about 20 instructions a moving tick, for
- * 8 KiB more RAM than a window of floats).
+ * one float (the entering one) instead of two (issue 19: 8 to 9 instructions fewer a moving tick
+ * on the M4F, measured, for 8 KiB more RAM than a window of floats).
  */
 #define MP_Q_INV 1073741824.0f             /* 2^30 per mm */
 #define MP_RAMP_V_LIM 549755813888.0f      /* 2^39 */
