@@ -1,8 +1,8 @@
 # SPDX-License-Identifier: MIT
 # mps2-an386 (QEMU's Cortex-M4 with FPU): the drive firmware with the plant models (sim_plant) linked
 # into the image, for processor-in-the-loop runs (tests/pil). Built only in a Cortex-M4F cross
-# tree (boards/toolchain/arm_gcc.cmake); four images: one per plant, pil_paper.elf and pil_pmslm.elf,
-# and pil_paper_capture.elf and pil_paper_pp.elf (below).
+# tree (boards/toolchain/arm_gcc.cmake); five images: one per plant, pil_paper.elf and pil_pmslm.elf,
+# and pil_paper_capture.elf, pil_paper_capture_trig.elf and pil_paper_pp.elf (below).
 if(NOT CMAKE_CROSSCOMPILING OR NOT SERVO_CPU STREQUAL "cortex-m4f")
   return()
 endif()
@@ -18,9 +18,11 @@ endif()
 
 # pil_paper_capture: the paper image with the capture recorder armed for the whole session
 # (PIL_CAPTURE in pil_script.c): the interrupt's counts with a capture running (tests/pil).
+# pil_paper_capture_trig: the same with a trigger the session meets on a moving tick
+# (PIL_CAPTURE_TRIGGERED): the trigger's tick and the triggered capture's ticks counted.
 # pil_paper_pp: the paper image on the smrc_pp form (PIL_LAW_PP in main.c: law_form 2 saved
 # before servo_init, pil_script_boot_smrc_pp): the counts of the any-axis law (tests/pil).
-foreach(plant paper pmslm paper_capture paper_pp)
+foreach(plant paper pmslm paper_capture paper_capture_trig paper_pp)
   add_executable(pil_${plant}
     ${QEMU_BOARD_DIR}/src/startup.c ${QEMU_BOARD_DIR}/src/main.c ${QEMU_BOARD_DIR}/src/qemu_hal.c
     ${QEMU_BOARD_DIR}/src/pil_script.c ${QEMU_BOARD_DIR}/src/law_bench.c)
@@ -33,6 +35,9 @@ foreach(plant paper pmslm paper_capture paper_pp)
   if(plant STREQUAL "paper_capture")
     target_compile_definitions(pil_${plant} PRIVATE PIL_CAPTURE)
   endif()
+  if(plant STREQUAL "paper_capture_trig")
+    target_compile_definitions(pil_${plant} PRIVATE PIL_CAPTURE PIL_CAPTURE_TRIGGERED)
+  endif()
   if(plant STREQUAL "paper_pp")
     target_compile_definitions(pil_${plant} PRIVATE PIL_LAW_PP)
   endif()
@@ -44,7 +49,8 @@ foreach(plant paper pmslm paper_capture paper_pp)
     add_custom_command(TARGET pil_${plant} POST_BUILD COMMAND ${CMAKE_SIZE} $<TARGET_FILE:pil_${plant}>)
   endif()
 endforeach()
-add_custom_target(pil_images DEPENDS pil_paper pil_pmslm pil_paper_capture pil_paper_pp)
+add_custom_target(pil_images DEPENDS pil_paper pil_pmslm pil_paper_capture pil_paper_capture_trig
+                  pil_paper_pp)
 
 # In this cross tree (the cortex-m4-qemu test preset): each image under QEMU, its exit status
 # the session's verdict. The comparison with the host's trace and the instruction counts need

@@ -73,6 +73,13 @@ add_test(NAME pil.instruction_counts_capture
           --image ${PIL_M4}/pil_paper_capture.elf --nm ${PIL_ARM_NM} --count $<TARGET_FILE:pil_count>
           --expected ${CMAKE_CURRENT_SOURCE_DIR}/counts_capture.txt --out ${CMAKE_CURRENT_BINARY_DIR}/counts_capture)
 set_tests_properties(pil.instruction_counts_capture PROPERTIES LABELS "pil" TIMEOUT 900 FIXTURES_REQUIRED pil_images)
+# The same with a trigger the session meets on a moving tick (the trigger's tick; the triggered
+# capture's count-down on every tick after it), against its own stored counts.
+add_test(NAME pil.instruction_counts_capture_trig
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/pil_counts.py --qemu "${PIL_QEMU_LINE}"
+          --image ${PIL_M4}/pil_paper_capture_trig.elf --nm ${PIL_ARM_NM} --count $<TARGET_FILE:pil_count>
+          --expected ${CMAKE_CURRENT_SOURCE_DIR}/counts_capture_trig.txt --out ${CMAKE_CURRENT_BINARY_DIR}/counts_capture_trig)
+set_tests_properties(pil.instruction_counts_capture_trig PROPERTIES LABELS "pil" TIMEOUT 900 FIXTURES_REQUIRED pil_images)
 # The same session on the smrc_pp form (issue 19: "with the any-axis issue's law"; the design
 # step's Q filter included), against its own stored counts and waive lines.
 add_test(NAME pil.instruction_counts_pp

@@ -20,8 +20,9 @@ typedef struct {
     float f0, f1;
 } pil_step_t;
 
-/* (The capture image, PIL_CAPTURE: the recorder armed first with a level trigger that never
- * fires, every tick kept into its ring of 1365 records.) Enable, move (retargeted half way: a
+/* (The capture images, PIL_CAPTURE: the recorder armed first with a level trigger that never
+ * fires, every tick kept into its ring of 1365 records; with PIL_CAPTURE_TRIGGERED, one that
+ * fires on a moving tick.) Enable, move (retargeted half way: a
  * command taken on a moving tick), track (SMRC engages after a period on the path; the approach
  * from 11 mm to the crest at 12 mm), switch back, disable. Tracking 2 mm at 1 Hz (N = 100) around
  * 10 mm: path velocity 12.6 mm/s, acceleration 79 mm/s^2, inside the default move limits (100 mm/s,
@@ -89,12 +90,21 @@ bool pil_script_frame(int32_t k, int32_t i, hal_can_frame_t *out)
         c.f0 = k_steps[j].f0;
         c.f1 = k_steps[j].f1;
         if (c.cmd == (uint16_t)CAN_CMD_REC_ARM) {
+            c.rec.trigger = (uint16_t)RECORDER_TRIG_RISE;
+#ifdef PIL_CAPTURE_TRIGGERED
+            /* r rises through 10.5 mm on the retargeted move's way to 11 mm (a moving tick): the
+             * trigger's own tick, then TRIGGERED (the count-down) for the rest of the session,
+             * which ends before the half of the ring after the trigger is full. */
+            c.rec.sel = (uint16_t)RECORDER_CH_REF_MM;
+            c.rec.level = 10.5f;
+            c.rec.pre_pct = 50u;
+#else
             /* A level trigger that the session never meets (|e| stays far below 1 m): ARMED with
              * every tick kept, the recorder's dearest steady phase (the level test on each kept
              * record; a triggered capture only counts down). */
-            c.rec.trigger = (uint16_t)RECORDER_TRIG_RISE;
             c.rec.sel = (uint16_t)RECORDER_CH_ERR_MM;
             c.rec.level = 1000.0f;
+#endif
             c.rec.decimation = 1u;
         }
         can_codec_encode_cmd(PIL_NODE, &c, out);
