@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: MIT
 # The documentation's checks: every relative link, anchor and repository path the docs name
 # exists (docs.links), and docs/parameters.md is what servo_sim generates from k_params
-# (docs.parameters_match_k_params); each with a fixture proving it fails.
+# (docs.parameters_match_k_params), and the README's table of the interrupt's counts is
+# tests/pil's (docs.counts_table_matches_pil); each with a fixture proving it fails.
 find_package(Python3 COMPONENTS Interpreter)
 if(NOT Python3_Interpreter_FOUND)
   if(SERVO_REQUIRE_ALL)
@@ -34,3 +35,15 @@ if(TARGET servo_sim)
   set_tests_properties(docs.parameters_check_rejects_stale_table PROPERTIES
     PASS_REGULAR_EXPRESSION "[+][|] 30 [|] `stall_travel_mm` [|] f32 [|] mm [|] 0 [|] 1000 [|] 0[.]5 .*differs from k_params")
 endif()
+
+# The README's table of the interrupt's counts is the stored counts, bold exactly where a ceiling
+# is not met (check_counts_table.py); its fixture (a stale median, a wrong bold) must fail.
+add_test(NAME docs.counts_table_matches_pil
+         COMMAND ${Python3_EXECUTABLE} ${D}/check_counts_table.py --readme ${PROJECT_SOURCE_DIR}/README.md
+                 --counts ${PROJECT_SOURCE_DIR}/tests/pil)
+add_test(NAME docs.counts_table_rejects_stale_fixture
+         COMMAND ${Python3_EXECUTABLE} ${D}/check_counts_table.py --readme ${D}/fixtures/counts_stale/README.md
+                 --counts ${D}/fixtures/counts_stale)
+set_tests_properties(docs.counts_table_matches_pil docs.counts_table_rejects_stale_fixture PROPERTIES LABELS unit)
+set_tests_properties(docs.counts_table_rejects_stale_fixture PROPERTIES
+  PASS_REGULAR_EXPRESSION "POSITIONING, counts[.]txt: max 591 is bold but within the ceiling 600.*TRACKING, SMRC engaged, counts_capture[.]txt: median 428, the stored count is 430.*counts-table: 2 problem[(]s[)]")
