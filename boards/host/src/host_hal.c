@@ -255,9 +255,11 @@ void hal_timer_stop(void) { g_host.timer_running = false; }
 
 bool hal_timer_take_overrun(void)
 {
-    const bool o = g_host.overrun;
+    if (!g_host.overrun) {
+        return false; /* the usual tick: a load and a branch, no store */
+    }
     g_host.overrun = false;
-    return o;
+    return true;
 }
 
 int32_t hal_nvm_size_words(void) { return HOST_NVM_WORDS; }

@@ -227,9 +227,11 @@ void hal_timer_stop(void)
 
 bool hal_timer_take_overrun(void)
 {
-    const bool o = g_qb.overrun;
+    if (!g_qb.overrun) {
+        return false; /* the usual tick: a load and a branch, no store */
+    }
     g_qb.overrun = false;
-    return o;
+    return true;
 }
 
 int32_t hal_nvm_size_words(void) { return QEMU_NVM_WORDS; }

@@ -93,7 +93,9 @@ void hal_timer_stop(void)
 
 bool hal_timer_take_overrun(void)
 {
-    const bool o = g_overrun;
+    if (!g_overrun) {
+        return false; /* the usual tick: a load and a branch, no store */
+    }
     g_overrun = false;
-    return o;
+    return true;
 }

@@ -62,7 +62,9 @@ void hal_timer_stop(void)
 /* hal_timer_take_overrun: interrupt context. True once per overrun; reading clears it. */
 bool hal_timer_take_overrun(void)
 {
-    const bool o = g_template_regs.timer_overrun;
+    if (!g_template_regs.timer_overrun) {
+        return false; /* the usual tick: a load and a branch, no store */
+    }
     g_template_regs.timer_overrun = false;
-    return o;
+    return true;
 }

@@ -158,9 +158,10 @@ static void servo_isr_sense(servo_isr_t *z)
             if (step > z->act.enc_jump_counts || step < -z->act.enc_jump_counts) {
                 servo_isr_fault(z, SERVO_FAULT_ENCODER);
             }
+        } else {
+            z->enc_prev_valid = 1; /* (written only when it changes: the usual tick stores none) */
         }
         z->counts = counts;
-        z->enc_prev_valid = 1;
         /* Exact to one count: params keep |counts| inside the limits below 2^24. */
         z->y_mm = (float)counts * z->act.mm_per_count;
     }
