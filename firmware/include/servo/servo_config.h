@@ -25,9 +25,11 @@ extern "C" {
 
 /* Keeps a function out of line under whole-program optimisation (-flto: the Cortex-M4F images,
  * boards/toolchain/arm_gcc.cmake): the control interrupt's entry (servo_isr, the root the
- * instruction counts and the call-graph checks start from) and every function that makes an
- * indirect call (the checks resolve such a call by the name of the function it is in). GCC and
- * Clang only; other compilers (C28x) inline across files only when told to, and get nothing. */
+ * instruction counts and the call-graph checks start from), every function that makes an
+ * indirect call (the checks resolve such a call by the name of the function it is in), and a
+ * rare path of the interrupt whose registers would otherwise be saved on every tick
+ * (smrc_pp_record_read, servo_isr_record_take). GCC and Clang only; other compilers (C28x)
+ * inline across files only when told to, and get nothing. */
 #if defined(__GNUC__) || defined(__clang__)
 #define SERVO_NOINLINE __attribute__((noinline))
 #else
